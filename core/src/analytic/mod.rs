@@ -1,0 +1,23 @@
+//! Limit analysis of a uniformly rotating, self-gravitating sphere made of concentric regions
+//! (Hirabayashi, Sánchez & Scheeres 2015, §2 and appendix A).
+//!
+//! Normalisation (the seed's): lengths by R, spin by sqrt(π ρ G), body force per unit mass by
+//! π ρ G R, stress and cohesion by π ρ² G R². Tension positive. Spin about +z.
+//!
+//! - [`elastic`]: the elastic stress field (after Dobrovolskis 1982), *with the seed's typos
+//!   corrected* (see the module docs and the README's notes).
+//! - [`bounds`]: per region, the lower bound (elastic yield of the most sensitive element: the
+//!   seed's "highest cohesion") and the upper bound (yield of the region-averaged stress,
+//!   Holsapple 2008: the seed's "lowest cohesion").
+//! - [`critical_spin`]: for a given cohesion, the smallest spin at which each bound is reached.
+//! - [`study`]: a whole limit-analysis study (layout, criterion, parameters) read from TOML.
+
+pub mod bounds;
+pub mod critical_spin;
+pub mod elastic;
+pub mod study;
+
+/// Spin at which a loose grain on the equator of a sphere is lofted, sqrt(4/3) (normalised).
+pub const LOFTING_SPIN: f64 = 1.154_700_538_379_251_5;
+/// Spin at which a grain leaving the equator escapes to infinity, sqrt(8/3) (normalised).
+pub const ESCAPE_SPIN: f64 = 1.632_993_161_855_452;

@@ -1,0 +1,234 @@
+//! Config plumbing: read TOML, validate plugin tables against their registry descriptors, then
+//! build trait objects with `typetag`.
+//!
+//! Validation happens on the raw TOML value *before* deserialisation, because `typetag` buffers
+//! internally tagged tables and loses the key spans; walking the value ourselves keeps the full
+//! dotted key path for every message.
+
+use crate::error::{ConfigError, join_key};
+use crate::registry::{self, Category, ParamKind, ParamSpec, PluginDescriptor, quote_list};
+use serde::de::DeserializeOwned;
+use std::path::Path;
+
+/// Read and parse a TOML file. Errors name the file.
+pub fn read_toml_file(path: &Path) -> Result<toml::Table, ConfigError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::new("", format!("cannot read the file: {e}")).in_file(path))?;
+    text.parse::<toml::Table>()
+        .map_err(|e| ConfigError::new("", format!("malformed TOML: {e}")).in_file(path))
+}
+
+/// Check a plugin table (`{ model = "...", ... }`) at `key` against the registry: the model
+/// must exist in `category`, every other key must be one of its parameters, numbers must be
+/// finite and in range, choices must be allowed, required keys must be present.
+pub fn validate_plugin_table(
+    category: Category,
+    value: &toml::Value,
+    key: &str,
+) -> Result<&'static PluginDescriptor, ConfigError> {
+    let table = value.as_table().ok_or_else(|| {
+        ConfigError::new(
+            key,
+            format!(
+                "expected a table with a `model` key naming a {category}; registered: {}",
+                quote_list(&registry::names(category))
+            ),
+        )
+    })?;
+    let model_key = join_key(key, "model");
+    let model = match table.get("model") {
+        Some(toml::Value::String(s)) => s.as_str(),
+        Some(other) => {
+            return Err(ConfigError::new(
+                model_key,
+                format!("expected a string, found `{other}`"),
+            ));
+        }
+        None => {
+            return Err(ConfigError::new(
+                model_key,
+                format!(
+                    "missing; name a {category}: {}",
+                    quote_list(&registry::names(category))
+                ),
+            ));
+        }
+    };
+    let descriptor = registry::find(category, model).ok_or_else(|| {
+        ConfigError::new(
+            model_key.clone(),
+            format!(
+                "unknown {category} \"{model}\"; registered: {}",
+                quote_list(&registry::names(category))
+            ),
+        )
+    })?;
+    validate_params(descriptor.params, table, key, &["model"], model)?;
+    Ok(descriptor)
+}
+
+/// Check the keys of `table` at `key` against `params` (keys in `skip` are not checked).
+pub fn validate_params(
+    params: &[ParamSpec],
+    table: &toml::Table,
+    key: &str,
+    skip: &[&str],
+    owner: &str,
+) -> Result<(), ConfigError> {
+    for (k, v) in table {
+        if skip.contains(&k.as_str()) {
+            continue;
+        }
+        let path = join_key(key, k);
+        let spec = params.iter().find(|p| p.name == k).ok_or_else(|| {
+            let names: Vec<&str> = params.iter().map(|p| p.name).collect();
+            ConfigError::new(
+                path.clone(),
+                format!(
+                    "unknown key for \"{owner}\"; allowed: {}",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        quote_list(&names)
+                    }
+                ),
+            )
+        })?;
+        validate_value(spec, v, &path)?;
+    }
+    for p in params {
+        if p.default.is_none() && !table.contains_key(p.name) {
+            return Err(ConfigError::new(
+                join_key(key, p.name),
+                format!("missing; \"{owner}\" needs it ({})", p.kind),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), ConfigError> {
+    let bad = |found: &dyn std::fmt::Display| {
+        ConfigError::new(path, format!("got `{found}`; expected {}", spec.kind))
+    };
+    match spec.kind {
+        ParamKind::Number { .. } => {
+            let x = match v {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                other => return Err(bad(other)),
+            };
+            if !spec.kind.admits(x) {
+                return Err(bad(&x));
+            }
+        }
+        ParamKind::Choice { allowed } => match v {
+            toml::Value::String(s) if allowed.contains(&s.as_str()) => {}
+            other => return Err(bad(other)),
+        },
+        ParamKind::Bool => {
+            if !v.is_bool() {
+                return Err(bad(v));
+            }
+        }
+        ParamKind::Table { params } => {
+            let t = v.as_table().ok_or_else(|| bad(v))?;
+            validate_params(params, t, path, &[], spec.name)?;
+        }
+    }
+    Ok(())
+}
+
+/// Validate a plugin table, then deserialise it into a trait object `Box<T>`
+/// (`T = dyn YieldCriterion`, `dyn BodyLayout`, ...).
+pub fn build_plugin<T: ?Sized>(
+    category: Category,
+    value: &toml::Value,
+    key: &str,
+) -> Result<Box<T>, ConfigError>
+where
+    Box<T>: DeserializeOwned,
+{
+    validate_plugin_table(category, value, key)?;
+    value
+        .clone()
+        .try_into::<Box<T>>()
+        .map_err(|e| ConfigError::new(key, format!("{}", e.message())))
+}
+
+/// Build a plugin from its name alone, all parameters at their defaults
+/// (used by command-line options such as `--criterion drucker-prager`).
+pub fn build_plugin_by_name<T: ?Sized>(
+    category: Category,
+    name: &str,
+    option: &str,
+) -> Result<Box<T>, ConfigError>
+where
+    Box<T>: DeserializeOwned,
+{
+    let mut t = toml::Table::new();
+    t.insert("model".into(), toml::Value::String(name.into()));
+    build_plugin(category, &toml::Value::Table(t), "").map_err(|e| {
+        ConfigError::new(
+            option,
+            if registry::find(category, name).is_none() {
+                format!(
+                    "unknown {category} \"{name}\"; registered: {}",
+                    quote_list(&registry::names(category))
+                )
+            } else {
+                e.message
+            },
+        )
+    })
+}
+
+/// A number at `key` of `table`, checked against `kind`; `None` when absent.
+pub fn optional_number(
+    table: &toml::Table,
+    key: &str,
+    parent: &str,
+    kind: ParamKind,
+) -> Result<Option<f64>, ConfigError> {
+    let path = join_key(parent, key);
+    match table.get(key) {
+        None => Ok(None),
+        Some(v) => {
+            let x = match v {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                other => {
+                    return Err(ConfigError::new(
+                        path,
+                        format!("got `{other}`; expected {kind}"),
+                    ));
+                }
+            };
+            if kind.admits(x) {
+                Ok(Some(x))
+            } else {
+                Err(ConfigError::new(
+                    path,
+                    format!("got `{x}`; expected {kind}"),
+                ))
+            }
+        }
+    }
+}
+
+/// Reject top-level keys of a config table that are not in `allowed`.
+pub fn reject_unknown_keys(
+    table: &toml::Table,
+    parent: &str,
+    allowed: &[&str],
+) -> Result<(), ConfigError> {
+    for k in table.keys() {
+        if !allowed.contains(&k.as_str()) {
+            return Err(ConfigError::new(
+                join_key(parent, k),
+                format!("unknown key; allowed: {}", quote_list(allowed)),
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! # talus-core
+//!
+//! The traits, registry and config plumbing of talus, plus the analytic limit-analysis model of a
+//! spinning, self-gravitating core+shell sphere (Hirabayashi, Sánchez & Scheeres 2015, §2 and
+//! appendix; elastic field after Dobrovolskis 1982).
+//!
+//! Conventions used throughout the crate:
+//! - **Stress sign:** tension positive. Principal stresses are ordered σ1 ≥ σ2 ≥ σ3, so σ3 is
+//!   the most compressive one.
+//! - **Analytic normalisation** (the seed's): lengths by the body radius R, spin by
+//!   sqrt(π ρ G), body force per unit mass by π ρ G R, stress and cohesion by π ρ² G R², with ρ
+//!   the bulk density.
+//! - **Angles:** radians in the API; the CLI and config files take degrees and say so in the key
+//!   name (`friction_angle_deg`).
+#![warn(missing_docs)]
+
+pub mod analytic;
+pub mod config;
+pub mod error;
+pub mod layout;
+pub mod registry;
+pub mod stress;
+pub mod units;
+pub mod yield_criterion;
+
+pub use inventory;

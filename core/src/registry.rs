@@ -1,0 +1,246 @@
+//! The plugin registry.
+//!
+//! Every plugin (a yield criterion, a body layout, a contact sub-model…) submits one
+//! [`PluginDescriptor`] with [`inventory::submit!`]. The descriptor tells users what the plugin
+//! is and which parameters it takes (units, defaults, ranges); the config plumbing
+//! ([`crate::config`]) uses it to validate a TOML table before the table is handed to `typetag`,
+//! so that errors name the key path, the bad value and what is allowed.
+//!
+//! A user's own crate registers plugins the same way, without touching talus. Note that a
+//! plugin crate must be *linked* for its registrations to exist: a binary that never names the
+//! crate gets none of them; `use my_plugins as _;` is enough.
+
+use serde::Serialize;
+use std::fmt;
+
+/// The kind of extension point a plugin fills.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Category {
+    /// A yield criterion ([`crate::yield_criterion::YieldCriterion`]).
+    YieldCriterion,
+    /// A body layout ([`crate::layout::BodyLayout`]).
+    BodyLayout,
+}
+
+impl Category {
+    /// Every category, in display order.
+    pub const ALL: &'static [Category] = &[Category::YieldCriterion, Category::BodyLayout];
+
+    /// The kebab-case name used in listings and messages.
+    pub fn key(self) -> &'static str {
+        match self {
+            Category::YieldCriterion => "yield-criterion",
+            Category::BodyLayout => "body-layout",
+        }
+    }
+}
+
+impl fmt::Display for Category {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+/// The type and allowed values of one plugin parameter.
+#[derive(Debug, Clone, Copy, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum ParamKind {
+    /// A finite real number in an interval.
+    Number {
+        /// Lower end of the interval.
+        min: f64,
+        /// Upper end of the interval.
+        max: f64,
+        /// Whether `min` itself is allowed.
+        min_inclusive: bool,
+        /// Whether `max` itself is allowed.
+        max_inclusive: bool,
+    },
+    /// One string out of a fixed list.
+    Choice {
+        /// The allowed strings.
+        allowed: &'static [&'static str],
+    },
+    /// A boolean.
+    Bool,
+    /// A nested table with its own parameters (e.g. the material of a region).
+    Table {
+        /// The parameters of the nested table.
+        params: &'static [ParamSpec],
+    },
+}
+
+impl ParamKind {
+    /// A closed interval [min, max].
+    pub const fn closed(min: f64, max: f64) -> Self {
+        ParamKind::Number {
+            min,
+            max,
+            min_inclusive: true,
+            max_inclusive: true,
+        }
+    }
+
+    /// A half-open interval [min, max).
+    pub const fn closed_open(min: f64, max: f64) -> Self {
+        ParamKind::Number {
+            min,
+            max,
+            min_inclusive: true,
+            max_inclusive: false,
+        }
+    }
+
+    /// An open interval (min, max).
+    pub const fn open(min: f64, max: f64) -> Self {
+        ParamKind::Number {
+            min,
+            max,
+            min_inclusive: false,
+            max_inclusive: false,
+        }
+    }
+
+    /// Any value >= 0.
+    pub const fn non_negative() -> Self {
+        Self::closed_open(0.0, f64::INFINITY)
+    }
+
+    /// Any value > 0.
+    pub const fn positive() -> Self {
+        Self::open(0.0, f64::INFINITY)
+    }
+
+    /// Whether a number lies in the interval (always false for non-number kinds).
+    pub fn admits(&self, x: f64) -> bool {
+        match *self {
+            ParamKind::Number {
+                min,
+                max,
+                min_inclusive,
+                max_inclusive,
+            } => {
+                x.is_finite()
+                    && (if min_inclusive { x >= min } else { x > min })
+                    && (if max_inclusive { x <= max } else { x < max })
+            }
+            _ => false,
+        }
+    }
+}
+
+impl fmt::Display for ParamKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamKind::Number {
+                min,
+                max,
+                min_inclusive,
+                max_inclusive,
+            } => {
+                let lo = if *min_inclusive { '[' } else { '(' };
+                let hi = if *max_inclusive { ']' } else { ')' };
+                let fmt_end = |x: f64| {
+                    if x.is_infinite() {
+                        if x > 0.0 { "inf".into() } else { "-inf".into() }
+                    } else {
+                        format!("{x}")
+                    }
+                };
+                write!(
+                    f,
+                    "a finite number in {lo}{}, {}{hi}",
+                    fmt_end(*min),
+                    fmt_end(*max)
+                )
+            }
+            ParamKind::Choice { allowed } => write!(f, "one of {}", quote_list(allowed)),
+            ParamKind::Bool => f.write_str("true or false"),
+            ParamKind::Table { params } => {
+                let names: Vec<&str> = params.iter().map(|p| p.name).collect();
+                write!(f, "a table with keys {}", quote_list(&names))
+            }
+        }
+    }
+}
+
+/// `"a", "b", "c"` for messages.
+pub fn quote_list(items: &[&str]) -> String {
+    items
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One parameter of a plugin.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ParamSpec {
+    /// The TOML key.
+    pub name: &'static str,
+    /// Physical unit, or `"-"` for dimensionless values and `""` for non-numbers.
+    pub unit: &'static str,
+    /// Default as written in TOML; `None` means the key is required.
+    pub default: Option<&'static str>,
+    /// Type and allowed values.
+    pub kind: ParamKind,
+    /// One sentence on what the parameter does.
+    pub description: &'static str,
+}
+
+/// What a plugin tells the registry about itself.
+#[derive(Debug, Serialize)]
+pub struct PluginDescriptor {
+    /// The extension point it fills.
+    pub category: Category,
+    /// Its name, as written after `model =` in TOML.
+    pub name: &'static str,
+    /// A one-line summary.
+    pub summary: &'static str,
+    /// Its parameters.
+    pub params: &'static [ParamSpec],
+    /// An example TOML table (inline-table body, e.g. `model = "mohr-coulomb"`).
+    pub example: &'static str,
+}
+
+inventory::collect!(PluginDescriptor);
+
+/// Every registered plugin, sorted by category then name.
+pub fn all() -> Vec<&'static PluginDescriptor> {
+    let mut v: Vec<_> = inventory::iter::<PluginDescriptor>.into_iter().collect();
+    v.sort_by_key(|d| (d.category, d.name));
+    v
+}
+
+/// The plugins of one category, sorted by name.
+pub fn of(category: Category) -> Vec<&'static PluginDescriptor> {
+    all()
+        .into_iter()
+        .filter(|d| d.category == category)
+        .collect()
+}
+
+/// The names of the plugins of one category, sorted.
+pub fn names(category: Category) -> Vec<&'static str> {
+    of(category).into_iter().map(|d| d.name).collect()
+}
+
+/// The plugin of a category with a given name.
+pub fn find(category: Category, name: &str) -> Option<&'static PluginDescriptor> {
+    inventory::iter::<PluginDescriptor>
+        .into_iter()
+        .find(|d| d.category == category && d.name == name)
+}
+
+/// Names registered more than once within a category (should be empty; a test guards it).
+pub fn duplicate_names() -> Vec<(Category, &'static str)> {
+    let all = all();
+    let mut dups: Vec<_> = all
+        .windows(2)
+        .filter(|w| w[0].category == w[1].category && w[0].name == w[1].name)
+        .map(|w| (w[0].category, w[0].name))
+        .collect();
+    dups.dedup();
+    dups
+}
