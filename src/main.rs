@@ -1,1 +1,45 @@
-fn main() {}
+//! The `talus` command line. See `talus --help` and the README.
+
+use clap::Parser;
+use std::process::ExitCode;
+use talus::cli::{AnalyticCommand, Cli, Command};
+use talus::{analytic_cmd, figures, plugins_cmd};
+use talus_plugins as _; // link every shipped plugin into the registry
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Plugins { json } => Ok(if *json {
+            plugins_cmd::plugins_json()
+        } else {
+            plugins_cmd::plugins_text()
+        }),
+        Command::Analytic { command } => match command {
+            AnalyticCommand::Bounds { spin, common } => analytic_cmd::run_bounds(*spin, common),
+            AnalyticCommand::CriticalSpin {
+                cohesion,
+                core_cohesion,
+                common,
+            } => analytic_cmd::run_critical_spin(*cohesion, *core_cohesion, common),
+            AnalyticCommand::Figures { config, out } => {
+                figures::run(config.as_deref(), out).map(|f| {
+                    f.files
+                        .iter()
+                        .map(|p| format!("wrote {}", p.display()))
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                })
+            }
+        },
+    };
+    match result {
+        Ok(text) => {
+            println!("{}", text.trim_end());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

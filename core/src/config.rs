@@ -153,7 +153,7 @@ where
     value
         .clone()
         .try_into::<Box<T>>()
-        .map_err(|e| ConfigError::new(key, format!("{}", e.message())))
+        .map_err(|e| ConfigError::new(key, e.message().to_string()))
 }
 
 /// Build a plugin from its name alone, all parameters at their defaults

@@ -17,6 +17,7 @@
 pub mod analytic;
 pub mod config;
 pub mod error;
+pub mod io;
 pub mod layout;
 pub mod registry;
 pub mod stress;

@@ -99,8 +99,9 @@ pub fn global_point_demand(
         }
     }
     grid.sort_by(|x, y| y.0.total_cmp(&x.0));
-    let mut starts: Vec<(f64, f64, f64)> = grid.into_iter().take(3).collect();
-    starts.push((eval(a, 0.0), a, 0.0));
+    // the seed's point first, so that it is reported when it ties with the maximum
+    let mut starts: Vec<(f64, f64, f64)> = vec![(eval(a, 0.0), a, 0.0)];
+    starts.extend(grid.into_iter().take(3));
     let mut best = (f64::NEG_INFINITY, a, 0.0);
     for (v0, r0, l0) in starts {
         let (mut v, mut r, mut l) = (v0, r0, l0);
@@ -123,7 +124,7 @@ pub fn global_point_demand(
                 hl *= 0.5;
             }
         }
-        if v > best.0 {
+        if v > best.0 + 1e-12 * (1.0 + best.0.abs()) || best.0 == f64::NEG_INFINITY {
             best = (v, r, l);
         }
     }

@@ -21,3 +21,14 @@ pub mod study;
 pub const LOFTING_SPIN: f64 = 1.154_700_538_379_251_5;
 /// Spin at which a grain leaving the equator escapes to infinity, sqrt(8/3) (normalised).
 pub const ESCAPE_SPIN: f64 = 1.632_993_161_855_452;
+
+/// The seed's SSDEM peak spins (Hirabayashi, Sánchez & Scheeres 2015, §4.2 and Fig. 4):
+/// (core radius, peak normalised spin) for shell cohesion 0.1 and core cohesion 0.5.
+pub const SEED_SSDEM_PEAKS: [(f64, f64); 6] = [
+    (0.0, 1.13),
+    (0.5, 1.16),
+    (0.6, 1.18),
+    (0.7, 1.21),
+    (0.8, 1.27),
+    (0.9, 1.33),
+];

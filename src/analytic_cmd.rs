@@ -1,0 +1,359 @@
+//! `talus analytic bounds` and `talus analytic critical-spin`: resolve a study from a config
+//! file and flags, evaluate it, print text or JSON.
+
+use crate::cli::CommonArgs;
+use serde_json::{Value, json};
+use talus_core::analytic::bounds::RegionBounds;
+use talus_core::analytic::critical_spin::RegionCriticalSpins;
+use talus_core::analytic::study::{
+    AnalyticFile, COHESION_RANGE, CORE_RADIUS_RANGE, FRICTION_ANGLE_RANGE, LimitStudy,
+    POISSON_RANGE, SPIN_RANGE,
+};
+use talus_core::config::build_plugin_by_name;
+use talus_core::error::ConfigError;
+use talus_core::layout::{BodyLayout, Region};
+use talus_core::registry::{Category, ParamKind};
+use talus_core::units::PhysicalScale;
+use talus_core::yield_criterion::YieldCriterion;
+use talus_plugins::layouts::CoreShell;
+
+/// Default friction angle, degrees (the seed's).
+pub const DEFAULT_FRICTION_ANGLE_DEG: f64 = 35.0;
+/// Default Poisson's ratio (the seed's).
+pub const DEFAULT_POISSON: f64 = 0.25;
+/// Default criterion.
+pub const DEFAULT_CRITERION: &str = "mohr-coulomb";
+
+/// A study resolved from file and flags.
+#[derive(Debug)]
+pub struct Resolved {
+    /// The study.
+    pub study: LimitStudy,
+    /// SI scale, if asked for.
+    pub units: Option<PhysicalScale>,
+    /// What the file held (spin, figures…).
+    pub file: AnalyticFile,
+    /// The criterion's registered name.
+    pub criterion_name: String,
+}
+
+fn check(option: &str, x: Option<f64>, kind: ParamKind) -> Result<Option<f64>, ConfigError> {
+    match x {
+        Some(v) if !kind.admits(v) => Err(ConfigError::new(
+            option,
+            format!("got {v}; expected {kind}"),
+        )),
+        other => Ok(other),
+    }
+}
+
+/// Build the study: file values first, then flags on top, then defaults.
+pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
+    let mut file = match &args.config {
+        Some(p) => AnalyticFile::load(p)?,
+        None => AnalyticFile::default(),
+    };
+    let phi = check(
+        "--friction-angle",
+        args.friction_angle,
+        FRICTION_ANGLE_RANGE,
+    )?
+    .or(file.friction_angle_deg)
+    .unwrap_or(DEFAULT_FRICTION_ANGLE_DEG);
+    let nu = check("--poisson", args.poisson, POISSON_RANGE)?
+        .or(file.poisson_ratio)
+        .unwrap_or(DEFAULT_POISSON);
+    let core_radius = check("--core-radius", args.core_radius, CORE_RADIUS_RANGE)?;
+    let criterion: Box<dyn YieldCriterion> = match (&args.criterion, file.criterion.take()) {
+        (Some(name), _) => build_plugin_by_name::<dyn YieldCriterion>(
+            Category::YieldCriterion,
+            name,
+            "--criterion",
+        )?,
+        (None, Some(c)) => c,
+        (None, None) => build_plugin_by_name::<dyn YieldCriterion>(
+            Category::YieldCriterion,
+            DEFAULT_CRITERION,
+            "--criterion",
+        )?,
+    };
+    let criterion_name = serde_json::to_value(&criterion)
+        .ok()
+        .and_then(|v| v.get("model").and_then(|m| m.as_str()).map(String::from))
+        .unwrap_or_default();
+    let layout: Box<dyn BodyLayout> = match (core_radius, file.layout.take()) {
+        (Some(r), Some(mut l)) => {
+            if l.set_core_radius(r).is_err() {
+                Box::new(CoreShell::new(r))
+            } else {
+                l
+            }
+        }
+        (Some(r), None) => Box::new(CoreShell::new(r)),
+        (None, Some(l)) => l,
+        (None, None) => {
+            return Err(ConfigError::new(
+                "--core-radius",
+                "missing; give a core radius in [0, 1) or a --config file with a [layout] table",
+            ));
+        }
+    };
+    let units = match (
+        check("--density", args.density, ParamKind::positive())?,
+        check("--radius", args.radius, ParamKind::positive())?,
+    ) {
+        (Some(density), Some(radius)) => Some(PhysicalScale { density, radius }),
+        (None, None) => file.units,
+        (Some(_), None) => {
+            return Err(ConfigError::new(
+                "--radius",
+                "missing; --density needs --radius (m)",
+            ));
+        }
+        (None, Some(_)) => {
+            return Err(ConfigError::new(
+                "--density",
+                "missing; --radius needs --density (kg/m^3)",
+            ));
+        }
+    };
+    Ok(Resolved {
+        study: LimitStudy {
+            friction_angle: phi.to_radians(),
+            poisson_ratio: nu,
+            criterion,
+            layout,
+        },
+        units,
+        file,
+        criterion_name,
+    })
+}
+
+/// The output key of a region: the outermost region is `shell` (for a homogeneous body the
+/// whole body, as with core radius 0), a solid inner region is `core`.
+pub fn region_key(regions: &[Region], index: usize) -> String {
+    if index + 1 == regions.len() {
+        "shell".into()
+    } else if regions[index].inner_radius == 0.0 {
+        "core".into()
+    } else {
+        regions[index].name.clone()
+    }
+}
+
+fn header(r: &Resolved) -> serde_json::Map<String, Value> {
+    let mut m = serde_json::Map::new();
+    m.insert(
+        "friction_angle_deg".into(),
+        json!(r.study.friction_angle.to_degrees()),
+    );
+    m.insert("poisson_ratio".into(), json!(r.study.poisson_ratio));
+    m.insert("criterion".into(), json!(r.criterion_name));
+    m.insert(
+        "layout".into(),
+        serde_json::to_value(&r.study.layout).unwrap_or(Value::Null),
+    );
+    m.insert("stress_sign".into(), json!("tension positive"));
+    m.insert(
+        "normalisation".into(),
+        json!("spin / sqrt(pi G rho); cohesion / (pi rho^2 G R^2)"),
+    );
+    m
+}
+
+/// `bounds` as JSON (the CLI contract: `shell` and `core` objects, `core` null without core).
+pub fn bounds_json(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> Value {
+    let regions = r.study.layout.regions();
+    let mut out = header(r);
+    out.insert("spin".into(), json!(spin));
+    out.insert("core".into(), Value::Null);
+    for (i, b) in bounds.iter().enumerate() {
+        let mut v = serde_json::to_value(b).expect("bounds serialise");
+        if let (Some(u), Some(obj)) = (r.units, v.as_object_mut()) {
+            for k in [
+                "lowest_cohesion",
+                "highest_cohesion",
+                "highest_cohesion_global",
+            ] {
+                let x = obj[k].as_f64().unwrap_or(f64::NAN);
+                obj.insert(format!("{k}_pa"), json!(u.stress_pa(x)));
+            }
+        }
+        out.insert(region_key(&regions, i), v);
+    }
+    if let Some(u) = r.units {
+        out.insert("si".into(), si_json(&u, Some(spin)));
+    }
+    Value::Object(out)
+}
+
+fn si_json(u: &PhysicalScale, spin: Option<f64>) -> Value {
+    let mut m = serde_json::Map::new();
+    m.insert("density_kg_m3".into(), json!(u.density));
+    m.insert("radius_m".into(), json!(u.radius));
+    m.insert("spin_unit_rad_s".into(), json!(u.spin_unit()));
+    m.insert("stress_unit_pa".into(), json!(u.stress_unit()));
+    if let Some(w) = spin {
+        m.insert("period_hours".into(), json!(u.period_hours(w)));
+    }
+    Value::Object(m)
+}
+
+/// `bounds` as a text table.
+pub fn bounds_text(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> String {
+    let regions = r.study.layout.regions();
+    let mut s = format!(
+        "spin {spin} (normalised), friction angle {:.1} deg, Poisson {}, {}; tension positive\n",
+        r.study.friction_angle.to_degrees(),
+        r.study.poisson_ratio,
+        r.study.criterion.label()
+    );
+    if let Some(u) = r.units {
+        s += &format!(
+            "  period {:.3} h; cohesion unit {:.4e} Pa\n",
+            u.period_hours(spin),
+            u.stress_unit()
+        );
+    }
+    for (i, b) in bounds.iter().enumerate() {
+        s += &format!(
+            "{:<6} lowest cohesion (averaged stress, upper bound) {:>9.5}\n       highest cohesion (at r={:.3}, equator)   {:>9.5}\n       highest over the region (r={:.3}, lat {:.1} deg) {:>9.5}\n",
+            region_key(&regions, i),
+            b.lowest_cohesion,
+            b.highest_cohesion_location.radius,
+            b.highest_cohesion,
+            b.highest_cohesion_global_location.radius,
+            b.highest_cohesion_global_location.latitude_deg,
+            b.highest_cohesion_global,
+        );
+    }
+    s
+}
+
+/// Run `bounds`.
+pub fn run_bounds(spin: Option<f64>, args: &CommonArgs) -> Result<String, ConfigError> {
+    let r = resolve(args)?;
+    let spin = check("--spin", spin, SPIN_RANGE)?
+        .or(r.file.spin)
+        .ok_or_else(|| {
+            ConfigError::new(
+                "--spin",
+                format!("missing; give a normalised spin, {SPIN_RANGE}"),
+            )
+        })?;
+    let bounds = r.study.bounds(spin);
+    Ok(if args.json {
+        serde_json::to_string_pretty(&bounds_json(&r, spin, &bounds)).expect("json")
+    } else {
+        bounds_text(&r, spin, &bounds)
+    })
+}
+
+/// Run `critical-spin`.
+pub fn run_critical_spin(
+    cohesion: Option<f64>,
+    core_cohesion: Option<f64>,
+    args: &CommonArgs,
+) -> Result<String, ConfigError> {
+    let has_file_layout = args.config.is_some();
+    let r = resolve(args)?;
+    let cohesion = check("--cohesion", cohesion, COHESION_RANGE)?;
+    let core_cohesion = check("--core-cohesion", core_cohesion, COHESION_RANGE)?;
+    if cohesion.is_none() && !has_file_layout {
+        return Err(ConfigError::new(
+            "--cohesion",
+            "missing; give the shell cohesion (normalised, >= 0) or a --config file whose layout has materials",
+        ));
+    }
+    let regions = r.study.layout.regions();
+    let n = regions.len();
+    let spins = r.study.critical_spins(|g| {
+        let outer = g.outer_radius == 1.0;
+        if outer {
+            cohesion.unwrap_or(g.material.cohesion)
+        } else {
+            core_cohesion
+                .or(if has_file_layout {
+                    Some(g.material.cohesion)
+                } else {
+                    cohesion
+                })
+                .unwrap_or(g.material.cohesion)
+        }
+    });
+    debug_assert_eq!(spins.len(), n);
+    Ok(if args.json {
+        serde_json::to_string_pretty(&critical_json(&r, &spins)).expect("json")
+    } else {
+        critical_text(&r, &spins)
+    })
+}
+
+/// `critical-spin` as JSON.
+pub fn critical_json(r: &Resolved, spins: &[RegionCriticalSpins]) -> Value {
+    let regions = r.study.layout.regions();
+    let mut out = header(r);
+    out.insert("core".into(), Value::Null);
+    for (i, c) in spins.iter().enumerate() {
+        let mut v = serde_json::to_value(c).expect("serialise");
+        if let (Some(u), Some(obj)) = (r.units, v.as_object_mut()) {
+            for k in [
+                "lower_bound_spin",
+                "lower_bound_spin_global",
+                "upper_bound_spin",
+            ] {
+                let p = obj[k].as_f64().map(|w| u.period_hours(w));
+                obj.insert(
+                    format!("{}_period_hours", k.trim_end_matches("_spin")),
+                    json!(p),
+                );
+            }
+            obj.insert("cohesion_pa".into(), json!(u.stress_pa(c.cohesion)));
+        }
+        out.insert(region_key(&regions, i), v);
+    }
+    if let Some(u) = r.units {
+        out.insert("si".into(), si_json(&u, None));
+    }
+    Value::Object(out)
+}
+
+fn fmt_spin(w: Option<f64>) -> String {
+    w.map(|w| format!("{w:.5}"))
+        .unwrap_or_else(|| "not reached".into())
+}
+
+/// `critical-spin` as text.
+pub fn critical_text(r: &Resolved, spins: &[RegionCriticalSpins]) -> String {
+    let regions = r.study.layout.regions();
+    let mut s = format!(
+        "friction angle {:.1} deg, Poisson {}, {}; spins normalised by sqrt(pi G rho)\n",
+        r.study.friction_angle.to_degrees(),
+        r.study.poisson_ratio,
+        r.study.criterion.label()
+    );
+    for (i, c) in spins.iter().enumerate() {
+        s += &format!(
+            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region: {}), upper-bound spin {}\n",
+            region_key(&regions, i),
+            c.cohesion,
+            fmt_spin(c.lower_bound_spin),
+            fmt_spin(c.lower_bound_spin_global),
+            fmt_spin(c.upper_bound_spin)
+        );
+        if let Some(u) = r.units {
+            let p = |w: Option<f64>| {
+                w.map(|w| format!("{:.3} h", u.period_hours(w)))
+                    .unwrap_or("-".into())
+            };
+            s += &format!(
+                "       periods: lower bound {}, upper bound {}; cohesion {:.4e} Pa\n",
+                p(c.lower_bound_spin),
+                p(c.upper_bound_spin),
+                u.stress_pa(c.cohesion)
+            );
+        }
+    }
+    s
+}

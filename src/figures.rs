@@ -1,0 +1,253 @@
+//! `talus analytic figures`: the analytic curves of the seed's Figures 2a, 2b and 4, for every
+//! criterion of the study side by side, as CSV (machines) and PNG + SVG (people).
+//!
+//! - Fig. 2a: shell cohesion against core radius at constant spins: lowest (averaged stress,
+//!   bold) and highest (most sensitive element at the seed's point, thin).
+//! - Fig. 2b: the core's lowest cohesion (bold) and the shell's highest cohesion (thin).
+//! - Fig. 4: shell critical spins against core radius at a fixed shell cohesion: lower bound
+//!   (seed's point; and the maximum over the shell) and upper bound, with the seed's SSDEM peaks,
+//!   the lofting spin sqrt(4/3) and the escape spin sqrt(8/3).
+
+use crate::plot::{Panel, Series, Stroke, write_figure};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use talus_core::analytic::bounds::{averaged_demand, point_demand, seed_point};
+use talus_core::analytic::critical_spin::region_critical_spins;
+use talus_core::analytic::elastic::ElasticField;
+use talus_core::analytic::study::{AnalyticFile, FigureSpec};
+use talus_core::analytic::{ESCAPE_SPIN, LOFTING_SPIN, SEED_SSDEM_PEAKS};
+use talus_core::config::build_plugin_by_name;
+use talus_core::error::ConfigError;
+use talus_core::io::write_atomic;
+use talus_core::layout::{Material, Region};
+use talus_core::registry::Category;
+use talus_core::yield_criterion::YieldCriterion;
+
+/// Largest core radius sampled (the shell vanishes at 1).
+const MAX_CORE_RADIUS: f64 = 0.99;
+
+fn shell(core_radius: f64, cohesion: f64) -> Region {
+    Region {
+        name: "shell".into(),
+        inner_radius: core_radius,
+        outer_radius: 1.0,
+        material: Material { cohesion },
+    }
+}
+
+fn core(core_radius: f64) -> Region {
+    Region {
+        name: "core".into(),
+        inner_radius: 0.0,
+        outer_radius: core_radius,
+        material: Material { cohesion: 0.0 },
+    }
+}
+
+/// What `figures` wrote.
+#[derive(Debug)]
+pub struct FigureFiles {
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+fn radii(spec: &FigureSpec, start: f64) -> Vec<f64> {
+    let n = spec.samples;
+    (0..n)
+        .map(|i| start + (MAX_CORE_RADIUS - start) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Generate all figures into `out`.
+pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError> {
+    let mut file = match config {
+        Some(p) => AnalyticFile::load(p)?,
+        None => AnalyticFile::default(),
+    };
+    let phi = file
+        .friction_angle_deg
+        .unwrap_or(crate::analytic_cmd::DEFAULT_FRICTION_ANGLE_DEG)
+        .to_radians();
+    let nu = file
+        .poisson_ratio
+        .unwrap_or(crate::analytic_cmd::DEFAULT_POISSON);
+    let mut criteria = std::mem::take(&mut file.criteria);
+    if criteria.is_empty() {
+        for name in ["mohr-coulomb", "drucker-prager"] {
+            criteria.push(build_plugin_by_name::<dyn YieldCriterion>(
+                Category::YieldCriterion,
+                name,
+                "criteria",
+            )?);
+        }
+    }
+    let spec = file.figures.clone();
+    std::fs::create_dir_all(out)
+        .map_err(|e| ConfigError::new("--out", format!("cannot create {}: {e}", out.display())))?;
+    let io_err = |p: &Path, e: String| {
+        ConfigError::new("--out", format!("cannot write {}: {e}", p.display()))
+    };
+    let mut files = Vec::new();
+    let mut put = |name: &str, text: String| -> Result<(), ConfigError> {
+        let p = out.join(name);
+        write_atomic(&p, text.as_bytes()).map_err(|e| io_err(&p, e.to_string()))?;
+        files.push(p);
+        Ok(())
+    };
+
+    // Figures 2a and 2b
+    let mut csv_a =
+        String::from("criterion,spin,core_radius,shell_lowest_cohesion,shell_highest_cohesion\n");
+    let mut csv_b = String::from(
+        "criterion,spin,core_radius,core_lowest_cohesion,core_highest_cohesion,shell_highest_cohesion\n",
+    );
+    let (mut panels_a, mut panels_b) = (Vec::new(), Vec::new());
+    for c in &criteria {
+        let (mut sa, mut sb) = (Vec::new(), Vec::new());
+        for (k, &w) in spec.spins.iter().enumerate() {
+            let f = ElasticField::new(w, nu);
+            let (mut low, mut high, mut core_low) = (Vec::new(), Vec::new(), Vec::new());
+            for rb in radii(&spec, 0.0) {
+                let s = shell(rb, 0.0);
+                let lo = averaged_demand(&f, &s, c.as_ref(), phi);
+                let hi = point_demand(&f, seed_point(&s), c.as_ref(), phi);
+                let _ = writeln!(csv_a, "{},{w},{rb},{lo},{hi}", c.label());
+                low.push((rb, lo));
+                high.push((rb, hi));
+                if rb > 0.0 {
+                    let g = core(rb);
+                    let clo = averaged_demand(&f, &g, c.as_ref(), phi);
+                    let chi = point_demand(&f, seed_point(&g), c.as_ref(), phi);
+                    let _ = writeln!(csv_b, "{},{w},{rb},{clo},{chi},{hi}", c.label());
+                    core_low.push((rb, clo));
+                }
+            }
+            sa.push(Series {
+                label: format!("Ω = {w}"),
+                points: low,
+                stroke: Stroke::Bold,
+                color: k,
+            });
+            sa.push(Series {
+                label: String::new(),
+                points: high.clone(),
+                stroke: Stroke::Thin,
+                color: k,
+            });
+            sb.push(Series {
+                label: format!("Ω = {w}"),
+                points: core_low,
+                stroke: Stroke::Bold,
+                color: k,
+            });
+            sb.push(Series {
+                label: String::new(),
+                points: high,
+                stroke: Stroke::Thin,
+                color: k,
+            });
+        }
+        panels_a.push(Panel {
+            title: format!("Shell, {}: lowest (bold), highest (thin)", c.label()),
+            x_label: "core radius R_b / R".into(),
+            y_label: "cohesion / (π ρ² G R²)".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.0, 0.6)),
+            series: sa,
+        });
+        panels_b.push(Panel {
+            title: format!("{}: core lowest (bold), shell highest (thin)", c.label()),
+            x_label: "core radius R_b / R".into(),
+            y_label: "cohesion / (π ρ² G R²)".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.0, 0.6)),
+            series: sb,
+        });
+    }
+    put("fig2a_shell_cohesion.csv", csv_a)?;
+    put("fig2b_core_cohesion.csv", csv_b)?;
+
+    // Figure 4
+    let y = spec.shell_cohesion;
+    let mut csv4 = String::from(
+        "criterion,core_radius,shell_cohesion,lower_bound_spin,lower_bound_spin_global,upper_bound_spin\n",
+    );
+    let mut panels4 = Vec::new();
+    for c in &criteria {
+        let (mut lo, mut lo_g, mut up) = (Vec::new(), Vec::new(), Vec::new());
+        for rb in radii(&spec, 0.0) {
+            let s = region_critical_spins(&shell(rb, y), y, c.as_ref(), phi, nu);
+            let v = |w: Option<f64>| w.unwrap_or(f64::NAN);
+            let _ = writeln!(
+                csv4,
+                "{},{rb},{y},{},{},{}",
+                c.label(),
+                v(s.lower_bound_spin),
+                v(s.lower_bound_spin_global),
+                v(s.upper_bound_spin)
+            );
+            lo.push((rb, v(s.lower_bound_spin)));
+            lo_g.push((rb, v(s.lower_bound_spin_global)));
+            up.push((rb, v(s.upper_bound_spin)));
+        }
+        let flat = |w: f64| vec![(0.0, w), (1.0, w)];
+        panels4.push(Panel {
+            title: format!("{}: shell cohesion {y}", c.label()),
+            x_label: "core radius R_b / R".into(),
+            y_label: "spin / sqrt(π G ρ)".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.9, 1.8)),
+            series: vec![
+                Series {
+                    label: "upper bound (averaged)".into(),
+                    points: up,
+                    stroke: Stroke::Bold,
+                    color: 0,
+                },
+                Series {
+                    label: "lower bound (seed's point)".into(),
+                    points: lo,
+                    stroke: Stroke::Bold,
+                    color: 1,
+                },
+                Series {
+                    label: "lower bound (whole shell)".into(),
+                    points: lo_g,
+                    stroke: Stroke::Thin,
+                    color: 2,
+                },
+                Series {
+                    label: "seed SSDEM peaks".into(),
+                    points: SEED_SSDEM_PEAKS.to_vec(),
+                    stroke: Stroke::Markers,
+                    color: 6,
+                },
+                Series {
+                    label: "lofting √(4/3)".into(),
+                    points: flat(LOFTING_SPIN),
+                    stroke: Stroke::Dotted,
+                    color: 3,
+                },
+                Series {
+                    label: "escape √(8/3)".into(),
+                    points: flat(ESCAPE_SPIN),
+                    stroke: Stroke::Dashed,
+                    color: 3,
+                },
+            ],
+        });
+    }
+    put("fig4_critical_spin.csv", csv4)?;
+
+    for (stem, panels) in [
+        ("fig2a_shell_cohesion", &panels_a),
+        ("fig2b_core_cohesion", &panels_b),
+        ("fig4_critical_spin", &panels4),
+    ] {
+        let p = out.join(stem);
+        write_figure(&p, panels).map_err(|e| io_err(&p, e))?;
+        files.push(p.with_extension("svg"));
+        files.push(p.with_extension("png"));
+    }
+    Ok(FigureFiles { files })
+}

@@ -1,0 +1,200 @@
+//! Small plotting layer over plotters: figures made of side-by-side panels of line and marker
+//! series, written as both SVG and PNG (no system font needed: DejaVu Sans is embedded).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
+    });
+}
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stroke {
+    /// A thick solid line.
+    Bold,
+    /// A thin solid line.
+    Thin,
+    /// A dashed line.
+    Dashed,
+    /// A dotted line.
+    Dotted,
+    /// Markers only (filled circles).
+    Markers,
+}
+
+/// One series of a panel.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label (empty: no legend entry).
+    pub label: String,
+    /// (x, y) points; non-finite points are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// Line style.
+    pub stroke: Stroke,
+    /// Colour index into the palette.
+    pub color: usize,
+}
+
+/// One panel of a figure.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Axis ranges; `None` = fit the data.
+    pub x_range: Option<(f64, f64)>,
+    /// y range; `None` = fit the data.
+    pub y_range: Option<(f64, f64)>,
+    /// The series.
+    pub series: Vec<Series>,
+}
+
+/// The palette (colour-blind friendly, Wong 2011).
+pub fn color(i: usize) -> RGBColor {
+    const P: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(86, 180, 233),
+        RGBColor(230, 159, 0),
+        RGBColor(0, 0, 0),
+        RGBColor(240, 228, 66),
+    ];
+    P[i % P.len()]
+}
+
+fn data_range(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    let pts = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = |a: f64, b: f64| {
+        let d = if b > a { 0.04 * (b - a) } else { 0.5 };
+        (a - d, b + d)
+    };
+    (
+        panel.x_range.unwrap_or_else(|| pad(x0, x1)),
+        panel.y_range.unwrap_or_else(|| pad(y0, y1)),
+    )
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let ((x0, x1), (y0, y1)) = data_range(panel);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for s in &panel.series {
+        let c = color(s.color);
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite() && p.1 >= y0 && p.1 <= y1)
+            .collect();
+        let anno = match s.stroke {
+            Stroke::Bold => chart.draw_series(LineSeries::new(pts, c.stroke_width(3))),
+            Stroke::Thin => chart.draw_series(LineSeries::new(pts, c.stroke_width(1))),
+            Stroke::Dashed => {
+                chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))
+            }
+            Stroke::Dotted => {
+                chart.draw_series(DashedLineSeries::new(pts, 2, 4, c.stroke_width(2)))
+            }
+            Stroke::Markers => {
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        if !s.label.is_empty() {
+            let w = if s.stroke == Stroke::Bold { 3 } else { 1 };
+            anno.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(w))
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn draw_all<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    panels: &[Panel],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (a, p) in areas.iter().zip(panels) {
+        draw_panel(a, p)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Write `stem.svg` and `stem.png` with the panels side by side (each 560×440 px).
+pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
+    register_font();
+    let size = (560 * panels.len().max(1) as u32, 440);
+    let svg = stem.with_extension("svg");
+    draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels)
+        .map_err(|e| format!("{}: {e}", svg.display()))?;
+    let png = stem.with_extension("png");
+    draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels)
+        .map_err(|e| format!("{}: {e}", png.display()))?;
+    Ok(())
+}

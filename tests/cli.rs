@@ -1,0 +1,406 @@
+//! The `talus` command line: the JSON contracts, overrides, SI output, figures, and clear
+//! errors (non-zero exit, the option or key named, what is allowed) on bad input.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn talus(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("run talus");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = talus(args);
+    assert_eq!(code, 0, "talus {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("not JSON ({e}): {out}"))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn bounds_json_contract() {
+    let v = json(&[
+        "analytic",
+        "bounds",
+        "--spin",
+        "1.3",
+        "--core-radius",
+        "0",
+        "--json",
+    ]);
+    assert!(v["core"].is_null());
+    // design notes §6.2 (two independent implementations): 0.13792 and 0.30090
+    assert!((num(&v["shell"]["lowest_cohesion"]) - 0.13792).abs() < 1e-5);
+    assert!((num(&v["shell"]["highest_cohesion"]) - 0.30090).abs() < 1e-5);
+    assert!(
+        num(&v["shell"]["highest_cohesion_global"]) >= num(&v["shell"]["highest_cohesion"]) - 1e-12
+    );
+    assert!(v["shell"]["highest_cohesion_global_location"]["radius"].is_number());
+
+    let v = json(&[
+        "analytic",
+        "bounds",
+        "--spin",
+        "1.3",
+        "--core-radius",
+        "0.5",
+        "--json",
+    ]);
+    for region in ["shell", "core"] {
+        for k in [
+            "lowest_cohesion",
+            "highest_cohesion",
+            "highest_cohesion_global",
+        ] {
+            assert!(v[region][k].is_number(), "{region}.{k} in {v}");
+        }
+    }
+    assert!(num(&v["core"]["lowest_cohesion"]) > num(&v["shell"]["lowest_cohesion"]));
+}
+
+#[test]
+fn criterion_option_changes_the_point_bound_not_the_averaged_one() {
+    let a = json(&[
+        "analytic",
+        "bounds",
+        "--spin",
+        "1.3",
+        "--core-radius",
+        "0.7",
+        "--json",
+    ]);
+    let b = json(&[
+        "analytic",
+        "bounds",
+        "--spin",
+        "1.3",
+        "--core-radius",
+        "0.7",
+        "--criterion",
+        "drucker-prager",
+        "--json",
+    ]);
+    assert_eq!(b["criterion"], "drucker-prager");
+    assert!(
+        (num(&a["shell"]["lowest_cohesion"]) - num(&b["shell"]["lowest_cohesion"])).abs() < 1e-12
+    );
+    assert!(
+        (num(&a["shell"]["highest_cohesion"]) - num(&b["shell"]["highest_cohesion"])).abs() > 1e-3
+    );
+}
+
+#[test]
+fn critical_spin_json_contract_and_si() {
+    let v = json(&[
+        "analytic",
+        "critical-spin",
+        "--cohesion",
+        "0.1",
+        "--core-radius",
+        "0.5",
+        "--core-cohesion",
+        "0.5",
+        "--density",
+        "2000",
+        "--radius",
+        "1000",
+        "--json",
+    ]);
+    let (lo, up) = (
+        num(&v["shell"]["lower_bound_spin"]),
+        num(&v["shell"]["upper_bound_spin"]),
+    );
+    assert!(
+        lo < 1.16 && 1.16 < up,
+        "seed SSDEM peak 1.16 must be enclosed: {lo} {up}"
+    );
+    assert!(
+        num(&v["core"]["lower_bound_spin"]) > up,
+        "the core must outlast the shell"
+    );
+    // SI: period = 2π / (Ω sqrt(π G ρ)) in hours
+    let unit = (std::f64::consts::PI * 6.6743e-11 * 2000.0f64).sqrt();
+    let expect = 2.0 * std::f64::consts::PI / (up * unit) / 3600.0;
+    assert!((num(&v["shell"]["upper_bound_period_hours"]) - expect).abs() < 1e-9);
+    assert!((num(&v["si"]["stress_unit_pa"]) - 838.7).abs() < 0.1);
+
+    let v = json(&[
+        "analytic",
+        "critical-spin",
+        "--cohesion",
+        "0.1",
+        "--core-radius",
+        "0",
+        "--json",
+    ]);
+    assert!(v["core"].is_null());
+}
+
+#[test]
+fn config_file_is_read_and_flags_override_it() {
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/analytic.toml");
+    let v = json(&["analytic", "bounds", "--config", cfg, "--json"]);
+    assert_eq!(num(&v["spin"]), 1.3);
+    assert_eq!(num(&v["layout"]["core_radius"]), 0.5);
+    assert!(v["si"]["period_hours"].is_number());
+    let w = json(&[
+        "analytic",
+        "bounds",
+        "--config",
+        cfg,
+        "--core-radius",
+        "0.7",
+        "--spin",
+        "1.2",
+        "--json",
+    ]);
+    assert_eq!(num(&w["layout"]["core_radius"]), 0.7);
+    assert_eq!(num(&w["spin"]), 1.2);
+    // critical-spin takes the materials from the file (shell 0.1, core 0.5)
+    let c = json(&["analytic", "critical-spin", "--config", cfg, "--json"]);
+    assert_eq!(num(&c["shell"]["cohesion"]), 0.1);
+    assert_eq!(num(&c["core"]["cohesion"]), 0.5);
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["analytic", "bounds", "--spin", "1", "--core-radius", "1.0"],
+            &["--core-radius", "[0, 1)"],
+        ),
+        (
+            &["analytic", "bounds", "--spin", "1", "--core-radius", "-0.1"],
+            &["--core-radius", "[0, 1)"],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--core-radius",
+                "0.5",
+                "--poisson",
+                "0.5",
+            ],
+            &["--poisson", "(-1, 0.5)"],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "nan",
+                "--core-radius",
+                "0.5",
+            ],
+            &["--spin", "not finite"],
+        ),
+        (
+            &["analytic", "bounds", "--spin", "1", "--core-radius", "inf"],
+            &["--core-radius", "not finite"],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--core-radius",
+                "0.5",
+                "--criterion",
+                "tresca",
+            ],
+            &[
+                "--criterion",
+                "tresca",
+                "\"mohr-coulomb\"",
+                "\"drucker-prager\"",
+            ],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--core-radius",
+                "0.5",
+                "--friction-angle",
+                "95",
+            ],
+            &["--friction-angle", "(0, 90)"],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--core-radius",
+                "0.5",
+                "--density",
+                "2000",
+            ],
+            &["--radius"],
+        ),
+        (
+            &["analytic", "bounds", "--spin", "1"],
+            &["--core-radius", "missing"],
+        ),
+        (
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--config",
+                "/nonexistent/study.toml",
+            ],
+            &["/nonexistent/study.toml", "cannot read"],
+        ),
+        (
+            &["analytic", "critical-spin", "--core-radius", "0.5"],
+            &["--cohesion", "missing"],
+        ),
+    ];
+    for (args, needles) in cases {
+        let (code, _out, err) = talus(args);
+        assert_ne!(code, 0, "{args:?} should fail");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{args:?}: `{err}` lacks `{n}`");
+        }
+    }
+}
+
+#[test]
+fn bad_config_files_name_file_and_key() {
+    let dir = std::env::temp_dir().join(format!("talus-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        (
+            "malformed.toml",
+            "spin = = 1",
+            vec!["malformed.toml", "malformed TOML"],
+        ),
+        (
+            "unknown.toml",
+            "spinn = 1.0",
+            vec!["unknown.toml", "`spinn`", "\"spin\""],
+        ),
+        (
+            "crit.toml",
+            "criterion = { model = \"drucker-prager\", fit = \"outer\" }",
+            vec!["criterion.fit", "\"compression\""],
+        ),
+        (
+            "layout.toml",
+            "[layout]\nmodel = \"core-shell\"\ncore_radius = 1.5",
+            vec!["layout.core_radius", "[0, 1)"],
+        ),
+        (
+            "nu.toml",
+            "poisson_ratio = 0.7\n[layout]\nmodel = \"homogeneous\"",
+            vec!["poisson_ratio", "(-1, 0.5)"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = talus(&[
+            "analytic",
+            "bounds",
+            "--spin",
+            "1",
+            "--config",
+            p.to_str().unwrap(),
+        ]);
+        assert_ne!(code, 0);
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{err}` lacks `{n}`");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn figures_writes_csv_png_and_svg() {
+    let dir = std::env::temp_dir().join(format!("talus-figs-{}", std::process::id()));
+    let cfg = std::env::temp_dir().join(format!("talus-figs-{}.toml", std::process::id()));
+    std::fs::write(&cfg, "[figures]\nspins = [1.2, 1.3]\nsamples = 11\n").unwrap();
+    let (code, _, err) = talus(&[
+        "analytic",
+        "figures",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for stem in [
+        "fig2a_shell_cohesion",
+        "fig2b_core_cohesion",
+        "fig4_critical_spin",
+    ] {
+        for ext in ["csv", "svg", "png"] {
+            let p = dir.join(format!("{stem}.{ext}"));
+            let meta = std::fs::metadata(&p).unwrap_or_else(|_| panic!("{} missing", p.display()));
+            assert!(meta.len() > 100, "{} is empty", p.display());
+        }
+    }
+    let png = std::fs::read(dir.join("fig4_critical_spin.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // both criteria, 11 radii each, in the Fig. 4 data; SSDEM-free analytic curves only
+    let csv = std::fs::read_to_string(dir.join("fig4_critical_spin.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 11);
+    assert!(csv.contains("Mohr-Coulomb") && csv.contains("Drucker-Prager (compression)"));
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_file(&cfg).unwrap();
+}
+
+#[test]
+fn plugins_lists_every_registered_plugin() {
+    let v = json(&["plugins", "--json"]);
+    let names: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["name"].as_str().unwrap())
+        .collect();
+    for n in [
+        "mohr-coulomb",
+        "drucker-prager",
+        "homogeneous",
+        "core-shell",
+    ] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    let cs = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["name"] == "core-shell")
+        .unwrap();
+    let p = cs["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "core_radius")
+        .unwrap();
+    assert_eq!(p["kind"]["type"], "number");
+    assert_eq!(p["kind"]["max"], 1.0);
+    let (code, text, _) = talus(&["plugins"]);
+    assert_eq!(code, 0);
+    assert!(text.contains("yield-criterion:") && text.contains("body-layout:"));
+}
