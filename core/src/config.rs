@@ -131,6 +131,17 @@ fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), C
                 return Err(bad(v));
             }
         }
+        ParamKind::Vector3 => {
+            let ok = v.as_array().is_some_and(|a| {
+                a.len() == 3
+                    && a.iter().all(|x| {
+                        x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).is_some_and(f64::is_finite)
+                    })
+            });
+            if !ok {
+                return Err(bad(v));
+            }
+        }
         ParamKind::Table { params } => {
             let t = v.as_table().ok_or_else(|| bad(v))?;
             validate_params(params, t, path, &[], spec.name)?;

@@ -16,6 +16,7 @@
 
 pub mod analytic;
 pub mod config;
+pub mod dem;
 pub mod error;
 pub mod io;
 pub mod layout;

@@ -21,17 +21,44 @@ pub enum Category {
     YieldCriterion,
     /// A body layout ([`crate::layout::BodyLayout`]).
     BodyLayout,
+    /// The `normal` slot of a contact law ([`crate::dem::contact::NormalModel`]).
+    ContactNormal,
+    /// The `damping` slot ([`crate::dem::contact::DampingModel`]).
+    ContactDamping,
+    /// The `cohesion` slot ([`crate::dem::contact::CohesionModel`]).
+    ContactCohesion,
+    /// The `tangential` slot ([`crate::dem::contact::TangentialModel`]).
+    ContactTangential,
+    /// The `rolling` slot ([`crate::dem::contact::RollingModel`]).
+    ContactRolling,
+    /// An external field or self-gravity ([`crate::dem::field::Field`]).
+    Field,
 }
 
 impl Category {
     /// Every category, in display order.
-    pub const ALL: &'static [Category] = &[Category::YieldCriterion, Category::BodyLayout];
+    pub const ALL: &'static [Category] = &[
+        Category::YieldCriterion,
+        Category::BodyLayout,
+        Category::ContactNormal,
+        Category::ContactDamping,
+        Category::ContactCohesion,
+        Category::ContactTangential,
+        Category::ContactRolling,
+        Category::Field,
+    ];
 
     /// The kebab-case name used in listings and messages.
     pub fn key(self) -> &'static str {
         match self {
             Category::YieldCriterion => "yield-criterion",
             Category::BodyLayout => "body-layout",
+            Category::ContactNormal => "contact-normal",
+            Category::ContactDamping => "contact-damping",
+            Category::ContactCohesion => "contact-cohesion",
+            Category::ContactTangential => "contact-tangential",
+            Category::ContactRolling => "contact-rolling",
+            Category::Field => "field",
         }
     }
 }
@@ -64,6 +91,8 @@ pub enum ParamKind {
     },
     /// A boolean.
     Bool,
+    /// Three finite numbers `[x, y, z]`.
+    Vector3,
     /// A nested table with its own parameters (e.g. the material of a region).
     Table {
         /// The parameters of the nested table.
@@ -157,6 +186,7 @@ impl fmt::Display for ParamKind {
             }
             ParamKind::Choice { allowed } => write!(f, "one of {}", quote_list(allowed)),
             ParamKind::Bool => f.write_str("true or false"),
+            ParamKind::Vector3 => f.write_str("an array of three finite numbers [x, y, z]"),
             ParamKind::Table { params } => {
                 let names: Vec<&str> = params.iter().map(|p| p.name).collect();
                 write!(f, "a table with keys {}", quote_list(&names))

@@ -1,0 +1,104 @@
+//! Boundaries: open space (the asteroid case), a periodic box, planar and spherical walls.
+//!
+//! Walls are rigid and frictionless: a grain touching one feels the normal and damping slots
+//! of its own material's contact law, with R* = a and m* = m (an infinitely massive, flat or
+//! concave partner). Cohesion, friction and rolling resistance do not act on walls.
+
+use super::particles::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// A rigid wall.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Wall {
+    /// The plane through `point` with unit `normal` pointing into the domain.
+    Plane {
+        /// A point of the plane.
+        point: [f64; 3],
+        /// Normal into the domain (normalised on use).
+        normal: [f64; 3],
+    },
+    /// A sphere holding the grains inside it; its radius moves at `radius_rate` (negative:
+    /// shrinking) until it reaches `min_radius`. Used to compact aggregates.
+    Sphere {
+        /// Centre.
+        centre: [f64; 3],
+        /// Radius at time 0.
+        radius: f64,
+        /// dR/dt.
+        #[serde(default)]
+        radius_rate: f64,
+        /// Smallest radius reached when shrinking.
+        #[serde(default)]
+        min_radius: f64,
+    },
+}
+
+impl Wall {
+    /// For a grain at `x` with radius `a` at time `t`: overlap (> 0 in contact) and the unit
+    /// normal pointing from the grain towards the wall.
+    pub fn contact(&self, x: &Vec3, a: f64, t: f64) -> (f64, Vec3) {
+        match self {
+            Wall::Plane { point, normal } => {
+                let n = Vec3::from(*normal).normalize();
+                let h = (x - Vec3::from(*point)).dot(&n);
+                (a - h, -n)
+            }
+            Wall::Sphere { centre, radius, radius_rate, min_radius } => {
+                let r_wall = (radius + radius_rate * t).max(*min_radius);
+                let d = x - Vec3::from(*centre);
+                let dist = d.norm();
+                let n = if dist > 0.0 { d / dist } else { Vec3::z() };
+                (dist + a - r_wall, n)
+            }
+        }
+    }
+
+    /// Normal velocity of the wall surface along `n` (towards the grain is negative).
+    pub fn surface_speed(&self, t: f64) -> f64 {
+        match self {
+            Wall::Plane { .. } => 0.0,
+            Wall::Sphere { radius, radius_rate, min_radius, .. } => {
+                if radius + radius_rate * t > *min_radius { *radius_rate } else { 0.0 }
+            }
+        }
+    }
+}
+
+/// The domain: optional periodic axes and walls.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Boundary {
+    /// Per axis, `Some([lo, hi])` for a periodic axis.
+    #[serde(default)]
+    pub periodic: [Option<[f64; 2]>; 3],
+    /// Rigid walls.
+    #[serde(default)]
+    pub walls: Vec<Wall>,
+}
+
+impl Boundary {
+    /// Minimum-image displacement from a to b.
+    #[inline]
+    pub fn displacement(&self, a: &Vec3, b: &Vec3) -> Vec3 {
+        let mut d = b - a;
+        for k in 0..3 {
+            if let Some([lo, hi]) = self.periodic[k] {
+                let l = hi - lo;
+                d[k] -= l * (d[k] / l).round();
+            }
+        }
+        d
+    }
+
+    /// Wrap a position into the periodic box.
+    #[inline]
+    pub fn wrap(&self, x: &mut Vec3) {
+        for k in 0..3 {
+            if let Some([lo, hi]) = self.periodic[k] {
+                let l = hi - lo;
+                x[k] = lo + (x[k] - lo).rem_euclid(l);
+            }
+        }
+    }
+}

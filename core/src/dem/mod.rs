@@ -1,0 +1,24 @@
+//! Soft-sphere DEM engine.
+//!
+//! - [`particles`]: particle state as struct-of-arrays.
+//! - [`contact`]: the contact-law slots (normal, damping, cohesion, tangential, rolling) as
+//!   trait objects, the per-contact work record, and the material-pair table.
+//! - [`neighbor`]: cell-grid Verlet pair list with a skin; contact history survives rebuilds.
+//! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
+//! - [`boundary`]: open space, periodic box, planar and spherical walls.
+//! - [`simulation`]: the kick-drift-kick integrator with watchdogs.
+//! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
+//! - [`probe`]: the two-sphere collision probe.
+//!
+//! Units are whatever the user's config uses consistently (SI or normalised); the engine never
+//! assumes one. Forces on particle i from a contact with j use n̂ = (x_j − x_i)/|x_j − x_i|.
+
+pub mod boundary;
+pub mod config;
+pub mod contact;
+pub mod field;
+pub mod io;
+pub mod neighbor;
+pub mod particles;
+pub mod probe;
+pub mod simulation;

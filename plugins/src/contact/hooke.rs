@@ -1,0 +1,40 @@
+//! Linear (Hooke) normal force F_e = k ξ, for comparison.
+
+use serde::{Deserialize, Serialize};
+use talus_core::dem::contact::{ContactWork, NormalModel};
+use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+
+/// Linear normal spring.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hooke {
+    /// k, force / length.
+    pub stiffness: f64,
+}
+
+#[typetag::serde(name = "hooke")]
+impl NormalModel for Hooke {
+    #[inline]
+    fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
+        (self.stiffness * overlap, self.stiffness)
+    }
+
+    /// Half a period of the contact oscillator, π sqrt(m*/k).
+    fn contact_time(&self, m_eff: f64, _r_eff: f64, _speed: f64) -> f64 {
+        std::f64::consts::PI * (m_eff / self.stiffness).sqrt()
+    }
+
+    fn power_law_exponent(&self) -> Option<f64> {
+        Some(1.0)
+    }
+}
+
+inventory::submit! {
+    PluginDescriptor {
+        category: Category::ContactNormal,
+        name: "hooke",
+        summary: "linear spring F = k xi",
+        params: &[ParamSpec { name: "stiffness", unit: "force/length", default: None, kind: ParamKind::positive(), description: "k" }],
+        example: "model = \"hooke\"\nstiffness = 1.0e4",
+    }
+}

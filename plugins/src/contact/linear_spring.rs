@@ -1,0 +1,60 @@
+//! Tangential linear spring with history and a Coulomb cap (Silbert et al. 2001; Herrmann &
+//! Luding 1998; seed §3). Each step the spring u_t is turned rigidly into the current tangent
+//! plane (length kept), advanced by v_t dt, and the trial force f* = −k_t u_t − γ_t v_t is
+//! capped at μ|F_n|; when capped, the spring is reset to reproduce the capped force
+//! (u_t = −(f + γ_t v_t)/k_t).
+
+use super::CapForce;
+use serde::{Deserialize, Serialize};
+use talus_core::dem::contact::{ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane};
+use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+
+/// Tangential spring-dashpot with Coulomb limit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearSpring {
+    /// k_t, force / length.
+    pub stiffness: f64,
+    /// Coulomb friction coefficient μ.
+    pub friction: f64,
+    /// γ_t, force × time / length.
+    #[serde(default)]
+    pub damping: f64,
+    /// Which normal force bounds friction.
+    #[serde(default)]
+    pub cap: CapForce,
+}
+
+#[typetag::serde(name = "linear-spring")]
+impl TangentialModel for LinearSpring {
+    #[inline]
+    fn update(&self, w: &mut ContactWork, h: &mut ContactHistory, dt: f64) {
+        let u = project_to_tangent_plane(h.tangential, &w.normal) + w.tangential_velocity * dt;
+        let trial = -u * self.stiffness - w.tangential_velocity * self.damping;
+        let limit = self.friction * self.cap.of(w);
+        let mag = trial.norm();
+        if mag > limit {
+            let f = if mag > 0.0 { trial * (limit / mag) } else { trial };
+            h.tangential = -(f + w.tangential_velocity * self.damping) / self.stiffness;
+            w.tangential = f;
+        } else {
+            h.tangential = u;
+            w.tangential = trial;
+        }
+    }
+}
+
+inventory::submit! {
+    PluginDescriptor {
+        category: Category::ContactTangential,
+        name: "linear-spring",
+        summary: "tangential spring with history, capped at mu |F_n| (Coulomb)",
+        params: &[
+            ParamSpec { name: "stiffness", unit: "force/length", default: None, kind: ParamKind::positive(), description: "k_t" },
+            ParamSpec { name: "friction", unit: "-", default: None, kind: ParamKind::non_negative(), description: "Coulomb coefficient mu" },
+            ParamSpec { name: "damping", unit: "force*time/length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "tangential dashpot gamma_t" },
+            ParamSpec { name: "cap", unit: "", default: Some("\"total\""), kind: ParamKind::Choice { allowed: &["total", "repulsive"] }, description: "normal force bounding friction: total |F_r - F_c| (seed) or repulsive F_r" },
+        ],
+        example: "model = \"linear-spring\"\nstiffness = 2.0e4\nfriction = 0.5\ndamping = 0.0\ncap = \"total\"",
+    }
+}

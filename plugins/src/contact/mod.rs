@@ -1,0 +1,36 @@
+//! Contact sub-models, one file each: `normal` (hertz, hooke), `damping` (linear-dashpot,
+//! restitution), `cohesion` (sanchez-scheeres), `tangential` (linear-spring), `rolling`
+//! (spring-limit).
+
+pub mod hertz;
+pub mod hooke;
+pub mod linear_dashpot;
+pub mod linear_spring;
+pub mod restitution;
+pub mod sanchez_scheeres;
+pub mod spring_limit;
+
+use serde::{Deserialize, Serialize};
+
+/// Which normal force bounds friction and rolling resistance: |F_n| of the total normal force
+/// (repulsive − cohesive, as the seed writes), or the repulsive part only.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CapForce {
+    /// |F_r − F_c| (seed §3).
+    #[default]
+    Total,
+    /// F_r (elastic + damping, clamped at 0).
+    Repulsive,
+}
+
+impl CapForce {
+    /// The normal force magnitude that bounds friction for a contact.
+    #[inline]
+    pub fn of(self, w: &talus_core::dem::contact::ContactWork) -> f64 {
+        match self {
+            CapForce::Total => w.normal_force().abs(),
+            CapForce::Repulsive => w.repulsive,
+        }
+    }
+}

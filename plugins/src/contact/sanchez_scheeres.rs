@@ -1,0 +1,33 @@
+//! Cohesion of Sánchez & Scheeres (seed eq. 21): f_c = 2π r1² r2² / (r1² + r2²) σ_yy toward the
+//! partner while in contact (π a² σ_yy for equal spheres).
+
+use serde::{Deserialize, Serialize};
+use talus_core::dem::contact::{CohesionModel, ContactWork};
+use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+
+/// Interparticle cohesion from a tensile strength.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SanchezScheeres {
+    /// σ_yy, the tensile strength of the contact (stress).
+    pub tensile_strength: f64,
+}
+
+#[typetag::serde(name = "sanchez-scheeres")]
+impl CohesionModel for SanchezScheeres {
+    #[inline]
+    fn force(&self, w: &ContactWork) -> f64 {
+        let (a, b) = (w.radius_i * w.radius_i, w.radius_j * w.radius_j);
+        2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength
+    }
+}
+
+inventory::submit! {
+    PluginDescriptor {
+        category: Category::ContactCohesion,
+        name: "sanchez-scheeres",
+        summary: "f_c = 2 pi r1^2 r2^2/(r1^2+r2^2) sigma_yy toward the partner while in contact (seed eq. 21)",
+        params: &[ParamSpec { name: "tensile_strength", unit: "stress", default: None, kind: ParamKind::non_negative(), description: "sigma_yy of the contact" }],
+        example: "model = \"sanchez-scheeres\"\ntensile_strength = 10.0",
+    }
+}

@@ -1,0 +1,194 @@
+//! Barnes-Hut self-gravity (Barnes & Hut 1986): an octree whose nodes carry mass, centre of
+//! mass and (optionally) the traceless quadrupole Q = Σ m (3 s sᵀ − |s|² 1); a node of size s at
+//! distance d from the grain is used as a multipole when s/d < θ (the opening angle), else opened.
+//! The tree is built serially in a fixed order and each grain walks it independently, so the
+//! result does not depend on the number of threads.
+
+use super::direct::direct_sum;
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use talus_core::dem::field::Field;
+use talus_core::dem::particles::{Particles, Vec3};
+use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+
+/// Grains per leaf.
+const LEAF: usize = 8;
+
+/// Tree self-gravity.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tree {
+    /// G in the config's units.
+    pub gravitational_constant: f64,
+    /// Opening angle θ.
+    #[serde(default = "half")]
+    pub opening_angle: f64,
+    /// Include quadrupole moments.
+    #[serde(default = "yes")]
+    pub quadrupole: bool,
+    /// Plummer softening for leaf (direct) interactions.
+    #[serde(default)]
+    pub softening: f64,
+    /// Recompute every this many steps.
+    #[serde(default = "one")]
+    pub refresh_every: u64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+fn yes() -> bool {
+    true
+}
+fn one() -> u64 {
+    1
+}
+
+#[derive(Debug, Clone)]
+struct Node {
+    size: f64,
+    mass: f64,
+    com: Vec3,
+    quad: Matrix3<f64>,
+    /// children (first index, count) into `nodes`, or none for a leaf
+    children: Vec<u32>,
+    /// grains of a leaf: range into `order`
+    start: usize,
+    end: usize,
+}
+
+struct Octree {
+    nodes: Vec<Node>,
+    order: Vec<usize>,
+    /// position of each grain in `order`
+    slot: Vec<usize>,
+}
+
+fn build(p: &Particles) -> Octree {
+    let n = p.len();
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for x in &p.position {
+        lo = lo.inf(x);
+        hi = hi.sup(x);
+    }
+    let centre = (lo + hi) * 0.5;
+    let size = (hi - lo).max() * 1.000_001 + 1e-300;
+    let mut t = Octree { nodes: Vec::new(), order: (0..n).collect(), slot: vec![0; n] };
+    build_node(&mut t, p, 0, n, centre, size, 0);
+    for (k, &g) in t.order.iter().enumerate() {
+        t.slot[g] = k;
+    }
+    t
+}
+
+fn build_node(t: &mut Octree, p: &Particles, start: usize, end: usize, centre: Vec3, size: f64, depth: u32) -> u32 {
+    let id = t.nodes.len() as u32;
+    let (mut mass, mut mx) = (0.0, Vec3::zeros());
+    for &k in &t.order[start..end] {
+        mass += p.mass[k];
+        mx += p.position[k] * p.mass[k];
+    }
+    let com = if mass > 0.0 { mx / mass } else { centre };
+    let mut quad = Matrix3::zeros();
+    for &k in &t.order[start..end] {
+        let s = p.position[k] - com;
+        quad += (s * s.transpose() * 3.0 - Matrix3::identity() * s.norm_squared()) * p.mass[k];
+    }
+    t.nodes.push(Node { size, mass, com, quad, children: Vec::new(), start, end });
+    if end - start <= LEAF || depth > 40 {
+        return id;
+    }
+    // partition into octants by a stable counting sort
+    let oct = |x: &Vec3| ((x.x >= centre.x) as usize) | (((x.y >= centre.y) as usize) << 1) | (((x.z >= centre.z) as usize) << 2);
+    let mut buckets: [Vec<usize>; 8] = Default::default();
+    for &k in &t.order[start..end] {
+        buckets[oct(&p.position[k])].push(k);
+    }
+    let mut pos = start;
+    let mut ranges = Vec::new();
+    for (o, b) in buckets.iter().enumerate() {
+        t.order[pos..pos + b.len()].copy_from_slice(b);
+        ranges.push((o, pos, pos + b.len()));
+        pos += b.len();
+    }
+    let mut children = Vec::new();
+    for (o, s, e) in ranges {
+        if e > s {
+            let off = Vec3::new(
+                if o & 1 != 0 { 0.25 } else { -0.25 },
+                if o & 2 != 0 { 0.25 } else { -0.25 },
+                if o & 4 != 0 { 0.25 } else { -0.25 },
+            ) * size;
+            children.push(build_node(t, p, s, e, centre + off, 0.5 * size, depth + 1));
+        }
+    }
+    t.nodes[id as usize].children = children;
+    id
+}
+
+impl Tree {
+    fn walk(&self, t: &Octree, p: &Particles, i: usize) -> Vec3 {
+        let g = self.gravitational_constant;
+        let e2 = self.softening * self.softening;
+        let th2 = self.opening_angle * self.opening_angle;
+        let x = p.position[i];
+        let mut a = Vec3::zeros();
+        let mut stack = vec![0u32];
+        while let Some(id) = stack.pop() {
+            let node = &t.nodes[id as usize];
+            let r = node.com - x;
+            let d2 = r.norm_squared();
+            let inside = (node.start..node.end).contains(&t.slot[i]);
+            if node.children.is_empty() {
+                a += direct_sum(p, i, t.order[node.start..node.end].iter().copied(), g, e2);
+            } else if !inside && node.size * node.size < th2 * d2 {
+                // multipole about the node's centre of mass; r points from the grain to it
+                let inv = 1.0 / d2.sqrt();
+                let inv3 = inv * inv * inv;
+                a += r * (g * node.mass * inv3);
+                if self.quadrupole {
+                    let s = -r; // from the centre of mass to the grain
+                    let inv5 = inv3 * inv * inv;
+                    let qs = node.quad * s;
+                    a += (qs * inv5 - s * (2.5 * s.dot(&qs) * inv5 * inv * inv)) * g;
+                }
+            } else {
+                stack.extend(node.children.iter().rev());
+            }
+        }
+        a
+    }
+}
+
+#[typetag::serde(name = "tree")]
+impl Field for Tree {
+    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+        if p.is_empty() {
+            return;
+        }
+        let t = build(p);
+        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a = self.walk(&t, p, i));
+    }
+
+    fn refresh_interval(&self) -> u64 {
+        self.refresh_every
+    }
+}
+
+inventory::submit! {
+    PluginDescriptor {
+        category: Category::Field,
+        name: "tree",
+        summary: "Barnes-Hut octree self-gravity with quadrupoles, opening angle theta",
+        params: &[
+            ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
+            ParamSpec { name: "opening_angle", unit: "rad", default: Some("0.5"), kind: ParamKind::Number { min: 0.0, max: 1.5, min_inclusive: false, max_inclusive: true }, description: "open nodes with size/distance >= theta" },
+            ParamSpec { name: "quadrupole", unit: "", default: Some("true"), kind: ParamKind::Bool, description: "include quadrupole moments" },
+            ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening of leaf interactions" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
+        ],
+        example: "model = \"tree\"\ngravitational_constant = 0.3183098861837907\nopening_angle = 0.5\nquadrupole = true\nsoftening = 0.0\nrefresh_every = 1",
+    }
+}
