@@ -21,6 +21,12 @@ pub enum Command {
         #[command(subcommand)]
         command: AnalyticCommand,
     },
+    /// Probe a contact law through the engine.
+    Probe {
+        /// Which probe.
+        #[command(subcommand)]
+        command: ProbeCommand,
+    },
     /// List every registered plugin with its parameters.
     Plugins {
         /// Print JSON instead of text.
@@ -61,6 +67,36 @@ pub enum AnalyticCommand {
         /// Output directory (created if missing).
         #[arg(long)]
         out: PathBuf,
+    },
+}
+
+/// Contact probes.
+#[derive(Debug, Subcommand)]
+pub enum ProbeCommand {
+    /// Two equal spheres collide with closing speed V; prints restitution, contact time and
+    /// largest overlap (and tangential results for oblique impacts).
+    Collision {
+        /// TOML file with a [contact] table of slot tables ([contact.normal], ...).
+        #[arg(long)]
+        contact: PathBuf,
+        /// Sphere radius (length).
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        radius: f64,
+        /// Sphere density (mass / length^3).
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        density: f64,
+        /// Closing speed (length / time); each sphere moves at half of it.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        velocity: f64,
+        /// Angle between the relative velocity and the line of centres, degrees, in [0, 90).
+        #[arg(long, value_parser = finite, allow_negative_numbers = true, default_value_t = 0.0)]
+        angle: f64,
+        /// Time step [default: estimated contact time / 400].
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        dt: Option<f64>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
 }
 

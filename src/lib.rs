@@ -16,3 +16,4 @@ pub mod cli;
 pub mod figures;
 pub mod plot;
 pub mod plugins_cmd;
+pub mod probe_cmd;

@@ -2,8 +2,8 @@
 
 use clap::Parser;
 use std::process::ExitCode;
-use talus::cli::{AnalyticCommand, Cli, Command};
-use talus::{analytic_cmd, figures, plugins_cmd};
+use talus::cli::{AnalyticCommand, Cli, Command, ProbeCommand};
+use talus::{analytic_cmd, figures, plugins_cmd, probe_cmd};
 use talus_plugins as _; // link every shipped plugin into the registry
 
 fn main() -> ExitCode {
@@ -14,6 +14,19 @@ fn main() -> ExitCode {
         } else {
             plugins_cmd::plugins_text()
         }),
+        Command::Probe { command } => match command {
+            ProbeCommand::Collision {
+                contact,
+                radius,
+                density,
+                velocity,
+                angle,
+                dt,
+                json,
+            } => {
+                probe_cmd::run_collision(contact, *radius, *density, *velocity, *angle, *dt, *json)
+            }
+        },
         Command::Analytic { command } => match command {
             AnalyticCommand::Bounds { spin, common } => analytic_cmd::run_bounds(*spin, common),
             AnalyticCommand::CriticalSpin {

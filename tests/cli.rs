@@ -404,3 +404,126 @@ fn plugins_lists_every_registered_plugin() {
     assert_eq!(code, 0);
     assert!(text.contains("yield-criterion:") && text.contains("body-layout:"));
 }
+
+#[test]
+fn probe_collision_contract_and_errors() {
+    let hertz = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/contact/hertz_dashpot.toml"
+    );
+    let v = json(&[
+        "probe",
+        "collision",
+        "--contact",
+        hertz,
+        "--radius",
+        "0.05",
+        "--density",
+        "1.5",
+        "--velocity",
+        "1",
+        "--json",
+    ]);
+    for k in ["restitution", "contact_time", "max_overlap"] {
+        let rel = num(&v["relative_error"][k]).abs();
+        assert!(
+            rel < 5e-3,
+            "{k}: engine vs exact integration differ by {rel}"
+        );
+    }
+    assert!((0.0..1.0).contains(&num(&v["restitution"])));
+    let o = json(&[
+        "probe",
+        "collision",
+        "--contact",
+        hertz,
+        "--radius",
+        "0.05",
+        "--density",
+        "1.5",
+        "--velocity",
+        "1",
+        "--angle",
+        "30",
+        "--json",
+    ]);
+    assert!(
+        o["tangential"]["restitution"].is_number() && o["tangential"]["spin_after"].is_number()
+    );
+
+    let dir = std::env::temp_dir().join(format!("talus-probe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        (
+            "unknown.toml",
+            "[contact.normal]\nmodel = \"hertzz\"\nstiffness = 1.0",
+            vec![
+                "unknown.toml",
+                "contact.normal.model",
+                "\"hertz\"",
+                "\"hooke\"",
+            ],
+        ),
+        (
+            "negative.toml",
+            "[contact.normal]\nmodel = \"hertz\"\nstiffness = -1.0",
+            vec!["contact.normal.stiffness", "-1"],
+        ),
+        (
+            "nonfinite.toml",
+            "[contact.normal]\nmodel = \"hertz\"\nstiffness = inf",
+            vec!["contact.normal.stiffness", "inf"],
+        ),
+        (
+            "slot.toml",
+            "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0\n[contact.rolll]\nmodel = \"spring-limit\"",
+            vec!["contact.rolll", "\"rolling\""],
+        ),
+        (
+            "nonormal.toml",
+            "[contact.damping]\nmodel = \"linear-dashpot\"\ncoefficient = 1.0",
+            vec!["contact.normal", "missing"],
+        ),
+        (
+            "restit.toml",
+            "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0\n[contact.damping]\nmodel = \"restitution\"\ncoefficient = 1.5",
+            vec!["contact.damping.coefficient", "(0, 1]"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = talus(&[
+            "probe",
+            "collision",
+            "--contact",
+            p.to_str().unwrap(),
+            "--radius",
+            "0.05",
+            "--density",
+            "1.5",
+            "--velocity",
+            "1",
+        ]);
+        assert_ne!(code, 0, "{name}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{err}` lacks `{n}`");
+        }
+    }
+    let (code, _, err) = talus(&[
+        "probe",
+        "collision",
+        "--contact",
+        hertz,
+        "--radius",
+        "-1",
+        "--density",
+        "1.5",
+        "--velocity",
+        "1",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--radius"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -135,7 +135,9 @@ fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), C
             let ok = v.as_array().is_some_and(|a| {
                 a.len() == 3
                     && a.iter().all(|x| {
-                        x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).is_some_and(f64::is_finite)
+                        x.as_float()
+                            .or_else(|| x.as_integer().map(|i| i as f64))
+                            .is_some_and(f64::is_finite)
                     })
             });
             if !ok {

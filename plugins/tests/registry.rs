@@ -2,6 +2,10 @@
 //! `typetag` actually deserialises.
 
 use talus_core::config::build_plugin;
+use talus_core::dem::contact::{
+    CohesionModel, DampingModel, NormalModel, RollingModel, TangentialModel,
+};
+use talus_core::dem::field::Field;
 use talus_core::layout::BodyLayout;
 use talus_core::registry::{self, Category};
 use talus_core::yield_criterion::YieldCriterion;
@@ -34,15 +38,22 @@ fn no_two_plugins_share_a_name() {
 fn descriptors_match_their_implementations() {
     for d in registry::all() {
         let value: toml::Value = toml::Value::Table(d.example.parse().unwrap());
+        macro_rules! roundtrip {
+            ($t:ty) => {{
+                let c = build_plugin::<$t>(d.category, &value, "x")
+                    .unwrap_or_else(|e| panic!("{}: {e}", d.name));
+                toml::Table::try_from(&c).unwrap()
+            }};
+        }
         let serialised: toml::Table = match d.category {
-            Category::YieldCriterion => {
-                let c = build_plugin::<dyn YieldCriterion>(d.category, &value, "x").unwrap();
-                toml::Table::try_from(&c).unwrap()
-            }
-            Category::BodyLayout => {
-                let c = build_plugin::<dyn BodyLayout>(d.category, &value, "x").unwrap();
-                toml::Table::try_from(&c).unwrap()
-            }
+            Category::YieldCriterion => roundtrip!(dyn YieldCriterion),
+            Category::BodyLayout => roundtrip!(dyn BodyLayout),
+            Category::ContactNormal => roundtrip!(dyn NormalModel),
+            Category::ContactDamping => roundtrip!(dyn DampingModel),
+            Category::ContactCohesion => roundtrip!(dyn CohesionModel),
+            Category::ContactTangential => roundtrip!(dyn TangentialModel),
+            Category::ContactRolling => roundtrip!(dyn RollingModel),
+            Category::Field => roundtrip!(dyn Field),
         };
         assert_eq!(
             serialised.get("model").and_then(|m| m.as_str()),

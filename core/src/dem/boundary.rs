@@ -44,7 +44,12 @@ impl Wall {
                 let h = (x - Vec3::from(*point)).dot(&n);
                 (a - h, -n)
             }
-            Wall::Sphere { centre, radius, radius_rate, min_radius } => {
+            Wall::Sphere {
+                centre,
+                radius,
+                radius_rate,
+                min_radius,
+            } => {
                 let r_wall = (radius + radius_rate * t).max(*min_radius);
                 let d = x - Vec3::from(*centre);
                 let dist = d.norm();
@@ -58,8 +63,17 @@ impl Wall {
     pub fn surface_speed(&self, t: f64) -> f64 {
         match self {
             Wall::Plane { .. } => 0.0,
-            Wall::Sphere { radius, radius_rate, min_radius, .. } => {
-                if radius + radius_rate * t > *min_radius { *radius_rate } else { 0.0 }
+            Wall::Sphere {
+                radius,
+                radius_rate,
+                min_radius,
+                ..
+            } => {
+                if radius + radius_rate * t > *min_radius {
+                    *radius_rate
+                } else {
+                    0.0
+                }
             }
         }
     }

@@ -53,7 +53,9 @@ pub fn merge_slots(base: &toml::Table, over: &toml::Table) -> toml::Table {
 pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, ConfigError> {
     reject_unknown_keys(slots, key, &SLOTS)?;
     let get = |slot: &str| -> Option<&toml::Value> {
-        slots.get(slot).filter(|v| v.get("model").and_then(|m| m.as_str()) != Some("none"))
+        slots
+            .get(slot)
+            .filter(|v| v.get("model").and_then(|m| m.as_str()) != Some("none"))
     };
     let path = |slot: &str| join_key(key, slot);
     let normal_v = get("normal").ok_or_else(|| {
@@ -65,27 +67,51 @@ pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, C
             ),
         )
     })?;
-    let normal = build_plugin::<dyn NormalModel>(slot_category("normal"), normal_v, &path("normal"))?;
+    let normal =
+        build_plugin::<dyn NormalModel>(slot_category("normal"), normal_v, &path("normal"))?;
     let mut damping = match get("damping") {
-        Some(v) => Some(build_plugin::<dyn DampingModel>(slot_category("damping"), v, &path("damping"))?),
+        Some(v) => Some(build_plugin::<dyn DampingModel>(
+            slot_category("damping"),
+            v,
+            &path("damping"),
+        )?),
         None => None,
     };
     if let Some(d) = damping.as_mut() {
-        d.prepare(normal.as_ref()).map_err(|m| ConfigError::new(path("damping"), m))?;
+        d.prepare(normal.as_ref())
+            .map_err(|m| ConfigError::new(path("damping"), m))?;
     }
     let cohesion = match get("cohesion") {
-        Some(v) => Some(build_plugin::<dyn CohesionModel>(slot_category("cohesion"), v, &path("cohesion"))?),
+        Some(v) => Some(build_plugin::<dyn CohesionModel>(
+            slot_category("cohesion"),
+            v,
+            &path("cohesion"),
+        )?),
         None => None,
     };
     let tangential = match get("tangential") {
-        Some(v) => Some(build_plugin::<dyn TangentialModel>(slot_category("tangential"), v, &path("tangential"))?),
+        Some(v) => Some(build_plugin::<dyn TangentialModel>(
+            slot_category("tangential"),
+            v,
+            &path("tangential"),
+        )?),
         None => None,
     };
     let rolling = match get("rolling") {
-        Some(v) => Some(build_plugin::<dyn RollingModel>(slot_category("rolling"), v, &path("rolling"))?),
+        Some(v) => Some(build_plugin::<dyn RollingModel>(
+            slot_category("rolling"),
+            v,
+            &path("rolling"),
+        )?),
         None => None,
     };
-    Ok(ContactLaw { normal, damping, cohesion, tangential, rolling })
+    Ok(ContactLaw {
+        normal,
+        damping,
+        cohesion,
+        tangential,
+        rolling,
+    })
 }
 
 /// Contact laws for every pair of materials.
@@ -102,7 +128,11 @@ pub struct PairTable {
 impl PairTable {
     /// One law for every pair, one material named `name`.
     pub fn single(name: &str, law: ContactLaw) -> Self {
-        Self { materials: vec![name.into()], laws: vec![law], law_index: vec![0] }
+        Self {
+            materials: vec![name.into()],
+            laws: vec![law],
+            law_index: vec![0],
+        }
     }
 
     /// The law index of a material pair.
@@ -114,27 +144,42 @@ impl PairTable {
     /// Build from a config table holding `contact`, optional `materials.NAME.contact` and
     /// `interfaces.A-B` tables. `materials` lists the material names in index order.
     pub fn from_config(t: &toml::Table, materials: &[String]) -> Result<Self, ConfigError> {
-        let base = t
-            .get("contact")
-            .and_then(|v| v.as_table())
-            .ok_or_else(|| ConfigError::new("contact", "missing; a [contact] table with slot tables is needed"))?;
+        let base = t.get("contact").and_then(|v| v.as_table()).ok_or_else(|| {
+            ConfigError::new(
+                "contact",
+                "missing; a [contact] table with slot tables is needed",
+            )
+        })?;
         let empty = toml::Table::new();
         let mat_over = |m: &str| -> Result<toml::Table, ConfigError> {
             match t.get("materials").and_then(|v| v.get(m)) {
                 None => Ok(empty.clone()),
                 Some(v) => {
-                    let mt = v.as_table().ok_or_else(|| ConfigError::new(format!("materials.{m}"), "expected a table"))?;
-                    Ok(mt.get("contact").and_then(|c| c.as_table()).cloned().unwrap_or_default())
+                    let mt = v.as_table().ok_or_else(|| {
+                        ConfigError::new(format!("materials.{m}"), "expected a table")
+                    })?;
+                    Ok(mt
+                        .get("contact")
+                        .and_then(|c| c.as_table())
+                        .cloned()
+                        .unwrap_or_default())
                 }
             }
         };
         if let Some(ifs) = t.get("interfaces").and_then(|v| v.as_table()) {
             for k in ifs.keys() {
-                let ok = materials.iter().any(|a| materials.iter().any(|b| &format!("{a}-{b}") == k));
+                let ok = materials
+                    .iter()
+                    .any(|a| materials.iter().any(|b| &format!("{a}-{b}") == k));
                 if !ok {
                     return Err(ConfigError::new(
                         format!("interfaces.{k}"),
-                        format!("unknown material pair; name it \"A-B\" with A, B among {}", crate::registry::quote_list(&materials.iter().map(String::as_str).collect::<Vec<_>>())),
+                        format!(
+                            "unknown material pair; name it \"A-B\" with A, B among {}",
+                            crate::registry::quote_list(
+                                &materials.iter().map(String::as_str).collect::<Vec<_>>()
+                            )
+                        ),
                     ));
                 }
             }
@@ -146,11 +191,21 @@ impl PairTable {
             for b in a..n {
                 let (ma, mb) = (&materials[a], &materials[b]);
                 let (slots, key) = if a == b {
-                    (merge_slots(base, &mat_over(ma)?), if mat_over(ma)?.is_empty() { "contact".to_string() } else { format!("materials.{ma}.contact") })
+                    (
+                        merge_slots(base, &mat_over(ma)?),
+                        if mat_over(ma)?.is_empty() {
+                            "contact".to_string()
+                        } else {
+                            format!("materials.{ma}.contact")
+                        },
+                    )
                 } else {
                     let over = t
                         .get("interfaces")
-                        .and_then(|v| v.get(format!("{ma}-{mb}")).or_else(|| v.get(format!("{mb}-{ma}"))))
+                        .and_then(|v| {
+                            v.get(format!("{ma}-{mb}"))
+                                .or_else(|| v.get(format!("{mb}-{ma}")))
+                        })
                         .and_then(|v| v.as_table())
                         .cloned()
                         .unwrap_or_default();
@@ -162,6 +217,10 @@ impl PairTable {
                 laws.push(law);
             }
         }
-        Ok(Self { materials: materials.to_vec(), laws, law_index })
+        Ok(Self {
+            materials: materials.to_vec(),
+            laws,
+            law_index,
+        })
     }
 }

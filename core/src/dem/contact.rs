@@ -97,7 +97,11 @@ pub fn project_to_tangent_plane(v: Vec3, n: &Vec3) -> Vec3 {
     }
     let p = v - n * v.dot(n);
     let plen = p.norm();
-    if plen < 1e-300 { Vec3::zeros() } else { p * (len / plen) }
+    if plen < 1e-300 {
+        Vec3::zeros()
+    } else {
+        p * (len / plen)
+    }
 }
 
 /// The `normal` slot: elastic repulsion.
@@ -227,7 +231,11 @@ impl ContactLaw {
             d.apply(works);
         }
         for w in works.iter_mut() {
-            w.repulsive = if w.active { (w.elastic + w.damping).max(0.0) } else { 0.0 };
+            w.repulsive = if w.active {
+                (w.elastic + w.damping).max(0.0)
+            } else {
+                0.0
+            };
         }
         if let Some(c) = &self.cohesion {
             c.apply(works);

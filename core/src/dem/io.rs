@@ -23,7 +23,8 @@ fn err(path: &Path, line: usize, msg: impl std::fmt::Display) -> String {
 
 /// Read a LAMMPS data file written with `atom_style sphere`.
 pub fn read_lammps_data(path: &Path) -> Result<Packing, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let mut bounds = [[0.0; 2]; 3];
     let mut atoms: Vec<(u64, u16, f64, f64, Vec3)> = Vec::new();
     let mut vels: std::collections::HashMap<u64, (Vec3, Vec3)> = Default::default();
@@ -34,8 +35,15 @@ pub fn read_lammps_data(path: &Path) -> Result<Packing, String> {
             continue;
         }
         let head = raw.trim();
-        if head.starts_with("Atoms") || head.starts_with("Velocities") || head.starts_with("Masses") {
-            section = if head.starts_with("Atoms") { "atoms" } else if head.starts_with("Velocities") { "vel" } else { "other" };
+        if head.starts_with("Atoms") || head.starts_with("Velocities") || head.starts_with("Masses")
+        {
+            section = if head.starts_with("Atoms") {
+                "atoms"
+            } else if head.starts_with("Velocities") {
+                "vel"
+            } else {
+                "other"
+            };
             continue;
         }
         if line.chars().next().is_some_and(|c| c.is_alphabetic()) {
@@ -44,7 +52,10 @@ pub fn read_lammps_data(path: &Path) -> Result<Packing, String> {
         }
         let f: Vec<&str> = line.split_whitespace().collect();
         let num = |k: usize| -> Result<f64, String> {
-            f.get(k).ok_or_else(|| err(path, ln + 1, "too few columns"))?.parse::<f64>().map_err(|e| err(path, ln + 1, e))
+            f.get(k)
+                .ok_or_else(|| err(path, ln + 1, "too few columns"))?
+                .parse::<f64>()
+                .map_err(|e| err(path, ln + 1, e))
         };
         for (k, axis) in ["xlo xhi", "ylo yhi", "zlo zhi"].iter().enumerate() {
             if line.ends_with(axis) {
@@ -54,31 +65,57 @@ pub fn read_lammps_data(path: &Path) -> Result<Packing, String> {
         match section {
             "atoms" => {
                 if f.len() < 7 {
-                    return Err(err(path, ln + 1, "an atom_style sphere line needs id type diameter density x y z"));
+                    return Err(err(
+                        path,
+                        ln + 1,
+                        "an atom_style sphere line needs id type diameter density x y z",
+                    ));
                 }
                 let ty = num(1)? as u16;
                 if ty == 0 {
                     return Err(err(path, ln + 1, "atom types start at 1"));
                 }
-                atoms.push((num(0)? as u64, ty - 1, num(2)?, num(3)?, Vec3::new(num(4)?, num(5)?, num(6)?)));
+                atoms.push((
+                    num(0)? as u64,
+                    ty - 1,
+                    num(2)?,
+                    num(3)?,
+                    Vec3::new(num(4)?, num(5)?, num(6)?),
+                ));
             }
             "vel" => {
                 if f.len() < 7 {
-                    return Err(err(path, ln + 1, "a sphere Velocities line needs id vx vy vz wx wy wz"));
+                    return Err(err(
+                        path,
+                        ln + 1,
+                        "a sphere Velocities line needs id vx vy vz wx wy wz",
+                    ));
                 }
-                vels.insert(num(0)? as u64, (Vec3::new(num(1)?, num(2)?, num(3)?), Vec3::new(num(4)?, num(5)?, num(6)?)));
+                vels.insert(
+                    num(0)? as u64,
+                    (
+                        Vec3::new(num(1)?, num(2)?, num(3)?),
+                        Vec3::new(num(4)?, num(5)?, num(6)?),
+                    ),
+                );
             }
             _ => {}
         }
     }
     if atoms.is_empty() {
-        return Err(format!("{}: no Atoms section (atom_style sphere) found", path.display()));
+        return Err(format!(
+            "{}: no Atoms section (atom_style sphere) found",
+            path.display()
+        ));
     }
     atoms.sort_by_key(|a| a.0);
     let mut p = Particles::default();
     for (id, ty, d, rho, x) in atoms {
         if !(d > 0.0 && rho > 0.0) {
-            return Err(format!("{}: atom {id} has a non-positive diameter or density", path.display()));
+            return Err(format!(
+                "{}: atom {id} has a non-positive diameter or density",
+                path.display()
+            ));
         }
         p.push(x, 0.5 * d, rho, ty);
         if let Some((v, w)) = vels.get(&id) {
@@ -87,7 +124,10 @@ pub fn read_lammps_data(path: &Path) -> Result<Packing, String> {
             p.spin[k] = *w;
         }
     }
-    Ok(Packing { particles: p, bounds })
+    Ok(Packing {
+        particles: p,
+        bounds,
+    })
 }
 
 fn density(p: &Particles, i: usize) -> f64 {
@@ -100,17 +140,41 @@ pub fn lammps_data_string(pk: &Packing, title: &str) -> String {
     let ntypes = p.material.iter().copied().max().unwrap_or(0) as usize + 1;
     let mut s = format!("{title}\n\n{} atoms\n{ntypes} atom types\n\n", p.len());
     for (k, ax) in ["x", "y", "z"].iter().enumerate() {
-        let _ = writeln!(s, "{:.17e} {:.17e} {ax}lo {ax}hi", pk.bounds[k][0], pk.bounds[k][1]);
+        let _ = writeln!(
+            s,
+            "{:.17e} {:.17e} {ax}lo {ax}hi",
+            pk.bounds[k][0], pk.bounds[k][1]
+        );
     }
     s += "\nAtoms # sphere\n\n";
     for i in 0..p.len() {
         let x = p.position[i];
-        let _ = writeln!(s, "{} {} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", i + 1, p.material[i] + 1, 2.0 * p.radius[i], density(p, i), x.x, x.y, x.z);
+        let _ = writeln!(
+            s,
+            "{} {} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}",
+            i + 1,
+            p.material[i] + 1,
+            2.0 * p.radius[i],
+            density(p, i),
+            x.x,
+            x.y,
+            x.z
+        );
     }
     s += "\nVelocities\n\n";
     for i in 0..p.len() {
         let (v, w) = (p.velocity[i], p.spin[i]);
-        let _ = writeln!(s, "{} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", i + 1, v.x, v.y, v.z, w.x, w.y, w.z);
+        let _ = writeln!(
+            s,
+            "{} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}",
+            i + 1,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z
+        );
     }
     s
 }
@@ -120,14 +184,30 @@ pub fn csv_string(p: &Particles) -> String {
     let mut s = String::from("x,y,z,radius,density,vx,vy,vz,wx,wy,wz,material\n");
     for i in 0..p.len() {
         let (x, v, w) = (p.position[i], p.velocity[i], p.spin[i]);
-        let _ = writeln!(s, "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}", x.x, x.y, x.z, p.radius[i], density(p, i), v.x, v.y, v.z, w.x, w.y, w.z, p.material[i]);
+        let _ = writeln!(
+            s,
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            x.x,
+            x.y,
+            x.z,
+            p.radius[i],
+            density(p, i),
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z,
+            p.material[i]
+        );
     }
     s
 }
 
 /// Read a CSV packing (see the module docs for columns).
 pub fn read_csv(path: &Path) -> Result<Particles, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let mut p = Particles::default();
     for (ln, line) in text.lines().enumerate().skip(1) {
         if line.trim().is_empty() {
@@ -136,10 +216,18 @@ pub fn read_csv(path: &Path) -> Result<Particles, String> {
         let f: Result<Vec<f64>, _> = line.split(',').map(|c| c.trim().parse::<f64>()).collect();
         let f = f.map_err(|e| err(path, ln + 1, e))?;
         if f.len() < 8 {
-            return Err(err(path, ln + 1, "needs at least x,y,z,radius,density,vx,vy,vz"));
+            return Err(err(
+                path,
+                ln + 1,
+                "needs at least x,y,z,radius,density,vx,vy,vz",
+            ));
         }
         if !(f[3] > 0.0 && f[4] > 0.0) || f.iter().any(|x| !x.is_finite()) {
-            return Err(err(path, ln + 1, "radius and density must be positive and every value finite"));
+            return Err(err(
+                path,
+                ln + 1,
+                "radius and density must be positive and every value finite",
+            ));
         }
         let mat = f.get(11).copied().unwrap_or(0.0) as u16;
         p.push(Vec3::new(f[0], f[1], f[2]), f[3], f[4], mat);

@@ -30,7 +30,10 @@ pub struct NeighborList {
 impl NeighborList {
     /// An empty list with a given skin.
     pub fn new(skin: f64) -> Self {
-        Self { skin, ..Default::default() }
+        Self {
+            skin,
+            ..Default::default()
+        }
     }
 
     /// Whether the list must be rebuilt (a grain moved more than skin/2, or the grain count
@@ -80,7 +83,9 @@ impl NeighborList {
         };
         let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
         for i in 0..n {
-            grid.entry(cell_of(&p.position[i])).or_default().push(i as u32);
+            grid.entry(cell_of(&p.position[i]))
+                .or_default()
+                .push(i as u32);
         }
         let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); table.laws.len()];
         let mut cand: Vec<u32> = Vec::new();
@@ -107,7 +112,11 @@ impl NeighborList {
             for &j in &cand {
                 let ju = j as usize;
                 let reach = p.radius[i] + p.radius[ju] + self.skin;
-                if boundary.displacement(&p.position[i], &p.position[ju]).norm_squared() < reach * reach {
+                if boundary
+                    .displacement(&p.position[i], &p.position[ju])
+                    .norm_squared()
+                    < reach * reach
+                {
                     let law = table.law_of(p.material[i], p.material[ju]);
                     by_law[law as usize].push((i as u32, j));
                 }
@@ -142,6 +151,9 @@ impl NeighborList {
         self.adjacency_start = count;
         self.reference = p.position.clone();
         self.builds += 1;
-        self.pairs.iter().map(|pr| kept.get(pr).copied().unwrap_or_default()).collect()
+        self.pairs
+            .iter()
+            .map(|pr| kept.get(pr).copied().unwrap_or_default())
+            .collect()
     }
 }

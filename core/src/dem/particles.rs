@@ -40,7 +40,8 @@ impl Particles {
         self.velocity.push(Vec3::zeros());
         self.spin.push(Vec3::zeros());
         self.radius.push(radius);
-        self.mass.push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
+        self.mass
+            .push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
         self.material.push(material);
     }
 
@@ -56,27 +57,42 @@ impl Particles {
 
     /// Total linear momentum Σ m v.
     pub fn linear_momentum(&self) -> Vec3 {
-        self.mass.iter().zip(&self.velocity).map(|(m, v)| v * *m).sum()
+        self.mass
+            .iter()
+            .zip(&self.velocity)
+            .map(|(m, v)| v * *m)
+            .sum()
     }
 
     /// Total angular momentum about the origin, orbital plus grain spins:
     /// Σ m x × v + Σ I ω.
     pub fn angular_momentum(&self) -> Vec3 {
         (0..self.len())
-            .map(|i| self.position[i].cross(&self.velocity[i]) * self.mass[i] + self.spin[i] * self.inertia(i))
+            .map(|i| {
+                self.position[i].cross(&self.velocity[i]) * self.mass[i]
+                    + self.spin[i] * self.inertia(i)
+            })
             .sum()
     }
 
     /// Total kinetic energy, translational plus rotational.
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
-            .map(|i| 0.5 * self.mass[i] * self.velocity[i].norm_squared() + 0.5 * self.inertia(i) * self.spin[i].norm_squared())
+            .map(|i| {
+                0.5 * self.mass[i] * self.velocity[i].norm_squared()
+                    + 0.5 * self.inertia(i) * self.spin[i].norm_squared()
+            })
             .sum()
     }
 
     /// Centre of mass.
     pub fn centre_of_mass(&self) -> Vec3 {
         let m = self.total_mass();
-        self.mass.iter().zip(&self.position).map(|(mi, x)| x * *mi).sum::<Vec3>() / m
+        self.mass
+            .iter()
+            .zip(&self.position)
+            .map(|(mi, x)| x * *mi)
+            .sum::<Vec3>()
+            / m
     }
 }

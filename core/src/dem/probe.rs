@@ -77,10 +77,19 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let v = Vec3::new(th.cos(), th.sin(), 0.0) * (0.5 * s.speed);
     p.velocity[0] = v;
     p.velocity[1] = -v;
-    let mut sim = Simulation::new(p, PairTable::single("probe", law), Vec::new(), Boundary::default(), dt, 0.1 * s.radius);
+    let mut sim = Simulation::new(
+        p,
+        PairTable::single("probe", law),
+        Vec::new(),
+        Boundary::default(),
+        dt,
+        0.1 * s.radius,
+    );
     sim.watchdog.stop_overlap = 0.9;
     sim.watchdog.warn_overlap = 1.0;
-    let overlap = |sim: &Simulation| 2.0 * s.radius - (sim.particles.position[1] - sim.particles.position[0]).norm();
+    let overlap = |sim: &Simulation| {
+        2.0 * s.radius - (sim.particles.position[1] - sim.particles.position[0]).norm()
+    };
     let (mut prev, mut prev2) = (0.0f64, 0.0f64);
     let mut max_ov = 0.0f64;
     let mut end = None;
@@ -118,12 +127,19 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
         let vc = vrel + (p.spin[0] + p.spin[1]).cross(&n) * s.radius;
         let vt = vc - n * vc.dot(&n);
         let t_hat = Vec3::new(-n.y, n.x, 0.0);
-        (Some(vt.dot(&t_hat) / (s.speed * th.sin())), Some(p.spin[0].z))
+        (
+            Some(vt.dot(&t_hat) / (s.speed * th.sin())),
+            Some(p.spin[0].z),
+        )
     } else {
         (None, None)
     };
     Ok(CollisionResult {
-        restitution: if end.is_some() { -vn_after / vn_before } else { 0.0 },
+        restitution: if end.is_some() {
+            -vn_after / vn_before
+        } else {
+            0.0
+        },
         contact_time: end,
         max_overlap: max_ov,
         separated: end.is_some(),
@@ -142,26 +158,46 @@ pub fn reference_head_on(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -
         if x <= 0.0 {
             return 0.0;
         }
-        let mut w = ContactWork { active: true, overlap: x, overlap_rate: v, effective_mass: m_eff, effective_radius: r_eff, radius_i: 2.0 * r_eff, radius_j: 2.0 * r_eff, ..Default::default() };
+        let mut w = ContactWork {
+            active: true,
+            overlap: x,
+            overlap_rate: v,
+            effective_mass: m_eff,
+            effective_radius: r_eff,
+            radius_i: 2.0 * r_eff,
+            radius_j: 2.0 * r_eff,
+            ..Default::default()
+        };
         -law.normal_force_of(&mut w) / m_eff
     };
     let (mut x, mut v, mut t) = (0.0f64, speed, 0.0f64);
     let mut max_x = 0.0f64;
-    for _ in 0..(2_000_000) {
+    for _ in 0..2_000_000 {
         let (k1x, k1v) = (v, acc(x, v));
         let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
         let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
         let (k4x, k4v) = (v + h * k3v, acc(x + h * k3x, v + h * k3v));
-        let (xn, vn) = (x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v));
+        let (xn, vn) = (
+            x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+            v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+        );
         max_x = max_x.max(xn);
         if xn <= 0.0 && t > 0.0 {
             // linear interpolation of the overlap to its zero within the step
             let frac = x / (x - xn);
-            return ReferenceResult { restitution: -vn / speed, contact_time: Some(t + h * frac), max_overlap: max_x };
+            return ReferenceResult {
+                restitution: -vn / speed,
+                contact_time: Some(t + h * frac),
+                max_overlap: max_x,
+            };
         }
         x = xn;
         v = vn;
         t += h;
     }
-    ReferenceResult { restitution: 0.0, contact_time: None, max_overlap: max_x }
+    ReferenceResult {
+        restitution: 0.0,
+        contact_time: None,
+        max_overlap: max_x,
+    }
 }

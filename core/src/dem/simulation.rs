@@ -33,7 +33,10 @@ fn default_stop() -> f64 {
 
 impl Default for Watchdog {
     fn default() -> Self {
-        Self { warn_overlap: default_warn(), stop_overlap: default_stop() }
+        Self {
+            warn_overlap: default_warn(),
+            stop_overlap: default_stop(),
+        }
     }
 }
 
@@ -64,7 +67,9 @@ pub enum EngineError {
         suggested_dt: f64,
     },
     /// A position, velocity or spin became NaN or infinite.
-    #[error("grain {i} has a non-finite state at step {step}, time {time:.6e}; the run diverged: try a smaller time step (now {dt:.3e})")]
+    #[error(
+        "grain {i} has a non-finite state at step {step}, time {time:.6e}; the run diverged: try a smaller time step (now {dt:.3e})"
+    )]
     NonFinite {
         /// The grain.
         i: usize,
@@ -121,7 +126,14 @@ pub struct Simulation {
 
 impl Simulation {
     /// A new simulation. `skin` is the Verlet skin (length).
-    pub fn new(particles: Particles, table: PairTable, fields: Vec<Box<dyn Field>>, boundary: Boundary, dt: f64, skin: f64) -> Self {
+    pub fn new(
+        particles: Particles,
+        table: PairTable,
+        fields: Vec<Box<dyn Field>>,
+        boundary: Boundary,
+        dt: f64,
+        skin: f64,
+    ) -> Self {
         let n = particles.len();
         let nf = fields.len();
         Self {
@@ -182,10 +194,13 @@ impl Simulation {
         let dt = self.dt;
         let b = &self.boundary;
         let p = &mut self.particles;
-        p.position.par_iter_mut().zip(p.velocity.par_iter()).for_each(|(x, v)| {
-            *x += v * dt;
-            b.wrap(x);
-        });
+        p.position
+            .par_iter_mut()
+            .zip(p.velocity.par_iter())
+            .for_each(|(x, v)| {
+                *x += v * dt;
+                b.wrap(x);
+            });
         self.time += dt;
         self.step += 1;
         self.compute_forces()?;
@@ -197,20 +212,35 @@ impl Simulation {
         let p = &mut self.particles;
         let (f, t) = (&self.force, &self.torque);
         let (m, r) = (&p.mass, &p.radius);
-        p.velocity.par_iter_mut().enumerate().for_each(|(i, v)| *v += f[i] * (h / m[i]));
-        p.spin.par_iter_mut().enumerate().for_each(|(i, w)| *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i])));
+        p.velocity
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v += f[i] * (h / m[i]));
+        p.spin
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, w)| *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i])));
     }
 
     /// Evaluate every force and torque at the current state.
     pub fn compute_forces(&mut self) -> Result<(), EngineError> {
         let n = self.particles.len();
-        if self.neighbors.needs_rebuild(&self.particles, &self.boundary) {
-            self.history = self.neighbors.build(&self.particles, &self.boundary, &self.table, &self.history);
+        if self
+            .neighbors
+            .needs_rebuild(&self.particles, &self.boundary)
+        {
+            self.history =
+                self.neighbors
+                    .build(&self.particles, &self.boundary, &self.table, &self.history);
             self.works = self
                 .neighbors
                 .pairs
                 .iter()
-                .map(|&(i, j)| ContactWork { i, j, ..Default::default() })
+                .map(|&(i, j)| ContactWork {
+                    i,
+                    j,
+                    ..Default::default()
+                })
                 .collect();
         }
         let dt = self.dt;
@@ -232,26 +262,32 @@ impl Simulation {
         let nb = &self.neighbors;
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
-        self.force.par_iter_mut().zip(self.torque.par_iter_mut()).enumerate().for_each(|(g, (f, t))| {
-            let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
-            for &a in &nb.adjacency[nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize] {
-                let w = &works[(a >> 1) as usize];
-                if !w.active {
-                    continue;
+        self.force
+            .par_iter_mut()
+            .zip(self.torque.par_iter_mut())
+            .enumerate()
+            .for_each(|(g, (f, t))| {
+                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                for &a in &nb.adjacency
+                    [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
+                {
+                    let w = &works[(a >> 1) as usize];
+                    if !w.active {
+                        continue;
+                    }
+                    let fi = -w.normal * w.normal_force() + w.tangential;
+                    let arm = w.normal.cross(&w.tangential);
+                    if a & 1 == 0 {
+                        fs += fi;
+                        ts += arm * w.lever_i + w.rolling;
+                    } else {
+                        fs -= fi;
+                        ts += arm * w.lever_j - w.rolling;
+                    }
                 }
-                let fi = -w.normal * w.normal_force() + w.tangential;
-                let arm = w.normal.cross(&w.tangential);
-                if a & 1 == 0 {
-                    fs += fi;
-                    ts += arm * w.lever_i + w.rolling;
-                } else {
-                    fs -= fi;
-                    ts += arm * w.lever_j - w.rolling;
-                }
-            }
-            *f = fs;
-            *t = ts;
-        });
+                *f = fs;
+                *t = ts;
+            });
         // walls
         let (time, table) = (self.time, &self.table);
         let wall_max = if b.walls.is_empty() {
@@ -288,16 +324,28 @@ impl Simulation {
                     }
                     (worst, g as u32)
                 })
-                .reduce(|| (0.0, 0), |a, c| if c.0 > a.0 || (c.0 == a.0 && c.1 < a.1) { c } else { a })
+                .reduce(
+                    || (0.0, 0),
+                    |a, c| {
+                        if c.0 > a.0 || (c.0 == a.0 && c.1 < a.1) {
+                            c
+                        } else {
+                            a
+                        }
+                    },
+                )
         };
         // fields
         for (k, field) in self.fields.iter().enumerate() {
-            if self.step % field.refresh_interval().max(1) == 0 || !self.forces_current {
+            if self.step.is_multiple_of(field.refresh_interval().max(1)) || !self.forces_current {
                 self.field_acc[k].resize(n, Vec3::zeros());
                 field.accelerations(p, &mut self.field_acc[k]);
             }
             let acc = &self.field_acc[k];
-            self.force.par_iter_mut().enumerate().for_each(|(g, f)| *f += acc[g] * p.mass[g]);
+            self.force
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(g, f)| *f += acc[g] * p.mass[g]);
         }
         self.forces_current = true;
         self.check(wall_max)
@@ -310,9 +358,25 @@ impl Simulation {
             .enumerate()
             .filter(|(_, w)| w.active)
             .map(|(k, w)| (1usize, (w.overlap / w.radius_i.min(w.radius_j), k)))
-            .reduce(|| (0, (0.0, usize::MAX)), |a, b| (a.0 + b.0, if b.1.0 > a.1.0 || (b.1.0 == a.1.0 && b.1.1 < a.1.1) { b.1 } else { a.1 }));
+            .reduce(
+                || (0, (0.0, usize::MAX)),
+                |a, b| {
+                    (
+                        a.0 + b.0,
+                        if b.1.0 > a.1.0 || (b.1.0 == a.1.0 && b.1.1 < a.1.1) {
+                            b.1
+                        } else {
+                            a.1
+                        },
+                    )
+                },
+            );
         let mut ratio = worst.0;
-        let mut pair = if worst.1 == usize::MAX { (0, 0) } else { (self.works[worst.1].i, self.works[worst.1].j) };
+        let mut pair = if worst.1 == usize::MAX {
+            (0, 0)
+        } else {
+            (self.works[worst.1].i, self.works[worst.1].j)
+        };
         if wall.0 > ratio {
             ratio = wall.0;
             pair = (wall.1, u32::MAX);
@@ -329,19 +393,36 @@ impl Simulation {
                 self.dt * 0.5
             } else {
                 let ju = j as usize;
-                let law = &self.table.laws[self.table.law_of(p.material[i], p.material[ju]) as usize];
+                let law =
+                    &self.table.laws[self.table.law_of(p.material[i], p.material[ju]) as usize];
                 let m = p.mass[i] * p.mass[ju] / (p.mass[i] + p.mass[ju]);
                 let r = p.radius[i] * p.radius[ju] / (p.radius[i] + p.radius[ju]);
                 let v = (p.velocity[i] - p.velocity[ju]).norm().max(1e-300);
                 law.normal.contact_time(m, r, v) / 50.0
             };
-            return Err(EngineError::Overlap { i: pair.0, j, ratio, limit: self.watchdog.stop_overlap, step: self.step, time: self.time, dt: self.dt, suggested_dt });
+            return Err(EngineError::Overlap {
+                i: pair.0,
+                j,
+                ratio,
+                limit: self.watchdog.stop_overlap,
+                step: self.step,
+                time: self.time,
+                dt: self.dt,
+                suggested_dt,
+            });
         }
         let p = &self.particles;
         if let Some(i) = (0..p.len()).find(|&i| {
-            !(p.position[i].iter().all(|x| x.is_finite()) && p.velocity[i].iter().all(|x| x.is_finite()) && p.spin[i].iter().all(|x| x.is_finite()))
+            !(p.position[i].iter().all(|x| x.is_finite())
+                && p.velocity[i].iter().all(|x| x.is_finite())
+                && p.spin[i].iter().all(|x| x.is_finite()))
         }) {
-            return Err(EngineError::NonFinite { i, step: self.step, time: self.time, dt: self.dt });
+            return Err(EngineError::NonFinite {
+                i,
+                step: self.step,
+                time: self.time,
+                dt: self.dt,
+            });
         }
         Ok(())
     }

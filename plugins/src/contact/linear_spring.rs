@@ -6,7 +6,9 @@
 
 use super::CapForce;
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane};
+use talus_core::dem::contact::{
+    ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane,
+};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Tangential spring-dashpot with Coulomb limit.
@@ -34,7 +36,11 @@ impl TangentialModel for LinearSpring {
         let limit = self.friction * self.cap.of(w);
         let mag = trial.norm();
         if mag > limit {
-            let f = if mag > 0.0 { trial * (limit / mag) } else { trial };
+            let f = if mag > 0.0 {
+                trial * (limit / mag)
+            } else {
+                trial
+            };
             h.tangential = -(f + w.tangential_velocity * self.damping) / self.stiffness;
             w.tangential = f;
         } else {

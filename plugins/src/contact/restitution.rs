@@ -53,9 +53,9 @@ impl DampingModel for Restitution {
     }
 
     fn prepare(&mut self, normal: &dyn NormalModel) -> Result<(), String> {
-        let p = normal.power_law_exponent().ok_or(
-            "restitution damping needs a power-law normal model (\"hertz\" or \"hooke\")",
-        )?;
+        let p = normal
+            .power_law_exponent()
+            .ok_or("restitution damping needs a power-law normal model (\"hertz\" or \"hooke\")")?;
         let e = self.coefficient;
         if !(e > 0.0 && e <= 1.0) {
             return Err(format!("coefficient must lie in (0, 1], got {e}"));

@@ -8,7 +8,9 @@
 
 use super::CapForce;
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactHistory, ContactWork, RollingModel, project_to_tangent_plane};
+use talus_core::dem::contact::{
+    ContactHistory, ContactWork, RollingModel, project_to_tangent_plane,
+};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Ai type C rolling resistance.
@@ -35,7 +37,9 @@ impl RollingModel for SpringLimit {
         let n = w.normal;
         let rel = w.relative_spin - n * w.relative_spin.dot(&n);
         let r = w.effective_radius;
-        let kr = self.stiffness.unwrap_or(2.25 * w.stiffness * self.friction * self.friction * r * r);
+        let kr = self
+            .stiffness
+            .unwrap_or(2.25 * w.stiffness * self.friction * self.friction * r * r);
         let mut m = project_to_tangent_plane(h.rolling, &n) - rel * (kr * dt);
         let limit = self.friction * r * self.cap.of(w);
         let mag = m.norm();

@@ -28,7 +28,13 @@ fn one() -> u64 {
 
 /// Acceleration at grain `i` from grains `js` (skipping `i`), softened by `eps2`.
 #[inline]
-pub fn direct_sum(p: &Particles, i: usize, js: impl Iterator<Item = usize>, g: f64, eps2: f64) -> Vec3 {
+pub fn direct_sum(
+    p: &Particles,
+    i: usize,
+    js: impl Iterator<Item = usize>,
+    g: f64,
+    eps2: f64,
+) -> Vec3 {
     let xi = p.position[i];
     let mut a = Vec3::zeros();
     for j in js {
@@ -46,7 +52,9 @@ pub fn direct_sum(p: &Particles, i: usize, js: impl Iterator<Item = usize>, g: f
 impl Field for Direct {
     fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
         let (g, e2) = (self.gravitational_constant, self.softening * self.softening);
-        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a = direct_sum(p, i, 0..p.len(), g, e2));
+        acc.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, a)| *a = direct_sum(p, i, 0..p.len(), g, e2));
     }
 
     fn refresh_interval(&self) -> u64 {
@@ -58,7 +66,8 @@ impl Field for Direct {
         let mut u = 0.0;
         for i in 0..p.len() {
             for j in i + 1..p.len() {
-                u -= g * p.mass[i] * p.mass[j] / ((p.position[j] - p.position[i]).norm_squared() + e2).sqrt();
+                u -= g * p.mass[i] * p.mass[j]
+                    / ((p.position[j] - p.position[i]).norm_squared() + e2).sqrt();
             }
         }
         Some(u)

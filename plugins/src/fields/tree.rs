@@ -1,6 +1,8 @@
 //! Barnes-Hut self-gravity (Barnes & Hut 1986): an octree whose nodes carry mass, centre of
-//! mass and (optionally) the traceless quadrupole Q = Σ m (3 s sᵀ − |s|² 1); a node of size s at
-//! distance d from the grain is used as a multipole when s/d < θ (the opening angle), else opened.
+//! mass and (optionally) the traceless quadrupole Q = Σ m (3 s sᵀ − |s|² 1); a node of side s whose
+//! centre of mass lies at distance d from the grain and δ from the cell centre is used as a
+//! multipole when d > s/θ + δ (θ the opening angle; the δ term guards against lopsided cells,
+//! Salmon & Warren 1994), else opened.
 //! The tree is built serially in a fixed order and each grain walks it independently, so the
 //! result does not depend on the number of threads.
 
@@ -48,6 +50,8 @@ fn one() -> u64 {
 #[derive(Debug, Clone)]
 struct Node {
     size: f64,
+    /// distance from the centre of mass to the cell's geometric centre
+    offset: f64,
     mass: f64,
     com: Vec3,
     quad: Matrix3<f64>,
@@ -75,7 +79,11 @@ fn build(p: &Particles) -> Octree {
     }
     let centre = (lo + hi) * 0.5;
     let size = (hi - lo).max() * 1.000_001 + 1e-300;
-    let mut t = Octree { nodes: Vec::new(), order: (0..n).collect(), slot: vec![0; n] };
+    let mut t = Octree {
+        nodes: Vec::new(),
+        order: (0..n).collect(),
+        slot: vec![0; n],
+    };
     build_node(&mut t, p, 0, n, centre, size, 0);
     for (k, &g) in t.order.iter().enumerate() {
         t.slot[g] = k;
@@ -83,7 +91,15 @@ fn build(p: &Particles) -> Octree {
     t
 }
 
-fn build_node(t: &mut Octree, p: &Particles, start: usize, end: usize, centre: Vec3, size: f64, depth: u32) -> u32 {
+fn build_node(
+    t: &mut Octree,
+    p: &Particles,
+    start: usize,
+    end: usize,
+    centre: Vec3,
+    size: f64,
+    depth: u32,
+) -> u32 {
     let id = t.nodes.len() as u32;
     let (mut mass, mut mx) = (0.0, Vec3::zeros());
     for &k in &t.order[start..end] {
@@ -96,12 +112,26 @@ fn build_node(t: &mut Octree, p: &Particles, start: usize, end: usize, centre: V
         let s = p.position[k] - com;
         quad += (s * s.transpose() * 3.0 - Matrix3::identity() * s.norm_squared()) * p.mass[k];
     }
-    t.nodes.push(Node { size, mass, com, quad, children: Vec::new(), start, end });
+    let offset = (com - centre).norm();
+    t.nodes.push(Node {
+        size,
+        offset,
+        mass,
+        com,
+        quad,
+        children: Vec::new(),
+        start,
+        end,
+    });
     if end - start <= LEAF || depth > 40 {
         return id;
     }
     // partition into octants by a stable counting sort
-    let oct = |x: &Vec3| ((x.x >= centre.x) as usize) | (((x.y >= centre.y) as usize) << 1) | (((x.z >= centre.z) as usize) << 2);
+    let oct = |x: &Vec3| {
+        ((x.x >= centre.x) as usize)
+            | (((x.y >= centre.y) as usize) << 1)
+            | (((x.z >= centre.z) as usize) << 2)
+    };
     let mut buckets: [Vec<usize>; 8] = Default::default();
     for &k in &t.order[start..end] {
         buckets[oct(&p.position[k])].push(k);
@@ -132,7 +162,6 @@ impl Tree {
     fn walk(&self, t: &Octree, p: &Particles, i: usize) -> Vec3 {
         let g = self.gravitational_constant;
         let e2 = self.softening * self.softening;
-        let th2 = self.opening_angle * self.opening_angle;
         let x = p.position[i];
         let mut a = Vec3::zeros();
         let mut stack = vec![0u32];
@@ -143,7 +172,10 @@ impl Tree {
             let inside = (node.start..node.end).contains(&t.slot[i]);
             if node.children.is_empty() {
                 a += direct_sum(p, i, t.order[node.start..node.end].iter().copied(), g, e2);
-            } else if !inside && node.size * node.size < th2 * d2 {
+            } else if !inside && {
+                let reach = node.size / self.opening_angle + node.offset;
+                reach * reach < d2
+            } {
                 // multipole about the node's centre of mass; r points from the grain to it
                 let inv = 1.0 / d2.sqrt();
                 let inv3 = inv * inv * inv;
@@ -169,7 +201,9 @@ impl Field for Tree {
             return;
         }
         let t = build(p);
-        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a = self.walk(&t, p, i));
+        acc.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, a)| *a = self.walk(&t, p, i));
     }
 
     fn refresh_interval(&self) -> u64 {

@@ -21,7 +21,11 @@ impl Field for Uniform {
 
     fn potential_energy(&self, p: &Particles) -> Option<f64> {
         let g = Vec3::from(self.acceleration);
-        Some(-(0..p.len()).map(|i| p.mass[i] * g.dot(&p.position[i])).sum::<f64>())
+        Some(
+            -(0..p.len())
+                .map(|i| p.mass[i] * g.dot(&p.position[i]))
+                .sum::<f64>(),
+        )
     }
 }
 

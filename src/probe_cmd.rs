@@ -1,0 +1,112 @@
+//! `talus probe collision`: a two-sphere impact through the real engine.
+
+use serde_json::json;
+use std::path::Path;
+use talus_core::config::read_toml_file;
+use talus_core::dem::config::build_contact_law;
+use talus_core::dem::probe::{CollisionSetup, collide, reference_head_on};
+use talus_core::error::ConfigError;
+use talus_core::registry::ParamKind;
+
+fn check(option: &str, x: f64, kind: ParamKind) -> Result<f64, ConfigError> {
+    if kind.admits(x) {
+        Ok(x)
+    } else {
+        Err(ConfigError::new(
+            option,
+            format!("got {x}; expected {kind}"),
+        ))
+    }
+}
+
+/// Load the `[contact]` table of a file into a contact law (errors name the file and key).
+pub fn load_law(path: &Path) -> Result<talus_core::dem::contact::ContactLaw, ConfigError> {
+    let t = read_toml_file(path)?;
+    talus_core::config::reject_unknown_keys(&t, "", &["contact"]).map_err(|e| e.in_file(path))?;
+    let slots = t.get("contact").and_then(|v| v.as_table()).ok_or_else(|| {
+        ConfigError::new(
+            "contact",
+            "missing; a [contact] table with [contact.normal] etc. is needed",
+        )
+        .in_file(path)
+    })?;
+    build_contact_law(slots, "contact").map_err(|e| e.in_file(path))
+}
+
+/// Run the probe and format the result.
+pub fn run_collision(
+    contact: &Path,
+    radius: f64,
+    density: f64,
+    velocity: f64,
+    angle: f64,
+    dt: Option<f64>,
+    as_json: bool,
+) -> Result<String, ConfigError> {
+    let setup = CollisionSetup {
+        radius: check("--radius", radius, ParamKind::positive())?,
+        density: check("--density", density, ParamKind::positive())?,
+        speed: check("--velocity", velocity, ParamKind::positive())?,
+        angle_deg: check("--angle", angle, ParamKind::closed_open(0.0, 90.0))?,
+        dt: dt
+            .map(|d| check("--dt", d, ParamKind::positive()))
+            .transpose()?,
+    };
+    let law = load_law(contact)?;
+    let m_eff = 0.5 * density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+    let reference = (angle == 0.0).then(|| reference_head_on(&law, m_eff, 0.5 * radius, velocity));
+    let r = collide(law, &setup).map_err(|e| ConfigError::new("--dt", e.to_string()))?;
+    let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) if b != 0.0 => json!((a - b) / b),
+        _ => serde_json::Value::Null,
+    };
+    let mut v = json!({
+        "restitution": r.restitution,
+        "contact_time": r.contact_time,
+        "max_overlap": r.max_overlap,
+        "separated": r.separated,
+        "dt": r.dt,
+        "steps": r.steps,
+    });
+    if let (Some(t), Some(w)) = (r.tangential_restitution, r.spin_after) {
+        v["tangential"] = json!({"restitution": t, "spin_after": w});
+    }
+    if let Some(f) = reference {
+        v["reference"] = serde_json::to_value(f).expect("serialise");
+        v["relative_error"] = json!({
+            "restitution": rel(Some(r.restitution), Some(f.restitution)),
+            "contact_time": rel(r.contact_time, f.contact_time),
+            "max_overlap": rel(Some(r.max_overlap), Some(f.max_overlap)),
+        });
+    }
+    if as_json {
+        return Ok(serde_json::to_string_pretty(&v).expect("json"));
+    }
+    let mut s = format!(
+        "restitution {:.6}\ncontact time {}\nmax overlap {:.6e}\ntime step {:.3e} ({} steps)\n",
+        r.restitution,
+        r.contact_time
+            .map(|t| format!("{t:.6e}"))
+            .unwrap_or("- (the spheres stuck)".into()),
+        r.max_overlap,
+        r.dt,
+        r.steps
+    );
+    if let Some(t) = r.tangential_restitution {
+        s += &format!(
+            "tangential restitution {t:.6}, spin after {:.6e}\n",
+            r.spin_after.unwrap_or(0.0)
+        );
+    }
+    if let Some(f) = reference {
+        s += &format!(
+            "exact integration: restitution {:.6}, contact time {}, max overlap {:.6e}\n",
+            f.restitution,
+            f.contact_time
+                .map(|t| format!("{t:.6e}"))
+                .unwrap_or("-".into()),
+            f.max_overlap
+        );
+    }
+    Ok(s)
+}

@@ -1,0 +1,453 @@
+//! The DEM engine against closed forms, an independent ODE integration, conservation laws and
+//! thread-count determinism.
+
+use talus::core::dem::boundary::Boundary;
+use talus::core::dem::config::{PairTable, build_contact_law};
+use talus::core::dem::contact::{
+    ContactHistory, ContactLaw, ContactWork, project_to_tangent_plane,
+};
+use talus::core::dem::field::Field;
+use talus::core::dem::io::{Packing, lammps_data_string, read_lammps_data};
+use talus::core::dem::particles::{Particles, Vec3};
+use talus::core::dem::probe::{CollisionSetup, collide, reference_head_on};
+use talus::core::dem::simulation::Simulation;
+use talus::plugins::contact::hertz::{HERTZ_TIME_INTEGRAL, Hertz};
+use talus::plugins::fields::direct::Direct;
+use talus::plugins::fields::tree::Tree;
+
+fn law(text: &str) -> ContactLaw {
+    let t: toml::Table = text.parse().unwrap();
+    build_contact_law(t["contact"].as_table().unwrap(), "contact").unwrap_or_else(|e| panic!("{e}"))
+}
+
+const HERTZ_ELASTIC: &str = "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n";
+const HERTZ_DASHPOT: &str = "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.damping]\nmodel = \"linear-dashpot\"\ncoefficient = 0.3\n";
+const HOOKE_DASHPOT: &str = "[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0e3\n[contact.damping]\nmodel = \"linear-dashpot\"\ncoefficient = 0.3\n";
+
+fn setup(speed: f64) -> CollisionSetup {
+    CollisionSetup {
+        radius: 0.05,
+        density: 1.5,
+        speed,
+        angle_deg: 0.0,
+        dt: None,
+    }
+}
+
+fn m_eff(s: &CollisionSetup) -> f64 {
+    0.5 * s.density * 4.0 / 3.0 * std::f64::consts::PI * s.radius.powi(3)
+}
+
+/// Elastic Hertz impact: ξ_max = (5 m* v² / (4 k))^{2/5}, t_c = 2 I ξ_max / v with
+/// I = (2/5) Γ(2/5) Γ(1/2) / Γ(9/10) (energy conservation), e = 1.
+#[test]
+fn hertz_contact_time_and_overlap_match_closed_form() {
+    // the constant, by quadrature of ∫₀¹ (1 − u^{5/2})^{-1/2} du with u = 1 − s² (removes the
+    // endpoint singularity): ∫₀¹ 2 s / sqrt(1 − (1 − s²)^{5/2}) ds
+    let n = 200_000;
+    let integral: f64 = (0..n)
+        .map(|k| {
+            let s = (k as f64 + 0.5) / n as f64;
+            2.0 * s / (1.0 - (1.0 - s * s).powf(2.5)).sqrt()
+        })
+        .sum::<f64>()
+        / n as f64;
+    assert!((integral - HERTZ_TIME_INTEGRAL).abs() < 1e-5, "{integral}");
+    for v in [0.1, 1.0, 10.0] {
+        let s = setup(v);
+        let r = collide(law(HERTZ_ELASTIC), &s).unwrap();
+        let h = Hertz { stiffness: 1.0e5 };
+        let xi = h.max_overlap(m_eff(&s), v);
+        let tc = 2.0 * HERTZ_TIME_INTEGRAL * xi / v;
+        assert!(
+            (r.max_overlap / xi - 1.0).abs() < 5e-3,
+            "v={v}: {} vs {xi}",
+            r.max_overlap
+        );
+        assert!(
+            (r.contact_time.unwrap() / tc - 1.0).abs() < 5e-3,
+            "v={v}: {:?} vs {tc}",
+            r.contact_time
+        );
+        assert!(
+            (r.restitution - 1.0).abs() < 5e-3,
+            "v={v}: e={}",
+            r.restitution
+        );
+    }
+}
+
+/// The engine's three figures agree with an RK4 integration of the same force law to 0.5 %.
+#[test]
+fn probe_matches_exact_integration_of_the_force_law() {
+    for text in [HERTZ_DASHPOT, HOOKE_DASHPOT] {
+        for v in [0.1, 1.0, 10.0] {
+            let s = setup(v);
+            let r = collide(law(text), &s).unwrap();
+            let f = reference_head_on(&law(text), m_eff(&s), 0.5 * s.radius, v);
+            let rel = |a: f64, b: f64| ((a - b) / b).abs();
+            assert!(
+                rel(r.restitution, f.restitution) < 5e-3,
+                "{text} v={v}: e {} vs {}",
+                r.restitution,
+                f.restitution
+            );
+            assert!(
+                rel(r.contact_time.unwrap(), f.contact_time.unwrap()) < 5e-3,
+                "v={v}: t_c"
+            );
+            assert!(rel(r.max_overlap, f.max_overlap) < 5e-3, "v={v}: overlap");
+        }
+    }
+}
+
+#[test]
+fn restitution_depends_on_speed_for_hertz_dashpot_not_for_hooke_dashpot() {
+    let e = |text: &str, v: f64| collide(law(text), &setup(v)).unwrap().restitution;
+    let (h1, h2) = (e(HERTZ_DASHPOT, 0.1), e(HERTZ_DASHPOT, 10.0));
+    assert!(
+        h2 > h1 * 1.1,
+        "Hertz + dashpot: e(0.1) = {h1}, e(10) = {h2}"
+    );
+    let (k1, k2) = (e(HOOKE_DASHPOT, 0.1), e(HOOKE_DASHPOT, 10.0));
+    assert!(
+        ((k1 - k2) / k1).abs() < 2e-3,
+        "Hooke + dashpot: e(0.1) = {k1}, e(10) = {k2}"
+    );
+    // and the restitution-calibrated damping hits its target at any speed
+    let target = "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.damping]\nmodel = \"restitution\"\ncoefficient = 0.5\n";
+    for v in [0.1, 1.0, 10.0] {
+        let r = e(target, v);
+        assert!((r - 0.5).abs() < 5e-3, "v={v}: e={r}");
+    }
+}
+
+fn pressed_contact(overlap: f64, v_t: Vec3, spin: Vec3) -> ContactWork {
+    ContactWork {
+        i: 0,
+        j: 1,
+        active: true,
+        normal: Vec3::x(),
+        overlap,
+        radius_i: 0.05,
+        radius_j: 0.04,
+        effective_radius: 0.05 * 0.04 / 0.09,
+        effective_mass: 1e-3,
+        rolling_inertia: 1e-6,
+        lever_i: 0.05 - overlap / 2.0,
+        lever_j: 0.04 - overlap / 2.0,
+        tangential_velocity: v_t,
+        relative_spin: spin,
+        ..Default::default()
+    }
+}
+
+/// Sliding saturates at μ|F_n| and rolling at μ_r R* |F_n|, with cohesion in |F_n| (total).
+#[test]
+fn coulomb_and_rolling_caps_hold() {
+    let l = law(
+        "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 2.0\n[contact.tangential]\nmodel = \"linear-spring\"\nstiffness = 1.0e3\nfriction = 0.5\n[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.8\ndamping_ratio = 0.0\n",
+    );
+    let mut w = [pressed_contact(
+        1e-3,
+        Vec3::new(0.0, 0.3, 0.1),
+        Vec3::new(0.0, 2.0, -1.0),
+    )];
+    let mut h = [ContactHistory::default()];
+    let mut below = false;
+    for step in 0..2000 {
+        l.evaluate(&mut w, &mut h, 1e-4);
+        let fn_total = w[0].normal_force().abs();
+        let ft = w[0].tangential.norm();
+        let mr = w[0].rolling.norm();
+        assert!(
+            ft <= 0.5 * fn_total * (1.0 + 1e-12),
+            "step {step}: {ft} > mu |F_n| = {}",
+            0.5 * fn_total
+        );
+        assert!(
+            mr <= 0.8 * w[0].effective_radius * fn_total * (1.0 + 1e-12),
+            "step {step}"
+        );
+        assert!(w[0].tangential.dot(&w[0].normal).abs() < 1e-12 * ft.max(1e-300));
+        below |= ft < 0.5 * fn_total * 0.99;
+        if step == 1999 {
+            // persistent sliding and rolling saturate the caps
+            assert!((ft / (0.5 * fn_total) - 1.0).abs() < 1e-9);
+            assert!((mr / (0.8 * w[0].effective_radius * fn_total) - 1.0).abs() < 1e-9);
+            // friction opposes sliding, rolling torque opposes relative spin
+            assert!(w[0].tangential.dot(&w[0].tangential_velocity) < 0.0);
+            assert!(w[0].rolling.dot(&w[0].relative_spin) < 0.0);
+        }
+    }
+    assert!(below, "the spring should load elastically before it slides");
+    // cohesion lowers |F_n| = F_r − F_c below the elastic force
+    assert!(w[0].normal_force() < w[0].elastic);
+}
+
+#[test]
+fn spring_history_turns_with_the_contact_plane() {
+    let u = Vec3::new(0.0, 3.0, 4.0);
+    let n = Vec3::new(1.0, 1.0, 0.0).normalize();
+    let p = project_to_tangent_plane(u, &n);
+    assert!(p.dot(&n).abs() < 1e-12);
+    assert!((p.norm() - 5.0).abs() < 1e-12);
+}
+
+fn run_two_body_orbit(steps_per_orbit: u64, orbits: u64) -> (f64, f64, f64) {
+    // equal masses m = 1 at separation a = 1, G = 1: circular speed of each sqrt(G m / (4 a)) * ... use
+    // an eccentric orbit: 0.8 of the circular speed
+    let g = 1.0;
+    let mut p = Particles::default();
+    p.push(
+        Vec3::new(-0.5, 0.0, 0.0),
+        1e-3,
+        1.0 / (4.0 / 3.0 * std::f64::consts::PI * 1e-9),
+        0,
+    );
+    p.push(
+        Vec3::new(0.5, 0.0, 0.0),
+        1e-3,
+        1.0 / (4.0 / 3.0 * std::f64::consts::PI * 1e-9),
+        0,
+    );
+    let vc = (g * 2.0 / 1.0f64).sqrt() * 0.5; // each body's circular speed about the centre
+    p.velocity[0] = Vec3::new(0.0, -0.8 * vc, 0.0);
+    p.velocity[1] = Vec3::new(0.0, 0.8 * vc, 0.0);
+    let field = Direct {
+        gravitational_constant: g,
+        softening: 0.0,
+        refresh_every: 1,
+    };
+    let e0 = p.kinetic_energy() + field.potential_energy(&p).unwrap();
+    let l0 = p.angular_momentum().z;
+    // period of the relative orbit: semi-major axis from the vis-viva equation
+    let mu = g * 2.0;
+    let v_rel = 1.6 * vc;
+    let a = 1.0 / (2.0 / 1.0 - v_rel * v_rel / mu);
+    let period = 2.0 * std::f64::consts::PI * (a.powi(3) / mu).sqrt();
+    let dt = period / steps_per_orbit as f64;
+    let fields: Vec<Box<dyn Field>> = vec![Box::new(field.clone())];
+    let mut sim = Simulation::new(
+        p,
+        PairTable::single("m", law(HERTZ_ELASTIC)),
+        fields,
+        Boundary::default(),
+        dt,
+        1e-4,
+    );
+    let mut worst = 0.0f64;
+    for _ in 0..orbits {
+        sim.run(steps_per_orbit).unwrap();
+        let e = sim.particles.kinetic_energy() + field.potential_energy(&sim.particles).unwrap();
+        worst = worst.max(((e - e0) / e0).abs());
+    }
+    let l = sim.particles.angular_momentum().z;
+    let back =
+        (sim.particles.position[1] - sim.particles.position[0] - Vec3::new(1.0, 0.0, 0.0)).norm();
+    (worst, ((l - l0) / l0).abs(), back)
+}
+
+/// Leapfrog is symplectic: energy error stays bounded over many orbits, angular momentum is
+/// conserved to rounding, and the orbit closes.
+#[test]
+fn kepler_orbit_conserves_energy_and_angular_momentum() {
+    let (de, dl, back) = run_two_body_orbit(2000, 50);
+    assert!(de < 1e-4, "energy drift {de}");
+    assert!(dl < 1e-12, "angular momentum drift {dl}");
+    assert!(back < 0.05, "orbit does not close: {back}");
+}
+
+fn random_cloud(n: usize, seed: u64) -> Particles {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut p = Particles::default();
+    while p.len() < n {
+        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
+        if x.norm() < 1.0 {
+            p.push(x, 0.02 + 0.01 * next(), 1.0, 0);
+        }
+    }
+    p
+}
+
+/// Barnes-Hut with quadrupoles at θ = 0.5: rms relative force error below 1e-3 against direct
+/// summation (3000 grains).
+#[test]
+fn tree_matches_direct_gravity() {
+    let p = random_cloud(3000, 7);
+    let mut a_direct = vec![Vec3::zeros(); p.len()];
+    let mut a_tree = vec![Vec3::zeros(); p.len()];
+    Direct {
+        gravitational_constant: 1.0,
+        softening: 0.0,
+        refresh_every: 1,
+    }
+    .accelerations(&p, &mut a_direct);
+    let tree = Tree {
+        gravitational_constant: 1.0,
+        opening_angle: 0.5,
+        quadrupole: true,
+        softening: 0.0,
+        refresh_every: 1,
+    };
+    tree.accelerations(&p, &mut a_tree);
+    let rms = |a: &[Vec3]| {
+        let s: f64 = a
+            .iter()
+            .zip(&a_direct)
+            .map(|(t, d)| (t - d).norm_squared() / d.norm_squared())
+            .sum();
+        (s / a.len() as f64).sqrt()
+    };
+    let err = rms(&a_tree);
+    assert!(err < 1e-3, "rms relative error {err}");
+    // monopole only is worse, and a wider angle is worse still
+    let mono = Tree {
+        quadrupole: false,
+        ..tree.clone()
+    };
+    mono.accelerations(&p, &mut a_tree);
+    let err_mono = rms(&a_tree);
+    assert!(err_mono > err, "monopole {err_mono} vs quadrupole {err}");
+}
+
+/// A jittered cubic lattice of grains (no initial overlaps) falling inward and swirling.
+fn cloud_simulation(n: usize) -> Simulation {
+    let jitter = random_cloud(n, 11);
+    let mut p = Particles::default();
+    let side = (n as f64).cbrt().ceil() as i32;
+    'fill: for a in 0..side {
+        for b in 0..side {
+            for c in 0..side {
+                if p.len() == n {
+                    break 'fill;
+                }
+                let k = p.len();
+                let x = (Vec3::new(a as f64, b as f64, c as f64)
+                    - Vec3::repeat(0.5 * (side - 1) as f64))
+                    * 0.065
+                    + jitter.position[k] * 0.002;
+                p.push(x, jitter.radius[k], 1.0, 0);
+                p.velocity[k] = -x * 4.0 + Vec3::new(-x.y, x.x, 0.0) * 2.0;
+            }
+        }
+    }
+    let l = law(
+        "[contact.normal]\nmodel = \"hertz\"\nstiffness = 2.0e4\n[contact.damping]\nmodel = \"linear-dashpot\"\ncoefficient = 0.01\n[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 0.5\n[contact.tangential]\nmodel = \"linear-spring\"\nstiffness = 5.0e3\nfriction = 0.5\n[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.8\ndamping_ratio = 0.3\n",
+    );
+    let fields: Vec<Box<dyn Field>> = vec![Box::new(Direct {
+        gravitational_constant: 1.0,
+        softening: 0.0,
+        refresh_every: 1,
+    })];
+    Simulation::new(
+        p,
+        PairTable::single("grain", l),
+        fields,
+        Boundary::default(),
+        2e-5,
+        0.01,
+    )
+}
+
+/// Contacts (all slots) and self-gravity act in equal and opposite pairs, with torques whose
+/// lever arms add to the centre distance: linear and angular momentum (orbital + spin) are
+/// conserved to rounding.
+#[test]
+fn collapsing_cloud_conserves_momenta() {
+    let mut sim = cloud_simulation(600);
+    let p0 = sim.particles.linear_momentum();
+    let l0 = sim.particles.angular_momentum();
+    let scale_p: f64 = sim
+        .particles
+        .mass
+        .iter()
+        .zip(&sim.particles.velocity)
+        .map(|(m, v)| m * v.norm())
+        .sum();
+    let scale_l: f64 = (0..sim.particles.len())
+        .map(|i| {
+            sim.particles.mass[i]
+                * sim.particles.position[i].norm()
+                * sim.particles.velocity[i].norm()
+        })
+        .sum();
+    let mut touched = 0;
+    for _ in 0..20 {
+        sim.run(100).unwrap();
+        touched = touched.max(sim.stats.contacts);
+    }
+    assert!(touched > 50, "the cloud should collide: {touched} contacts");
+    let dp = (sim.particles.linear_momentum() - p0).norm() / scale_p;
+    let dl = (sim.particles.angular_momentum() - l0).norm() / scale_l;
+    assert!(dp < 1e-12, "linear momentum drift {dp}");
+    assert!(dl < 1e-10, "angular momentum drift {dl}");
+    let spin: f64 = sim.particles.spin.iter().map(|w| w.norm()).sum();
+    assert!(spin > 0.0, "friction and rolling should spin grains");
+}
+
+#[test]
+fn one_and_two_threads_give_identical_results() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = cloud_simulation(400);
+            sim.run(800).unwrap();
+            (sim.particles.position.clone(), sim.particles.spin.clone())
+        })
+    };
+    let (x1, w1) = run(1);
+    let (x2, w2) = run(2);
+    assert!(
+        x1 == x2 && w1 == w2,
+        "results differ between 1 and 2 threads"
+    );
+}
+
+#[test]
+fn watchdog_stops_an_unresolved_impact_with_a_diagnosis() {
+    let s = setup(10.0); // a spring this soft lets the spheres overlap by far more than 90 %
+    let err = collide(
+        law("[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0\n"),
+        &s,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("grains 0 and 1") && err.contains("time step of at most"),
+        "{err}"
+    );
+}
+
+#[test]
+fn lammps_data_round_trip() {
+    let mut p = random_cloud(50, 3);
+    p.velocity[3] = Vec3::new(1.0, -2.0, 3.0);
+    p.spin[7] = Vec3::new(0.5, 0.25, -1.0);
+    p.material[5] = 1;
+    let pk = Packing {
+        particles: p.clone(),
+        bounds: [[-1.0, 1.0]; 3],
+    };
+    let path = std::env::temp_dir().join(format!("talus-lmp-{}.data", std::process::id()));
+    std::fs::write(&path, lammps_data_string(&pk, "test")).unwrap();
+    let back = read_lammps_data(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!(back.particles.len(), 50);
+    for i in 0..50 {
+        assert!((back.particles.position[i] - p.position[i]).norm() < 1e-15);
+        assert!((back.particles.mass[i] / p.mass[i] - 1.0).abs() < 1e-14);
+        assert_eq!(back.particles.velocity[i], p.velocity[i]);
+        assert_eq!(back.particles.spin[i], p.spin[i]);
+        assert_eq!(back.particles.material[i], p.material[i]);
+    }
+}
