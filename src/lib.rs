@@ -12,6 +12,7 @@ pub use talus_core as core;
 pub use talus_plugins as plugins;
 
 pub mod analytic_cmd;
+pub mod bed;
 pub mod cli;
 pub mod figures;
 pub mod plot;

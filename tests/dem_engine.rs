@@ -451,3 +451,23 @@ fn lammps_data_round_trip() {
         assert_eq!(back.particles.material[i], p.material[i]);
     }
 }
+
+/// The benchmark bed (periodic x, y; floor; gravity; full model) runs without tripping the
+/// watchdog and keeps its grains above the floor and inside the periodic box.
+#[test]
+fn benchmark_bed_is_stable() {
+    let mut sim = talus::bed::bed_simulation(talus::bed::lattice_bed(6, 6, 6));
+    sim.run(300).unwrap();
+    assert!(sim.stats.contacts > 400, "contacts: {}", sim.stats.contacts);
+    assert!(
+        sim.stats.max_overlap_ratio < 0.03,
+        "overlap {}",
+        sim.stats.max_overlap_ratio
+    );
+    for x in &sim.particles.position {
+        assert!(
+            x.z > 0.0 && (0.0..0.36).contains(&x.x) && (0.0..0.36).contains(&x.y),
+            "{x:?}"
+        );
+    }
+}

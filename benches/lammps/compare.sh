@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Side-by-side throughput of talus and LAMMPS on the same settled bed, same step count, same
+# thread/rank count, comparable model (Hertz + damping + tangential history + rolling).
+#
+#   benches/lammps/compare.sh [--threads N] [--grains 3000|30000] [--runs R] [--steps S]
+#
+# Prints, per run and then as medians:
+#   talus_particle_steps_per_s X
+#   lammps_particle_steps_per_s Y
+#   ratio R            (R = X / Y)
+# Installs nothing: if LAMMPS (`lmp`, Debian package `lammps`) or, for N > 1, `mpirun`
+# (Debian package `openmpi-bin`) is missing, it says so and exits 3.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+top="$(cd "$here/../.." && pwd)"
+inputs="${TALUS_LAMMPS_INPUTS:-$top/../shared/bench/lammps}"
+threads=1 grains=3000 runs=3 steps=5000
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --threads) threads="$2"; shift 2 ;;
+    --grains) grains="$2"; shift 2 ;;
+    --runs) runs="$2"; shift 2 ;;
+    --steps) steps="$2"; shift 2 ;;
+    *) echo "unknown option $1; use --threads N --grains 3000|30000 --runs R --steps S" >&2; exit 2 ;;
+  esac
+done
+case "$grains" in
+  3000) dims=(10 10 30) ;;
+  30000) dims=(30 25 40) ;;
+  *) echo "--grains must be 3000 or 30000" >&2; exit 2 ;;
+esac
+command -v lmp >/dev/null || { echo "missing: LAMMPS executable 'lmp' (Debian: apt-get install lammps)" >&2; exit 3; }
+[ "$threads" -eq 1 ] || command -v mpirun >/dev/null || { echo "missing: 'mpirun' for $threads ranks (Debian: apt-get install openmpi-bin)" >&2; exit 3; }
+[ -f "$inputs/prep.in" ] || { echo "missing: LAMMPS inputs in $inputs (set TALUS_LAMMPS_INPUTS)" >&2; exit 3; }
+
+work="${TMPDIR:-/tmp}/talus-lammps-$grains"
+mkdir -p "$work"
+cp "$inputs"/*.in "$work/"
+cd "$work"
+data="packing_${grains}.data"
+if [ ! -f "$data" ]; then
+  echo "preparing the bed ($grains grains) with LAMMPS prep.in ..." >&2
+  lmp -log none -screen none -in prep.in -var nx "${dims[0]}" -var ny "${dims[1]}" -var nz "${dims[2]}" \
+      -var seed 4242 -var nfall 6000 -var out "$data" >/dev/null
+fi
+(cd "$top" && cargo build --release --quiet --example bench_bed)
+bin="$top/target/release/examples/bench_bed"
+
+lammps_run() {
+  local log
+  if [ "$threads" -eq 1 ]; then
+    log=$(lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps")
+  else
+    log=$(OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np "$threads" \
+          lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps")
+  fi
+  local secs
+  secs=$(echo "$log" | grep '^Loop time' | tail -1 | awk '{print $4}')
+  awk -v n="$grains" -v s="$steps" -v t="$secs" 'BEGIN { printf "%.6e\n", n * s / t }'
+}
+
+median() { sort -g | awk '{a[NR]=$1} END { if (NR % 2) print a[(NR+1)/2]; else printf "%.6e\n", (a[NR/2]+a[NR/2+1])/2 }'; }
+
+t_all=() l_all=()
+for r in $(seq "$runs"); do
+  t=$("$bin" "$data" 500 "$steps" "$threads" 2>/dev/null | awk '/talus_particle_steps_per_s/ {print $2}')
+  l=$(lammps_run)
+  echo "run $r: talus_particle_steps_per_s $t lammps_particle_steps_per_s $l" >&2
+  t_all+=("$t"); l_all+=("$l")
+done
+T=$(printf '%s\n' "${t_all[@]}" | median)
+L=$(printf '%s\n' "${l_all[@]}" | median)
+echo "grains $grains threads $threads steps $steps runs $runs"
+echo "talus_particle_steps_per_s $T"
+echo "lammps_particle_steps_per_s $L"
+awk -v t="$T" -v l="$L" 'BEGIN { printf "ratio %.3f\n", t / l }'
