@@ -48,8 +48,10 @@ fn main() {
         }
         let secs = t.elapsed().as_secs_f64();
         eprintln!(
-            "talus: {n} grains, {} contacts, {nsteps} steps in {secs:.3} s on {threads} thread(s)",
-            sim.stats.contacts
+            "talus: {n} grains, {} contacts of {} candidate pairs, {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s)",
+            sim.stats.contacts,
+            sim.neighbors.pairs.len(),
+            sim.neighbors.builds
         );
         println!(
             "talus_particle_steps_per_s {:.6e}",

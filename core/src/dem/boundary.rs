@@ -99,7 +99,12 @@ impl Boundary {
         for k in 0..3 {
             if let Some([lo, hi]) = self.periodic[k] {
                 let l = hi - lo;
-                d[k] -= l * (d[k] / l).round();
+                // positions are kept inside the box, so one shift suffices (no libm call)
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
             }
         }
         d
@@ -111,7 +116,9 @@ impl Boundary {
         for k in 0..3 {
             if let Some([lo, hi]) = self.periodic[k] {
                 let l = hi - lo;
-                x[k] = lo + (x[k] - lo).rem_euclid(l);
+                if x[k] < lo || x[k] >= hi {
+                    x[k] = lo + (x[k] - lo).rem_euclid(l);
+                }
             }
         }
     }

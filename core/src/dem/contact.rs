@@ -73,6 +73,18 @@ pub struct ContactWork {
 }
 
 impl ContactWork {
+    /// Zero every slot output (before a new evaluation).
+    #[inline]
+    pub fn clear_outputs(&mut self) {
+        self.elastic = 0.0;
+        self.stiffness = 0.0;
+        self.damping = 0.0;
+        self.repulsive = 0.0;
+        self.cohesion = 0.0;
+        self.tangential = Vec3::zeros();
+        self.rolling = Vec3::zeros();
+    }
+
     /// Signed total normal force F_n = F_r − F_c (positive = repulsive).
     pub fn normal_force(&self) -> f64 {
         self.repulsive - self.cohesion

@@ -7,6 +7,37 @@ use super::config::PairTable;
 use super::contact::ContactHistory;
 use super::particles::{Particles, Vec3};
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A fast multiplicative hasher for integer keys (cell indices, pair ids); SipHash's
+/// denial-of-service protection is not needed here.
+#[derive(Default, Clone, Copy)]
+pub struct IntHasher(u64);
+
+impl Hasher for IntHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+}
+
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// The Verlet pair list, grouped by contact law.
 #[derive(Debug, Clone, Default)]
@@ -58,7 +89,7 @@ impl NeighborList {
         table: &PairTable,
         history: &[ContactHistory],
     ) -> Vec<ContactHistory> {
-        let mut kept: HashMap<(u32, u32), ContactHistory> = HashMap::new();
+        let mut kept: FastMap<(u32, u32), ContactHistory> = FastMap::default();
         for (pair, h) in self.pairs.iter().zip(history) {
             if *h != ContactHistory::default() {
                 kept.insert(*pair, *h);
@@ -66,60 +97,25 @@ impl NeighborList {
         }
         let n = p.len();
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
-        let cell = (2.0 * max_r + self.skin).max(1e-300);
-        let key = |x: &Vec3| -> [i64; 3] { [0, 1, 2].map(|k| (x[k] / cell).floor() as i64) };
-        let ncell: [Option<i64>; 3] = [0, 1, 2].map(|k| {
-            boundary.periodic[k].map(|[lo, hi]| (((hi - lo) / cell).floor() as i64).max(1))
-        });
-        // periodic axes: wrap cell indices; cells are measured from lo
-        let cell_of = |x: &Vec3| -> [i64; 3] {
-            let mut c = key(x);
-            for k in 0..3 {
-                if let (Some(m), Some([lo, _])) = (ncell[k], boundary.periodic[k]) {
-                    c[k] = (((x[k] - lo) / cell).floor() as i64).rem_euclid(m);
-                }
-            }
-            c
-        };
-        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-        for i in 0..n {
-            grid.entry(cell_of(&p.position[i]))
-                .or_default()
-                .push(i as u32);
-        }
         let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); table.laws.len()];
-        let mut cand: Vec<u32> = Vec::new();
-        for i in 0..n {
-            let c = cell_of(&p.position[i]);
-            cand.clear();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let mut q = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        for k in 0..3 {
-                            if let Some(m) = ncell[k] {
-                                q[k] = q[k].rem_euclid(m);
-                            }
-                        }
-                        if let Some(list) = grid.get(&q) {
-                            cand.extend(list.iter().filter(|&&j| j as usize > i));
-                        }
-                    }
-                }
+        let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
+        grid.for_each_candidate(|i, j| {
+            let (iu, ju) = (i as usize, j as usize);
+            let reach = p.radius[iu] + p.radius[ju] + self.skin;
+            if boundary
+                .displacement(&p.position[iu], &p.position[ju])
+                .norm_squared()
+                < reach * reach
+            {
+                let (a, b) = if i < j { (i, j) } else { (j, i) };
+                let law = table.law_of(p.material[iu], p.material[ju]);
+                by_law[law as usize].push((a, b));
             }
-            cand.sort_unstable();
-            cand.dedup();
-            for &j in &cand {
-                let ju = j as usize;
-                let reach = p.radius[i] + p.radius[ju] + self.skin;
-                if boundary
-                    .displacement(&p.position[i], &p.position[ju])
-                    .norm_squared()
-                    < reach * reach
-                {
-                    let law = table.law_of(p.material[i], p.material[ju]);
-                    by_law[law as usize].push((i as u32, j));
-                }
+        });
+        for list in &mut by_law {
+            list.sort_unstable();
+            if grid.needs_dedup {
+                list.dedup();
             }
         }
         self.pairs.clear();
@@ -155,5 +151,150 @@ impl NeighborList {
             .iter()
             .map(|pr| kept.get(pr).copied().unwrap_or_default())
             .collect()
+    }
+}
+
+/// A dense cell grid over the grains' bounding box (or the periodic box), grains sorted by
+/// cell with a counting sort. Cells are at least `min_cell` wide; the cell size grows if the
+/// box would need more than 8 cells per grain (e.g. a few grains flung far away).
+struct CellGrid {
+    dims: [i64; 3],
+    periodic: [bool; 3],
+    start: Vec<u32>,
+    order: Vec<u32>,
+    /// a periodic axis with fewer than 3 cells makes the stencil visit a cell twice
+    needs_dedup: bool,
+}
+
+impl CellGrid {
+    fn new(p: &Particles, b: &Boundary, min_cell: f64) -> Self {
+        let n = p.len();
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for x in &p.position {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+        }
+        if n == 0 {
+            lo = Vec3::zeros();
+            hi = Vec3::zeros();
+        }
+        let mut periodic = [false; 3];
+        for k in 0..3 {
+            if let Some([l, h]) = b.periodic[k] {
+                lo[k] = l;
+                hi[k] = h;
+                periodic[k] = true;
+            }
+        }
+        let mut size = min_cell.max(1e-300);
+        let budget = (8 * n.max(1)) as f64;
+        let count = |size: f64| -> [i64; 3] {
+            [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size).floor() as i64).max(1))
+        };
+        while count(size).iter().map(|&d| d as f64).product::<f64>() > budget {
+            size *= 1.5;
+        }
+        let dims = count(size);
+        // periodic axes: cells tile the box exactly; open axes: cells of width `size`
+        let cell = [0, 1, 2].map(|k| {
+            if periodic[k] {
+                (hi[k] - lo[k]) / dims[k] as f64
+            } else {
+                size
+            }
+        });
+        let needs_dedup = (0..3).any(|k| periodic[k] && dims[k] < 3);
+        let ncell = (dims[0] * dims[1] * dims[2]) as usize;
+        let mut cell_of = vec![0u32; n];
+        let mut start = vec![0u32; ncell + 1];
+        for (i, x) in p.position.iter().enumerate() {
+            let c = [0, 1, 2]
+                .map(|k| (((x[k] - lo[k]) / cell[k]).floor() as i64).clamp(0, dims[k] - 1));
+            let id = ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as u32;
+            cell_of[i] = id;
+            start[id as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; n];
+        for (i, &c) in cell_of.iter().enumerate() {
+            order[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+        Self {
+            dims,
+            periodic,
+            start,
+            order,
+            needs_dedup,
+        }
+    }
+
+    /// Call `f(i, j)` once for every pair of grains in the same or adjacent cells (a pair may
+    /// come twice when `needs_dedup`). Uses the half stencil: the own cell with j after i in
+    /// cell order, and 13 of the 26 neighbour cells.
+    fn for_each_candidate(&self, mut f: impl FnMut(u32, u32)) {
+        const HALF: [[i64; 3]; 13] = [
+            [1, 0, 0],
+            [-1, 1, 0],
+            [0, 1, 0],
+            [1, 1, 0],
+            [-1, -1, 1],
+            [0, -1, 1],
+            [1, -1, 1],
+            [-1, 0, 1],
+            [0, 0, 1],
+            [1, 0, 1],
+            [-1, 1, 1],
+            [0, 1, 1],
+            [1, 1, 1],
+        ];
+        let d = self.dims;
+        for cz in 0..d[2] {
+            for cy in 0..d[1] {
+                for cx in 0..d[0] {
+                    let id = ((cz * d[1] + cy) * d[0] + cx) as usize;
+                    let own = &self.order[self.start[id] as usize..self.start[id + 1] as usize];
+                    if own.is_empty() {
+                        continue;
+                    }
+                    for (a, &i) in own.iter().enumerate() {
+                        for &j in &own[a + 1..] {
+                            f(i, j);
+                        }
+                    }
+                    for off in HALF {
+                        let mut q = [cx + off[0], cy + off[1], cz + off[2]];
+                        let mut inside = true;
+                        for k in 0..3 {
+                            if q[k] < 0 || q[k] >= d[k] {
+                                if self.periodic[k] {
+                                    q[k] = q[k].rem_euclid(d[k]);
+                                } else {
+                                    inside = false;
+                                }
+                            }
+                        }
+                        if !inside {
+                            continue;
+                        }
+                        let nid = ((q[2] * d[1] + q[1]) * d[0] + q[0]) as usize;
+                        if nid == id {
+                            continue;
+                        }
+                        let other =
+                            &self.order[self.start[nid] as usize..self.start[nid + 1] as usize];
+                        for &i in own {
+                            for &j in other {
+                                f(i, j);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -10,7 +10,7 @@ use super::particles::{Particles, Vec3};
 use rayon::prelude::*;
 
 /// Contacts per parallel work chunk.
-const CHUNK: usize = 512;
+const CHUNK: usize = 64;
 
 /// Overlap watchdog thresholds, as fractions of the smaller radius of a pair.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -117,6 +117,7 @@ pub struct Simulation {
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
     works: Vec<ContactWork>,
+    pair_forces: Vec<PairForce>,
     history: Vec<ContactHistory>,
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
@@ -148,6 +149,7 @@ impl Simulation {
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
             works: Vec::new(),
+            pair_forces: Vec::new(),
             history: Vec::new(),
             force: vec![Vec3::zeros(); n],
             torque: vec![Vec3::zeros(); n],
@@ -242,6 +244,7 @@ impl Simulation {
                     ..Default::default()
                 })
                 .collect();
+            self.pair_forces = vec![PairForce::default(); self.works.len()];
         }
         let dt = self.dt;
         let (p, b) = (&self.particles, &self.boundary);
@@ -250,15 +253,19 @@ impl Simulation {
             self.works[start..end]
                 .par_chunks_mut(CHUNK)
                 .zip(self.history[start..end].par_chunks_mut(CHUNK))
-                .for_each(|(w, h)| {
+                .zip(self.pair_forces[start..end].par_chunks_mut(CHUNK))
+                .for_each(|((w, h), out)| {
                     for c in w.iter_mut() {
                         contact_geometry(c, p, b);
                     }
                     law.evaluate(w, h, dt);
+                    for (o, c) in out.iter_mut().zip(w.iter()) {
+                        *o = PairForce::of(c);
+                    }
                 });
         }
         // gather per grain in a fixed order: identical results for any thread count
-        let works = &self.works;
+        let pf = &self.pair_forces;
         let nb = &self.neighbors;
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
@@ -271,18 +278,13 @@ impl Simulation {
                 for &a in &nb.adjacency
                     [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
                 {
-                    let w = &works[(a >> 1) as usize];
-                    if !w.active {
-                        continue;
-                    }
-                    let fi = -w.normal * w.normal_force() + w.tangential;
-                    let arm = w.normal.cross(&w.tangential);
+                    let c = &pf[(a >> 1) as usize];
                     if a & 1 == 0 {
-                        fs += fi;
-                        ts += arm * w.lever_i + w.rolling;
+                        fs += c.force;
+                        ts += c.torque_i;
                     } else {
-                        fs -= fi;
-                        ts += arm * w.lever_j - w.rolling;
+                        fs -= c.force;
+                        ts += c.torque_j;
                     }
                 }
                 *f = fs;
@@ -462,4 +464,32 @@ pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) {
     c.lever_j = lj;
     c.tangential_velocity = v_rel - n * v_rel.dot(&n);
     c.relative_spin = p.spin[i] - p.spin[j];
+    c.clear_outputs();
+}
+
+/// The net effect of one contact on its two grains.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairForce {
+    /// Force on i (on j: the opposite).
+    pub force: Vec3,
+    /// Torque on i.
+    pub torque_i: Vec3,
+    /// Torque on j.
+    pub torque_j: Vec3,
+}
+
+impl PairForce {
+    /// From an evaluated contact (zero if inactive).
+    #[inline]
+    pub fn of(w: &ContactWork) -> Self {
+        if !w.active {
+            return Self::default();
+        }
+        let arm = w.normal.cross(&w.tangential);
+        Self {
+            force: -w.normal * w.normal_force() + w.tangential,
+            torque_i: arm * w.lever_i + w.rolling,
+            torque_j: arm * w.lever_j - w.rolling,
+        }
+    }
 }
