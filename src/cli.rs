@@ -27,6 +27,30 @@ pub enum Command {
         #[command(subcommand)]
         command: ProbeCommand,
     },
+    /// Run an experiment (a sweep of spin-up runs) from a config file.
+    Run {
+        /// The experiment config (TOML), e.g. examples/paper/quick.toml.
+        config: PathBuf,
+        /// Output directory [default: out/NAME].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config key, e.g. --set aggregate.particles=800 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Continue an interrupted experiment from its checkpoints.
+    Resume {
+        /// The experiment's output directory.
+        dir: PathBuf,
+    },
+    /// Validate an experiment config without running it, and print what it implies.
+    Check {
+        /// The experiment config (TOML).
+        config: PathBuf,
+        /// Override a config key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// List every registered plugin with its parameters.
     Plugins {
         /// Print JSON instead of text.

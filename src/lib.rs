@@ -14,6 +14,7 @@ pub use talus_plugins as plugins;
 pub mod analytic_cmd;
 pub mod bed;
 pub mod cli;
+pub mod experiment_cmd;
 pub mod figures;
 pub mod plot;
 pub mod plugins_cmd;

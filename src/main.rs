@@ -3,7 +3,7 @@
 use clap::Parser;
 use std::process::ExitCode;
 use talus::cli::{AnalyticCommand, Cli, Command, ProbeCommand};
-use talus::{analytic_cmd, figures, plugins_cmd, probe_cmd};
+use talus::{analytic_cmd, experiment_cmd, figures, plugins_cmd, probe_cmd};
 use talus_plugins as _; // link every shipped plugin into the registry
 
 fn main() -> ExitCode {
@@ -14,6 +14,11 @@ fn main() -> ExitCode {
         } else {
             plugins_cmd::plugins_text()
         }),
+        Command::Run { config, out, set } => {
+            return finish(experiment_cmd::run(config, out.as_deref(), set));
+        }
+        Command::Resume { dir } => return finish(experiment_cmd::resume(dir)),
+        Command::Check { config, set } => return finish(experiment_cmd::check(config, set)),
         Command::Probe { command } => match command {
             ProbeCommand::Collision {
                 contact,
@@ -53,6 +58,22 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
+        }
+    }
+}
+
+fn finish(r: Result<String, experiment_cmd::CmdError>) -> ExitCode {
+    match r {
+        Ok(text) => {
+            println!("{}", text.trim_end());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                experiment_cmd::CmdError::Config(_) => 2,
+                experiment_cmd::CmdError::Run(_) => 1,
+            })
         }
     }
 }

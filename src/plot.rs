@@ -31,6 +31,8 @@ pub enum Stroke {
     Dotted,
     /// Markers only (filled circles).
     Markers,
+    /// Independent segments: points taken in pairs (start, end), thin lines.
+    Segments,
 }
 
 /// One series of a panel.
@@ -151,6 +153,11 @@ where
             Stroke::Markers => {
                 chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
             }
+            Stroke::Segments => chart.draw_series(
+                s.points
+                    .chunks_exact(2)
+                    .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(1))),
+            ),
         }
         .map_err(|e| e.to_string())?;
         if !s.label.is_empty() {

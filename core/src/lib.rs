@@ -18,6 +18,7 @@ pub mod analytic;
 pub mod config;
 pub mod dem;
 pub mod error;
+pub mod experiment;
 pub mod io;
 pub mod layout;
 pub mod registry;

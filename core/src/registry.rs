@@ -33,6 +33,8 @@ pub enum Category {
     ContactRolling,
     /// An external field or self-gravity ([`crate::dem::field::Field`]).
     Field,
+    /// A spin-up protocol ([`crate::experiment::protocol::SpinProtocol`]).
+    SpinProtocol,
 }
 
 impl Category {
@@ -46,6 +48,7 @@ impl Category {
         Category::ContactTangential,
         Category::ContactRolling,
         Category::Field,
+        Category::SpinProtocol,
     ];
 
     /// The kebab-case name used in listings and messages.
@@ -59,6 +62,7 @@ impl Category {
             Category::ContactTangential => "contact-tangential",
             Category::ContactRolling => "contact-rolling",
             Category::Field => "field",
+            Category::SpinProtocol => "spin-protocol",
         }
     }
 }

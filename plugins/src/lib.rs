@@ -11,4 +11,5 @@
 pub mod contact;
 pub mod fields;
 pub mod layouts;
+pub mod protocols;
 pub mod yield_criteria;

@@ -6,6 +6,7 @@ use talus_core::dem::contact::{
     CohesionModel, DampingModel, NormalModel, RollingModel, TangentialModel,
 };
 use talus_core::dem::field::Field;
+use talus_core::experiment::protocol::SpinProtocol;
 use talus_core::layout::BodyLayout;
 use talus_core::registry::{self, Category};
 use talus_core::yield_criterion::YieldCriterion;
@@ -54,6 +55,7 @@ fn descriptors_match_their_implementations() {
             Category::ContactTangential => roundtrip!(dyn TangentialModel),
             Category::ContactRolling => roundtrip!(dyn RollingModel),
             Category::Field => roundtrip!(dyn Field),
+            Category::SpinProtocol => roundtrip!(dyn SpinProtocol),
         };
         assert_eq!(
             serialised.get("model").and_then(|m| m.as_str()),

@@ -239,3 +239,66 @@ pub fn read_csv(path: &Path) -> Result<Particles, String> {
     }
     Ok(p)
 }
+
+/// A point array attached to a VTU snapshot.
+#[derive(Debug, Clone)]
+pub enum PointData {
+    /// One number per grain.
+    Scalar(String, Vec<f64>),
+    /// One 3-vector per grain.
+    Vector(String, Vec<Vec3>),
+}
+
+/// A VTK XML UnstructuredGrid (`.vtu`) of the grains as vertices, ASCII, for ParaView. Radius is
+/// always included; `data` adds arrays (region, latitude, displacement…).
+pub fn vtu_string(p: &Particles, data: &[PointData]) -> String {
+    let n = p.len();
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n"
+    );
+    for x in &p.position {
+        let _ = writeln!(s, "{:e} {:e} {:e}", x.x, x.y, x.z);
+    }
+    s += "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+    for i in 0..n {
+        let _ = write!(s, "{i} ");
+    }
+    s += "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+    for i in 0..n {
+        let _ = write!(s, "{} ", i + 1);
+    }
+    s += "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
+    for _ in 0..n {
+        s += "1 ";
+    }
+    s += "\n</DataArray>\n</Cells>\n<PointData Scalars=\"radius\">\n<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
+    for r in &p.radius {
+        let _ = write!(s, "{r:e} ");
+    }
+    s += "\n</DataArray>\n";
+    for d in data {
+        match d {
+            PointData::Scalar(name, v) => {
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
+                );
+                for x in v {
+                    let _ = write!(s, "{x:e} ");
+                }
+            }
+            PointData::Vector(name, v) => {
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"ascii\">"
+                );
+                for x in v {
+                    let _ = write!(s, "{:e} {:e} {:e} ", x.x, x.y, x.z);
+                }
+            }
+        }
+        s += "\n</DataArray>\n";
+    }
+    s += "</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
+    s
+}

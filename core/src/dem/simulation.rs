@@ -93,6 +93,25 @@ pub struct StepStats {
     pub overlap_warnings: u64,
 }
 
+/// Everything that evolves in a [`Simulation`] (the models are rebuilt from the config).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationState {
+    /// Grains.
+    pub particles: Particles,
+    /// Time.
+    pub time: f64,
+    /// Step count.
+    pub step: u64,
+    /// Time step.
+    pub dt: f64,
+    /// Candidate pairs of the Verlet list.
+    pub pairs: Vec<(u32, u32)>,
+    /// Contact histories aligned with `pairs`.
+    pub history: Vec<ContactHistory>,
+    /// Cached field accelerations (for refresh intervals > 1).
+    pub field_cache: Vec<Vec<Vec3>>,
+}
+
 /// A DEM simulation: state, models and scratch buffers.
 #[derive(Debug)]
 pub struct Simulation {
@@ -153,7 +172,7 @@ impl Simulation {
             history: Vec::new(),
             force: vec![Vec3::zeros(); n],
             torque: vec![Vec3::zeros(); n],
-            field_acc: vec![vec![Vec3::zeros(); n]; nf],
+            field_acc: vec![Vec::new(); nf],
             forces_current: false,
         }
     }
@@ -176,6 +195,35 @@ impl Simulation {
     /// The contact histories, aligned with [`Simulation::contacts`].
     pub fn histories(&self) -> &[ContactHistory] {
         &self.history
+    }
+
+    /// The dynamic state, for checkpoints: with the same models, [`Simulation::import_state`]
+    /// continues bit-identically.
+    pub fn export_state(&self) -> SimulationState {
+        SimulationState {
+            particles: self.particles.clone(),
+            time: self.time,
+            step: self.step,
+            dt: self.dt,
+            pairs: self.neighbors.pairs.clone(),
+            history: self.history.clone(),
+            field_cache: self.field_acc.clone(),
+        }
+    }
+
+    /// Restore a state written by [`Simulation::export_state`].
+    pub fn import_state(&mut self, s: SimulationState) {
+        self.particles = s.particles;
+        self.time = s.time;
+        self.step = s.step;
+        self.dt = s.dt;
+        self.neighbors = NeighborList::new(self.neighbors.skin);
+        self.neighbors.pairs = s.pairs;
+        self.history = s.history;
+        self.works.clear();
+        self.field_acc = s.field_cache;
+        self.field_acc.resize(self.fields.len(), Vec::new());
+        self.forces_current = false;
     }
 
     /// Advance `n` steps.
@@ -339,7 +387,10 @@ impl Simulation {
         };
         // fields
         for (k, field) in self.fields.iter().enumerate() {
-            if self.step.is_multiple_of(field.refresh_interval().max(1)) || !self.forces_current {
+            // refresh on multiples of the interval, or when there is no valid cache
+            if self.step.is_multiple_of(field.refresh_interval().max(1))
+                || self.field_acc[k].len() != n
+            {
                 self.field_acc[k].resize(n, Vec3::zeros());
                 field.accelerations(p, &mut self.field_acc[k]);
             }

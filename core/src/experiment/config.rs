@@ -1,0 +1,463 @@
+//! An experiment from TOML. See `examples/paper/hirabayashi2015.toml` for every key.
+//!
+//! Plugin tables (`layout`, `spinup`, `gravity`) are validated against the registry; the other
+//! tables are plain serde structs that reject unknown keys. `--set a.b=value` overrides any key
+//! before validation (the value is read as TOML, else as a string).
+
+use super::protocol::SpinProtocol;
+use crate::config::{build_plugin, read_toml_file};
+use crate::dem::field::Field;
+use crate::error::ConfigError;
+use crate::layout::BodyLayout;
+use crate::registry::Category;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+fn d_ratio() -> f64 {
+    25.0 / 35.0
+}
+fn d_overlap() -> f64 {
+    0.003
+}
+fn d_porosity() -> f64 {
+    0.36
+}
+fn d_coord() -> f64 {
+    6.0
+}
+fn d_cloud() -> f64 {
+    2.0
+}
+fn d_compaction() -> f64 {
+    4.0
+}
+fn d_settle() -> f64 {
+    6.0
+}
+fn d_e_build() -> f64 {
+    0.2
+}
+fn d_e() -> f64 {
+    0.5
+}
+fn d_kt() -> f64 {
+    0.5
+}
+fn d_mu() -> f64 {
+    0.5
+}
+fn d_mur() -> f64 {
+    0.8
+}
+fn d_etar() -> f64 {
+    0.3
+}
+fn d_interface() -> f64 {
+    1.5
+}
+fn d_steps() -> f64 {
+    25.0
+}
+fn d_vref() -> f64 {
+    1.633
+}
+fn d_series() -> f64 {
+    0.25
+}
+fn d_ckpt() -> f64 {
+    300.0
+}
+fn d_phi() -> f64 {
+    35.0
+}
+fn d_nu() -> f64 {
+    0.25
+}
+fn d_true() -> bool {
+    true
+}
+fn d_mapping() -> CohesionMapping {
+    CohesionMapping::Rumpf
+}
+
+/// How the aggregate is built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AggregateSpec {
+    /// Number of grains.
+    pub particles: usize,
+    /// Smallest / largest grain radius (uniform distribution; seed 25:35).
+    #[serde(default = "d_ratio")]
+    pub radius_ratio: f64,
+    /// Random seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Static overlap at the centre, as a fraction of the mean radius, that sets k_n.
+    #[serde(default = "d_overlap")]
+    pub overlap_target: f64,
+    /// Porosity assumed before the build, for the grain size and k_n.
+    #[serde(default = "d_porosity")]
+    pub porosity_guess: f64,
+    /// Coordination number assumed for k_n.
+    #[serde(default = "d_coord")]
+    pub coordination_guess: f64,
+    /// Radius of the initial random cloud (body radii).
+    #[serde(default = "d_cloud")]
+    pub cloud_radius: f64,
+    /// Time the wall takes to shrink from the cloud to the body radius.
+    #[serde(default = "d_compaction")]
+    pub compaction_time: f64,
+    /// Settling time after compaction (half with the wall, half without).
+    #[serde(default = "d_settle")]
+    pub settle_time: f64,
+    /// Restitution during the build (frictionless, cohesionless grains).
+    #[serde(default = "d_e_build")]
+    pub restitution: f64,
+    /// Reuse a packing (CSV written by a previous build) instead of building.
+    #[serde(default)]
+    pub packing: Option<PathBuf>,
+}
+
+/// Contact parameters of the spin-up phase (cohesion comes from the layout's materials).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Normal restitution coefficient (sets the damping).
+    #[serde(default = "d_e")]
+    pub restitution: f64,
+    /// k_t / k_lin, k_lin the linearised normal stiffness at the target overlap.
+    #[serde(default = "d_kt")]
+    pub tangential_ratio: f64,
+    /// Sliding friction μ (seed 0.5).
+    #[serde(default = "d_mu")]
+    pub friction: f64,
+    /// Rolling friction μ_r (seed 0.8).
+    #[serde(default = "d_mur")]
+    pub rolling_friction: f64,
+    /// Rolling damping ratio.
+    #[serde(default = "d_etar")]
+    pub rolling_damping: f64,
+}
+
+/// How a material's `cohesion` becomes an interparticle tensile strength.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CohesionMapping {
+    /// `cohesion` is bulk cohesion (π ρ² G R²); σ_yy from the Rumpf estimate with the measured
+    /// porosity and coordination.
+    Rumpf,
+    /// `cohesion` is σ_yy itself.
+    Direct,
+}
+
+/// Cohesion settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CohesionSpec {
+    /// The mapping.
+    #[serde(default = "d_mapping")]
+    pub mapping: CohesionMapping,
+    /// σ_interface / σ_shell (seed 1.5).
+    #[serde(default = "d_interface")]
+    pub interface_factor: f64,
+}
+
+/// Time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Steps per contact duration (the shorter of the static half period at the target overlap
+    /// and a Hertz impact at `impact_speed`, for the smallest grains).
+    #[serde(default = "d_steps")]
+    pub steps_per_contact: f64,
+    /// Impact speed for the time step (default the escape speed sqrt(8/3)).
+    #[serde(default = "d_vref")]
+    pub impact_speed: f64,
+}
+
+/// Outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Time between rows of the series.
+    #[serde(default = "d_series")]
+    pub series_every: f64,
+    /// Write VTU snapshots (start, peak, end).
+    #[serde(default = "d_true")]
+    pub snapshots: bool,
+    /// Wall seconds between checkpoints.
+    #[serde(default = "d_ckpt")]
+    pub checkpoint_seconds: f64,
+    /// Also checkpoint every this many steps (for tests).
+    #[serde(default)]
+    pub checkpoint_steps: Option<u64>,
+    /// Stop (as if killed) after this many spin-up steps, leaving a checkpoint (for tests).
+    #[serde(default)]
+    pub halt_after_steps: Option<u64>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self {
+            series_every: d_series(),
+            snapshots: true,
+            checkpoint_seconds: d_ckpt(),
+            checkpoint_steps: None,
+            halt_after_steps: None,
+        }
+    }
+}
+
+/// A whole experiment.
+#[derive(Debug)]
+pub struct ExperimentConfig {
+    /// Name.
+    pub name: String,
+    /// Friction angle for the yield judgements and the cohesion mapping, degrees.
+    pub friction_angle_deg: f64,
+    /// Poisson's ratio for the analytic bounds.
+    pub poisson_ratio: f64,
+    /// Aggregate.
+    pub aggregate: AggregateSpec,
+    /// Contacts.
+    pub contact: ContactSpec,
+    /// Cohesion.
+    pub cohesion: CohesionSpec,
+    /// Time step.
+    pub time: TimeSpec,
+    /// Outputs.
+    pub output: OutputSpec,
+    /// Spin-up protocol.
+    pub spinup: Box<dyn SpinProtocol>,
+    /// Self-gravity (one instance; [`ExperimentConfig::make_gravity`] builds more).
+    pub gravity: Box<dyn Field>,
+    /// The validated gravity table.
+    pub gravity_table: toml::Value,
+    /// The runs: one layout each.
+    pub cases: Vec<Box<dyn BodyLayout>>,
+    /// The validated TOML (with overrides applied), stored with the results.
+    pub table: toml::Table,
+}
+
+const TOP: &[&str] = &[
+    "name",
+    "friction_angle_deg",
+    "poisson_ratio",
+    "aggregate",
+    "contact",
+    "cohesion",
+    "time",
+    "output",
+    "spinup",
+    "gravity",
+    "layout",
+    "sweep",
+    "case",
+];
+
+/// Apply `key=value` overrides (dotted keys) to a table.
+pub fn apply_overrides(t: &mut toml::Table, sets: &[String]) -> Result<(), ConfigError> {
+    for s in sets {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| ConfigError::new("--set", format!("`{s}` is not key=value")))?;
+        let value: toml::Value = format!("x = {v}")
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|mut t| t.remove("x"))
+            .unwrap_or_else(|| toml::Value::String(v.to_string()));
+        let parts: Vec<&str> = k.trim().split('.').collect();
+        let mut cur = &mut *t;
+        for p in &parts[..parts.len() - 1] {
+            cur = cur
+                .entry(p.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| ConfigError::new("--set", format!("`{k}`: `{p}` is not a table")))?;
+        }
+        cur.insert(parts[parts.len() - 1].to_string(), value);
+    }
+    Ok(())
+}
+
+fn section<T: serde::de::DeserializeOwned>(t: &toml::Table, key: &str) -> Result<T, ConfigError> {
+    let v = t
+        .get(key)
+        .cloned()
+        .unwrap_or(toml::Value::Table(toml::Table::new()));
+    v.try_into()
+        .map_err(|e: toml::de::Error| ConfigError::new(key, e.message().to_string()))
+}
+
+impl ExperimentConfig {
+    /// Read a file, apply overrides, validate.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        let mut t = read_toml_file(path)?;
+        apply_overrides(&mut t, sets).map_err(|e| e.in_file(path))?;
+        Self::from_table(t).map_err(|e| e.in_file(path))
+    }
+
+    /// Validate a table.
+    pub fn from_table(t: toml::Table) -> Result<Self, ConfigError> {
+        crate::config::reject_unknown_keys(&t, "", TOP)?;
+        let num = |k: &str, d: f64, kind: crate::registry::ParamKind| -> Result<f64, ConfigError> {
+            Ok(crate::config::optional_number(&t, k, "", kind)?.unwrap_or(d))
+        };
+        let friction_angle_deg = num(
+            "friction_angle_deg",
+            d_phi(),
+            crate::analytic::study::FRICTION_ANGLE_RANGE,
+        )?;
+        let poisson_ratio = num(
+            "poisson_ratio",
+            d_nu(),
+            crate::analytic::study::POISSON_RANGE,
+        )?;
+        let aggregate: AggregateSpec = t
+            .get("aggregate")
+            .ok_or_else(|| {
+                ConfigError::new(
+                    "aggregate",
+                    "missing; an [aggregate] table with `particles` is needed",
+                )
+            })
+            .and_then(|_| section(&t, "aggregate"))?;
+        if aggregate.particles < 2 {
+            return Err(ConfigError::new(
+                "aggregate.particles",
+                "at least 2 grains are needed",
+            ));
+        }
+        let pos = |k: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::new(
+                    k,
+                    format!("got {x}; a positive finite number is needed"),
+                ))
+            }
+        };
+        pos("aggregate.overlap_target", aggregate.overlap_target)?;
+        if !(aggregate.radius_ratio > 0.0 && aggregate.radius_ratio <= 1.0) {
+            return Err(ConfigError::new(
+                "aggregate.radius_ratio",
+                "must lie in (0, 1]",
+            ));
+        }
+        let contact: ContactSpec = section(&t, "contact")?;
+        if !(contact.restitution > 0.0 && contact.restitution <= 1.0) {
+            return Err(ConfigError::new(
+                "contact.restitution",
+                "must lie in (0, 1]",
+            ));
+        }
+        pos("contact.tangential_ratio", contact.tangential_ratio)?;
+        let cohesion: CohesionSpec = section(&t, "cohesion")?;
+        let time: TimeSpec = section(&t, "time")?;
+        pos("time.steps_per_contact", time.steps_per_contact)?;
+        let output: OutputSpec = section(&t, "output")?;
+        pos("output.series_every", output.series_every)?;
+        let spinup = t.get("spinup").ok_or_else(|| {
+            ConfigError::new("spinup", "missing; a [spinup] protocol table is needed")
+        })?;
+        let spinup = build_plugin::<dyn SpinProtocol>(Category::SpinProtocol, spinup, "spinup")?;
+        let mut gravity_t = t
+            .get("gravity")
+            .cloned()
+            .unwrap_or_else(|| toml::Value::Table(toml::toml! { model = "tree" }));
+        if let Some(g) = gravity_t.as_table_mut()
+            && !g.contains_key("gravitational_constant")
+        {
+            g.insert(
+                "gravitational_constant".into(),
+                toml::Value::Float(super::scaling::G_NORMALISED),
+            );
+        }
+        let gravity = build_plugin::<dyn Field>(Category::Field, &gravity_t, "gravity")?;
+        let layout_v = t
+            .get("layout")
+            .ok_or_else(|| ConfigError::new("layout", "missing; a [layout] table is needed"))?;
+        let base = build_plugin::<dyn BodyLayout>(Category::BodyLayout, layout_v, "layout")?;
+        let mut cases: Vec<Box<dyn BodyLayout>> = Vec::new();
+        if let Some(sw) = t.get("sweep") {
+            let sw = sw
+                .as_table()
+                .ok_or_else(|| ConfigError::new("sweep", "expected a table"))?;
+            crate::config::reject_unknown_keys(sw, "sweep", &["core_radius"])?;
+            if let Some(radii) = sw.get("core_radius") {
+                let arr = radii.as_array().ok_or_else(|| {
+                    ConfigError::new(
+                        "sweep.core_radius",
+                        "expected an array of numbers in [0, 1)",
+                    )
+                })?;
+                for (i, r) in arr.iter().enumerate() {
+                    let r = r
+                        .as_float()
+                        .or_else(|| r.as_integer().map(|x| x as f64))
+                        .filter(|r| (0.0..1.0).contains(r));
+                    let r = r.ok_or_else(|| {
+                        ConfigError::new(
+                            format!("sweep.core_radius[{i}]"),
+                            "expected a number in [0, 1)",
+                        )
+                    })?;
+                    let mut v = layout_v.clone();
+                    v.as_table_mut()
+                        .expect("validated")
+                        .insert("core_radius".into(), toml::Value::Float(r));
+                    cases.push(build_plugin::<dyn BodyLayout>(
+                        Category::BodyLayout,
+                        &v,
+                        "layout",
+                    )?);
+                }
+            }
+        } else {
+            cases.push(base);
+        }
+        if let Some(extra) = t.get("case") {
+            let arr = extra.as_array().ok_or_else(|| {
+                ConfigError::new("case", "expected [[case]] tables with a `layout`")
+            })?;
+            for (i, c) in arr.iter().enumerate() {
+                let key = format!("case[{i}].layout");
+                let l = c
+                    .get("layout")
+                    .ok_or_else(|| ConfigError::new(key.clone(), "missing"))?;
+                cases.push(build_plugin::<dyn BodyLayout>(
+                    Category::BodyLayout,
+                    l,
+                    &key,
+                )?);
+            }
+        }
+        let name = t
+            .get("name")
+            .and_then(|v| v.as_str())
+            .unwrap_or("experiment")
+            .to_string();
+        Ok(Self {
+            name,
+            friction_angle_deg,
+            poisson_ratio,
+            aggregate,
+            contact,
+            cohesion,
+            time,
+            output,
+            spinup,
+            gravity,
+            gravity_table: gravity_t,
+            cases,
+            table: t,
+        })
+    }
+
+    /// A fresh instance of the configured gravity.
+    pub fn make_gravity(&self) -> Box<dyn Field> {
+        build_plugin::<dyn Field>(Category::Field, &self.gravity_table, "gravity")
+            .expect("validated at load")
+    }
+}

@@ -1,0 +1,18 @@
+//! The rubble-pile spin-up experiment of the seed (§3, §4.2), built on the DEM engine:
+//!
+//! - [`scaling`]: the normalised unit system (R = 1, ρ_bulk = 1, π G ρ_bulk = 1), contact
+//!   stiffness from a target static overlap, time step, and the interparticle-to-bulk cohesion
+//!   mapping (Rumpf).
+//! - [`measure`]: bound aggregate, spin I⁻¹L, inertia, DEEVE, porosity, coordination, lofted
+//!   and escaped grains, Love-Weber average stress per region.
+//! - [`builder`]: gravitational collapse of a random cloud, compaction by a shrinking spherical
+//!   wall, settling.
+//! - [`protocol`]: the spin-up protocol extension point.
+//! - [`config`], [`run`]: an experiment from TOML, its runs, checkpoints and outputs.
+
+pub mod builder;
+pub mod config;
+pub mod measure;
+pub mod protocol;
+pub mod run;
+pub mod scaling;

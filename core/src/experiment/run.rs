@@ -1,0 +1,785 @@
+//! Running an experiment: the shared aggregate, then one spin-up run per case, with time
+//! series, snapshots, checkpoints and a result per run.
+//!
+//! Output layout of an experiment directory:
+//! `config.toml` (the validated config), `aggregate.json` and `packing.csv` (the shared
+//! aggregate), and per case `run_K/`: `series.csv`, `result.json`, `checkpoint.json` (while
+//! running), `start.vtu`, `peak.vtu`, `end.vtu`. Every file is written atomically except the
+//! series, which is appended and flushed at every checkpoint; a resumed run truncates it to the
+//! rows its checkpoint knows, so a crash loses nothing that a checkpoint vouched for.
+
+use super::builder::{BuildReport, Derived, build_aggregate, derive};
+use super::config::{CohesionMapping, ExperimentConfig};
+use super::measure::{BodyState, body_state, escaped, love_weber_stress, main_body};
+use super::scaling::{G_NORMALISED, cohesion_for_tensile_strength, tensile_strength_for_cohesion};
+use crate::analytic::critical_spin::region_critical_spins;
+use crate::config::build_plugin_by_name;
+use crate::dem::boundary::Boundary;
+use crate::dem::config::PairTable;
+use crate::dem::io::{PointData, csv_string, read_csv, vtu_string};
+use crate::dem::particles::{Particles, Vec3};
+use crate::dem::simulation::{Simulation, SimulationState};
+use crate::io::write_atomic;
+use crate::layout::{BodyLayout, Region};
+use crate::registry::Category;
+use crate::stress::PrincipalStresses;
+use crate::yield_criterion::YieldCriterion;
+use nalgebra::Matrix3;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The aggregate every case starts from.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Prepared {
+    /// Derived parameters.
+    pub derived: Derived,
+    /// What the build produced.
+    pub build: BuildReport,
+    /// The packing (centred, at rest).
+    #[serde(skip)]
+    pub packing: Particles,
+}
+
+fn io_err(p: &Path, e: impl std::fmt::Display) -> String {
+    format!("{}: {e}", p.display())
+}
+
+/// Build the aggregate, or load it from `dir` if an earlier (or interrupted) run built it, or
+/// from `aggregate.packing` if the config names a packing.
+pub fn prepare_aggregate(
+    cfg: &ExperimentConfig,
+    dir: &Path,
+    progress: &dyn Fn(f64),
+) -> Result<Prepared, String> {
+    let derived = derive(&cfg.aggregate, &cfg.contact, &cfg.time);
+    let (json, csv) = (dir.join("aggregate.json"), dir.join("packing.csv"));
+    if json.exists() && csv.exists() {
+        let text = std::fs::read_to_string(&json).map_err(|e| io_err(&json, e))?;
+        let mut prep: Prepared = serde_json::from_str(&text).map_err(|e| io_err(&json, e))?;
+        prep.packing = read_csv(&csv)?;
+        return Ok(prep);
+    }
+    let (packing, build) = match &cfg.aggregate.packing {
+        Some(path) => {
+            let mut p = read_csv(path)?;
+            p.material.iter_mut().for_each(|m| *m = 0);
+            let members = vec![true; p.len()];
+            let s = body_state(&p, &members);
+            for x in p.position.iter_mut() {
+                *x -= s.centre;
+            }
+            p.velocity.iter_mut().for_each(|v| *v = Vec3::zeros());
+            p.spin.iter_mut().for_each(|v| *v = Vec3::zeros());
+            let build = BuildReport {
+                grains: p.len(),
+                porosity: s.porosity,
+                coordination: f64::NAN,
+                radius: s.radius(),
+                deeve_axes: s.deeve_axes,
+                bulk_density: s.bulk_density,
+                max_overlap_ratio: f64::NAN,
+                steps: 0,
+            };
+            (p, build)
+        }
+        None => build_aggregate(&cfg.aggregate, &derived, cfg.make_gravity(), progress)?,
+    };
+    write_atomic(&csv, csv_string(&packing).as_bytes()).map_err(|e| io_err(&csv, e))?;
+    let prep = Prepared {
+        derived,
+        build,
+        packing,
+    };
+    write_atomic(
+        &json,
+        serde_json::to_string_pretty(&prep)
+            .expect("json")
+            .as_bytes(),
+    )
+    .map_err(|e| io_err(&json, e))?;
+    Ok(prep)
+}
+
+/// Analytic bounds for a run's layout (Mohr-Coulomb, the run's friction angle and ν).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct AnalyticSpins {
+    /// Shell lower-bound spin (seed's point).
+    pub shell_lower_bound_spin: Option<f64>,
+    /// Shell lower-bound spin (maximum over the shell).
+    pub shell_lower_bound_spin_global: Option<f64>,
+    /// Shell upper-bound spin.
+    pub shell_upper_bound_spin: Option<f64>,
+    /// Core lower-bound spin.
+    pub core_lower_bound_spin: Option<f64>,
+    /// Core upper-bound spin.
+    pub core_upper_bound_spin: Option<f64>,
+}
+
+/// The outcome of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Case index.
+    pub case: usize,
+    /// The layout.
+    pub layout: serde_json::Value,
+    /// Core radius (0 without a core).
+    pub core_radius: f64,
+    /// Shell (outermost region) bulk cohesion, normalised.
+    pub shell_cohesion: f64,
+    /// Core bulk cohesion, normalised (null without a core).
+    pub core_cohesion: Option<f64>,
+    /// Interparticle tensile strengths σ_yy per region and for the interface (simulation units).
+    pub tensile_strength: serde_json::Value,
+    /// Grains.
+    pub particles: usize,
+    /// Porosity of the aggregate (DEEVE).
+    pub porosity: f64,
+    /// Coordination number of the aggregate.
+    pub coordination: f64,
+    /// Highest measured spin after the ramp, normalised by sqrt(π G ρ_bulk).
+    pub peak_spin: f64,
+    /// When it was reached (normalised time).
+    pub peak_time: f64,
+    /// Grains out of contact with the main body at the end.
+    pub lofted: usize,
+    /// Of those, grains with positive two-body energy.
+    pub escaped: usize,
+    /// Analytic bounds (Mohr-Coulomb).
+    pub analytic: AnalyticSpins,
+    /// Largest core-grain displacement at the end / body radius (rigid rotation removed).
+    pub core_displacement_max: Option<f64>,
+    /// Mean core-grain displacement at the end / body radius.
+    pub core_displacement_mean: Option<f64>,
+    /// Largest shell-grain displacement at the end / body radius.
+    pub shell_displacement_max: f64,
+    /// Mean shell-grain displacement at the end / body radius.
+    pub shell_displacement_mean: f64,
+    /// Cohesion demanded by the core's Love-Weber stress at the peak (MC, DP), normalised.
+    pub core_demand_at_peak: Option<[f64; 2]>,
+    /// Cohesion demanded by the shell's Love-Weber stress at the peak (MC, DP), normalised.
+    pub shell_demand_at_peak: [f64; 2],
+    /// Whether the core's demand at the peak stayed below its cohesion (MC).
+    pub core_intact: Option<bool>,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// Simulated time.
+    pub end_time: f64,
+    /// Steps.
+    pub steps: u64,
+    /// Time step.
+    pub dt: f64,
+    /// Wall-clock seconds of the spin-up (summed over resumes).
+    pub wall_seconds: f64,
+}
+
+/// Peak tracking and bookkeeping that a checkpoint must carry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Tracker {
+    next_sample: f64,
+    rows: u64,
+    peak_spin: f64,
+    peak_time: f64,
+    peak_state: Option<Particles>,
+    peak_demands: Vec<[f64; 2]>,
+    initial: Vec<Vec3>,
+    wall_seconds: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Checkpoint {
+    sim: SimulationState,
+    tracker: Tracker,
+}
+
+/// Progress of a run, for progress bars.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Case index.
+    pub case: usize,
+    /// Step.
+    pub step: u64,
+    /// Simulated time.
+    pub time: f64,
+    /// Fraction of the maximum time.
+    pub fraction: f64,
+    /// Last measured spin (normalised).
+    pub spin: f64,
+}
+
+/// The regions of a layout scaled to the body, the grain → region map, and the law table.
+struct Assembled {
+    regions: Vec<Region>,
+    region_of: Vec<u16>,
+    strengths: serde_json::Value,
+}
+
+fn stress_unit(prep: &Prepared) -> f64 {
+    // π ρ_b² G R² with G = 1/π
+    prep.build.bulk_density.powi(2)
+        * prep.build.radius.powi(2)
+        * std::f64::consts::PI
+        * G_NORMALISED
+}
+
+fn assemble(
+    cfg: &ExperimentConfig,
+    layout: &dyn BodyLayout,
+    prep: &Prepared,
+) -> Result<(Assembled, PairTable), String> {
+    let regions = layout.regions();
+    let r_body = prep.build.radius;
+    let region_of: Vec<u16> = prep
+        .packing
+        .position
+        .iter()
+        .map(|x| layout.region_index(x.norm() / r_body) as u16)
+        .collect();
+    let phi = cfg.friction_angle_deg.to_radians();
+    let unit = stress_unit(prep);
+    let (eps, z) = (prep.build.porosity, prep.build.coordination);
+    let sigma = |c: f64| match cfg.cohesion.mapping {
+        CohesionMapping::Rumpf => tensile_strength_for_cohesion(c * unit, eps, z, phi),
+        CohesionMapping::Direct => c * unit,
+    };
+    let d = &prep.derived;
+    let c = &cfg.contact;
+    let mut text = format!(
+        "[contact.normal]\nmodel = \"hertz\"\nstiffness = {:e}\n[contact.damping]\nmodel = \"restitution\"\ncoefficient = {}\n\
+         [contact.tangential]\nmodel = \"linear-spring\"\nstiffness = {:e}\nfriction = {}\n\
+         [contact.rolling]\nmodel = \"spring-limit\"\nfriction = {}\ndamping_ratio = {}\n",
+        d.k_n, c.restitution, d.k_t, c.friction, c.rolling_friction, c.rolling_damping
+    );
+    let mut strengths = serde_json::Map::new();
+    for g in &regions {
+        let s = sigma(g.material.cohesion);
+        strengths.insert(g.name.clone(), serde_json::json!(s));
+        if s > 0.0 {
+            text += &format!(
+                "[materials.{0}.contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = {s:e}\n",
+                g.name
+            );
+        }
+    }
+    if regions.len() == 2 {
+        let s = cfg.cohesion.interface_factor * sigma(regions[1].material.cohesion);
+        strengths.insert("interface".into(), serde_json::json!(s));
+        if s > 0.0 {
+            text += &format!(
+                "[interfaces.{}-{}.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = {s:e}\n",
+                regions[0].name, regions[1].name
+            );
+        }
+    }
+    let t: toml::Table = text
+        .parse()
+        .map_err(|e| format!("internal contact table: {e}"))?;
+    let names: Vec<String> = regions.iter().map(|g| g.name.clone()).collect();
+    let table = PairTable::from_config(&t, &names).map_err(|e| e.to_string())?;
+    Ok((
+        Assembled {
+            regions,
+            region_of,
+            strengths: serde_json::Value::Object(strengths),
+        },
+        table,
+    ))
+}
+
+/// Best rigid motion (Kabsch) with R·(x0 − c0) ≈ x − c over the grains in `members`; returns
+/// every grain's displacement Rᵀ(x − c) − (x0 − c0) with that rigid motion removed.
+pub fn deformation(x0: &[Vec3], x: &[Vec3], members: &[bool]) -> Vec<Vec3> {
+    let idx: Vec<usize> = (0..x.len()).filter(|&i| members[i]).collect();
+    let n = idx.len().max(1) as f64;
+    let c0 = idx.iter().map(|&i| x0[i]).sum::<Vec3>() / n;
+    let c = idx.iter().map(|&i| x[i]).sum::<Vec3>() / n;
+    let mut h = Matrix3::zeros();
+    for &i in &idx {
+        h += (x0[i] - c0) * (x[i] - c).transpose();
+    }
+    let svd = h.svd(true, true);
+    let (u, vt) = (svd.u.expect("u"), svd.v_t.expect("v"));
+    let mut dm = Matrix3::identity();
+    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
+        dm[(2, 2)] = -1.0;
+    }
+    let r = vt.transpose() * dm * u.transpose();
+    (0..x.len())
+        .map(|i| r.transpose() * (x[i] - c) - (x0[i] - c0))
+        .collect()
+}
+
+struct Criteria {
+    list: Vec<Box<dyn YieldCriterion>>,
+}
+
+impl Criteria {
+    fn new() -> Result<Self, String> {
+        let mut list = Vec::new();
+        for name in ["mohr-coulomb", "drucker-prager"] {
+            list.push(
+                build_plugin_by_name::<dyn YieldCriterion>(
+                    Category::YieldCriterion,
+                    name,
+                    "criteria",
+                )
+                .map_err(|e| e.to_string())?,
+            );
+        }
+        Ok(Self { list })
+    }
+}
+
+/// One measurement of the running aggregate.
+struct Sample {
+    body: BodyState,
+    spin: f64,
+    lofted: usize,
+    escaped: usize,
+    demands: Vec<[f64; 2]>,
+    stresses: Vec<[f64; 3]>,
+    members: Vec<bool>,
+}
+
+fn sample(
+    sim: &Simulation,
+    asm: &Assembled,
+    r_body: f64,
+    crit: &Criteria,
+    phi: f64,
+    unit: f64,
+) -> Sample {
+    let p = &sim.particles;
+    let members = main_body(p.len(), sim.contacts());
+    let body = body_state(p, &members);
+    let esc = escaped(p, &members, &body, G_NORMALISED).len();
+    let mut demands = Vec::new();
+    let mut stresses = Vec::new();
+    for g in &asm.regions {
+        let s = love_weber_stress(
+            sim.contacts(),
+            p,
+            &body.centre,
+            g.inner_radius * r_body,
+            g.outer_radius * r_body,
+        );
+        let ps = PrincipalStresses::of(&s);
+        stresses.push(ps.0.map(|x| x / unit));
+        let d: Vec<f64> = crit
+            .list
+            .iter()
+            .map(|c| c.cohesion_at_yield(&ps, phi) / unit)
+            .collect();
+        demands.push([d[0], d[1]]);
+    }
+    Sample {
+        spin: body.normalised_spin(G_NORMALISED),
+        lofted: p.len() - body.grains,
+        escaped: esc,
+        body,
+        demands,
+        stresses,
+        members,
+    }
+}
+
+fn series_header(asm: &Assembled) -> String {
+    let mut h = String::from(
+        "time,spin,angular_momentum_x,angular_momentum_y,angular_momentum_z,moment_1,moment_2,moment_3,deeve_a,deeve_b,deeve_c,porosity,kinetic_energy,contacts,lofted,escaped",
+    );
+    for g in &asm.regions {
+        h += &format!(
+            ",{0}_demand_mohr_coulomb,{0}_demand_drucker_prager,{0}_sigma1,{0}_sigma2,{0}_sigma3",
+            g.name
+        );
+    }
+    h + "\n"
+}
+
+fn series_row(t: f64, s: &Sample, contacts: usize) -> String {
+    let b = &s.body;
+    let mut r = format!(
+        "{t:.6},{:.8},{:e},{:e},{:e},{:e},{:e},{:e},{:.6},{:.6},{:.6},{:.6},{:e},{contacts},{},{}",
+        s.spin,
+        b.angular_momentum.x,
+        b.angular_momentum.y,
+        b.angular_momentum.z,
+        b.principal_moments[0],
+        b.principal_moments[1],
+        b.principal_moments[2],
+        b.deeve_axes[0],
+        b.deeve_axes[1],
+        b.deeve_axes[2],
+        b.porosity,
+        b.kinetic_energy,
+        s.lofted,
+        s.escaped
+    );
+    for (d, st) in s.demands.iter().zip(&s.stresses) {
+        r += &format!(
+            ",{:.6},{:.6},{:.6},{:.6},{:.6}",
+            d[0], d[1], st[0], st[1], st[2]
+        );
+    }
+    r + "\n"
+}
+
+fn apply_increment(sim: &mut Simulation, dw: f64) {
+    let p = &sim.particles;
+    let members = main_body(p.len(), sim.contacts());
+    let body = body_state(p, &members);
+    let axis = if body.spin.norm() > 1e-12 {
+        body.spin.normalize()
+    } else {
+        Vec3::z()
+    };
+    // normalised spin → simulation units: sqrt(π G ρ_b)
+    let dw = axis * (dw * (std::f64::consts::PI * G_NORMALISED * body.bulk_density).sqrt());
+    let p = &mut sim.particles;
+    for (i, _) in members.iter().enumerate().filter(|m| *m.1) {
+        p.velocity[i] += dw.cross(&(p.position[i] - body.centre));
+        p.spin[i] += dw;
+    }
+}
+
+fn snapshot(
+    path: &Path,
+    p: &Particles,
+    asm: &Assembled,
+    centre: &Vec3,
+    disp: Option<&[Vec3]>,
+) -> Result<(), String> {
+    let lat: Vec<f64> = p
+        .position
+        .iter()
+        .map(|x| {
+            let d = x - centre;
+            (d.z / d.norm().max(1e-300)).asin().to_degrees()
+        })
+        .collect();
+    let mut data = vec![
+        PointData::Scalar(
+            "region".into(),
+            asm.region_of.iter().map(|&r| r as f64).collect(),
+        ),
+        PointData::Scalar("latitude".into(), lat),
+        PointData::Vector("velocity".into(), p.velocity.clone()),
+    ];
+    if let Some(d) = disp {
+        data.push(PointData::Vector("displacement".into(), d.to_vec()));
+    }
+    write_atomic(path, vtu_string(p, &data).as_bytes()).map_err(|e| io_err(path, e))
+}
+
+/// Run (or resume, or reload) case `case` into `dir`.
+pub fn run_case(
+    cfg: &ExperimentConfig,
+    case: usize,
+    prep: &Prepared,
+    dir: &Path,
+    progress: &dyn Fn(Progress),
+) -> Result<RunResult, String> {
+    std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let result_path = dir.join("result.json");
+    if result_path.exists() {
+        let text = std::fs::read_to_string(&result_path).map_err(|e| io_err(&result_path, e))?;
+        return serde_json::from_str(&text).map_err(|e| io_err(&result_path, e));
+    }
+    let layout = cfg.cases[case].as_ref();
+    let (asm, table) = assemble(cfg, layout, prep)?;
+    let r_body = prep.build.radius;
+    let unit = stress_unit(prep);
+    let phi = cfg.friction_angle_deg.to_radians();
+    let crit = Criteria::new()?;
+    let mut particles = prep.packing.clone();
+    particles.material = asm.region_of.clone();
+    let skin = 0.2 * prep.derived.mean_radius;
+    let mut sim = Simulation::new(
+        particles,
+        table,
+        vec![cfg.make_gravity()],
+        Boundary::default(),
+        prep.derived.dt,
+        skin,
+    );
+    let ckpt_path = dir.join("checkpoint.json");
+    let series_path = dir.join("series.csv");
+    let mut tracker = if ckpt_path.exists() {
+        let text = std::fs::read_to_string(&ckpt_path).map_err(|e| io_err(&ckpt_path, e))?;
+        let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| io_err(&ckpt_path, e))?;
+        sim.import_state(ck.sim);
+        // keep the header and the rows the checkpoint vouches for
+        let text = std::fs::read_to_string(&series_path).map_err(|e| io_err(&series_path, e))?;
+        let keep: String = text
+            .split_inclusive('\n')
+            .take(1 + ck.tracker.rows as usize)
+            .collect();
+        write_atomic(&series_path, keep.as_bytes()).map_err(|e| io_err(&series_path, e))?;
+        ck.tracker
+    } else {
+        write_atomic(&series_path, series_header(&asm).as_bytes())
+            .map_err(|e| io_err(&series_path, e))?;
+        sim.compute_forces().map_err(|e| e.to_string())?;
+        apply_increment(&mut sim, cfg.spinup.increment_between(-1.0, 0.0));
+        if cfg.output.snapshots {
+            snapshot(
+                &dir.join("start.vtu"),
+                &sim.particles,
+                &asm,
+                &Vec3::zeros(),
+                None,
+            )?;
+        }
+        Tracker {
+            next_sample: 0.0,
+            rows: 0,
+            peak_spin: f64::NEG_INFINITY,
+            peak_time: 0.0,
+            peak_state: None,
+            peak_demands: Vec::new(),
+            initial: prep.packing.position.clone(),
+            wall_seconds: 0.0,
+        }
+    };
+    let mut series = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&series_path)
+        .map_err(|e| io_err(&series_path, e))?;
+    let start = Instant::now();
+    let wall0 = tracker.wall_seconds;
+    let mut last_ckpt = Instant::now();
+    let proto = cfg.spinup.as_ref();
+    let (ramp_end, max_time, stop_after) =
+        (proto.ramp_end(), proto.max_time(), proto.stop_after_peak());
+    let mut last_spin = 0.0;
+    let mut steps_this_session = 0u64;
+    let checkpoint =
+        |sim: &Simulation, tracker: &Tracker, series: &mut std::fs::File| -> Result<(), String> {
+            series.flush().map_err(|e| io_err(&series_path, e))?;
+            series.sync_data().map_err(|e| io_err(&series_path, e))?;
+            let ck = Checkpoint {
+                sim: sim.export_state(),
+                tracker: tracker.clone(),
+            };
+            write_atomic(
+                &ckpt_path,
+                serde_json::to_string(&ck).expect("json").as_bytes(),
+            )
+            .map_err(|e| io_err(&ckpt_path, e))
+        };
+    let stop_reason = loop {
+        if sim.time >= tracker.next_sample {
+            let s = sample(&sim, &asm, r_body, &crit, phi, unit);
+            series
+                .write_all(series_row(sim.time, &s, sim.stats.contacts).as_bytes())
+                .map_err(|e| io_err(&series_path, e))?;
+            tracker.rows += 1;
+            tracker.next_sample += cfg.output.series_every;
+            last_spin = s.spin;
+            if sim.time >= ramp_end && s.spin > tracker.peak_spin {
+                tracker.peak_spin = s.spin;
+                tracker.peak_time = sim.time;
+                tracker.peak_state = Some(sim.particles.clone());
+                tracker.peak_demands = s.demands.clone();
+            }
+            if sim.time >= ramp_end && sim.time - tracker.peak_time > stop_after {
+                break format!("spin not regained for {stop_after} time units after the peak");
+            }
+            if sim.time >= max_time {
+                break "maximum time reached".to_string();
+            }
+        }
+        let t_prev = sim.time;
+        sim.advance().map_err(|e| format!("case {case}: {e}"))?;
+        let dw = proto.increment_between(t_prev, sim.time);
+        if dw > 0.0 {
+            apply_increment(&mut sim, dw);
+        }
+        steps_this_session += 1;
+        if sim.step.is_multiple_of(2000) {
+            progress(Progress {
+                case,
+                step: sim.step,
+                time: sim.time,
+                fraction: (sim.time / max_time).min(1.0),
+                spin: last_spin,
+            });
+        }
+        let by_steps = cfg
+            .output
+            .checkpoint_steps
+            .is_some_and(|n| sim.step.is_multiple_of(n));
+        if by_steps || last_ckpt.elapsed().as_secs_f64() > cfg.output.checkpoint_seconds {
+            tracker.wall_seconds = wall0 + start.elapsed().as_secs_f64();
+            checkpoint(&sim, &tracker, &mut series)?;
+            last_ckpt = Instant::now();
+        }
+        if cfg
+            .output
+            .halt_after_steps
+            .is_some_and(|n| steps_this_session >= n)
+        {
+            tracker.wall_seconds = wall0 + start.elapsed().as_secs_f64();
+            checkpoint(&sim, &tracker, &mut series)?;
+            return Err(format!(
+                "case {case}: halted after {steps_this_session} steps as configured (output.halt_after_steps); resume to continue"
+            ));
+        }
+    };
+    series.flush().map_err(|e| io_err(&series_path, e))?;
+    // final measurements
+    let s = sample(&sim, &asm, r_body, &crit, phi, unit);
+    let x: Vec<Vec3> = sim.particles.position.clone();
+    // the rigid motion is fitted to the core where there is one (the part expected to stay
+    // rigid), else to the whole main body
+    let nreg = asm.regions.len();
+    let fit: Vec<bool> = (0..x.len())
+        .map(|i| s.members[i] && (nreg == 1 || asm.region_of[i] == 0))
+        .collect();
+    let disp = deformation(&tracker.initial, &x, &fit);
+    let stats = |region: u16| -> Option<(f64, f64)> {
+        let v: Vec<f64> = (0..x.len())
+            .filter(|&i| s.members[i] && asm.region_of[i] == region)
+            .map(|i| disp[i].norm() / r_body)
+            .collect();
+        if v.is_empty() {
+            None
+        } else {
+            Some((
+                v.iter().cloned().fold(0.0, f64::max),
+                v.iter().sum::<f64>() / v.len() as f64,
+            ))
+        }
+    };
+    let shell_idx = (nreg - 1) as u16;
+    let core = if nreg == 2 { stats(0) } else { None };
+    let shell = stats(shell_idx).unwrap_or((f64::NAN, f64::NAN));
+    if cfg.output.snapshots {
+        if let Some(pk) = &tracker.peak_state {
+            snapshot(&dir.join("peak.vtu"), pk, &asm, &Vec3::zeros(), None)?;
+        }
+        snapshot(
+            &dir.join("end.vtu"),
+            &sim.particles,
+            &asm,
+            &s.body.centre,
+            Some(&disp),
+        )?;
+    }
+    write_displacements(
+        &dir.join("displacement.csv"),
+        &tracker.initial,
+        &disp,
+        &asm.region_of,
+        &s.members,
+    )?;
+    let crit_mc = &crit.list[0];
+    let spins = |g: &Region| {
+        region_critical_spins(
+            g,
+            g.material.cohesion,
+            crit_mc.as_ref(),
+            phi,
+            cfg.poisson_ratio,
+        )
+    };
+    let shell_region = &asm.regions[nreg - 1];
+    let sc = spins(shell_region);
+    let mut analytic = AnalyticSpins {
+        shell_lower_bound_spin: sc.lower_bound_spin,
+        shell_lower_bound_spin_global: sc.lower_bound_spin_global,
+        shell_upper_bound_spin: sc.upper_bound_spin,
+        ..Default::default()
+    };
+    let mut core_cohesion = None;
+    if nreg == 2 {
+        let cc = spins(&asm.regions[0]);
+        analytic.core_lower_bound_spin = cc.lower_bound_spin;
+        analytic.core_upper_bound_spin = cc.upper_bound_spin;
+        core_cohesion = Some(asm.regions[0].material.cohesion);
+    }
+    let bulk = |c: f64| match cfg.cohesion.mapping {
+        CohesionMapping::Rumpf => c,
+        CohesionMapping::Direct => {
+            cohesion_for_tensile_strength(
+                c * unit,
+                prep.build.porosity,
+                prep.build.coordination,
+                phi,
+            ) / unit
+        }
+    };
+    let core_demand = if nreg == 2 {
+        tracker.peak_demands.first().copied()
+    } else {
+        None
+    };
+    let result = RunResult {
+        case,
+        layout: serde_json::to_value(layout).unwrap_or_default(),
+        core_radius: if nreg == 2 {
+            asm.regions[0].outer_radius
+        } else {
+            0.0
+        },
+        shell_cohesion: bulk(shell_region.material.cohesion),
+        core_cohesion: core_cohesion.map(bulk),
+        tensile_strength: asm.strengths.clone(),
+        particles: sim.particles.len(),
+        porosity: prep.build.porosity,
+        coordination: prep.build.coordination,
+        peak_spin: tracker.peak_spin,
+        peak_time: tracker.peak_time,
+        lofted: s.lofted,
+        escaped: s.escaped,
+        analytic,
+        core_displacement_max: core.map(|c| c.0),
+        core_displacement_mean: core.map(|c| c.1),
+        shell_displacement_max: shell.0,
+        shell_displacement_mean: shell.1,
+        core_demand_at_peak: core_demand,
+        shell_demand_at_peak: tracker
+            .peak_demands
+            .last()
+            .copied()
+            .unwrap_or([f64::NAN; 2]),
+        core_intact: core_demand.zip(core_cohesion).map(|(d, c)| d[0] < bulk(c)),
+        stop_reason,
+        end_time: sim.time,
+        steps: sim.step,
+        dt: sim.dt,
+        wall_seconds: wall0 + start.elapsed().as_secs_f64(),
+    };
+    write_atomic(
+        &result_path,
+        serde_json::to_string_pretty(&result)
+            .expect("json")
+            .as_bytes(),
+    )
+    .map_err(|e| io_err(&result_path, e))?;
+    let _ = std::fs::remove_file(&ckpt_path);
+    Ok(result)
+}
+
+fn write_displacements(
+    path: &Path,
+    x0: &[Vec3],
+    d: &[Vec3],
+    region: &[u16],
+    members: &[bool],
+) -> Result<(), String> {
+    let mut s = String::from("x0,y0,z0,dx,dy,dz,region,in_body\n");
+    for i in 0..x0.len() {
+        s += &format!(
+            "{:e},{:e},{:e},{:e},{:e},{:e},{},{}\n",
+            x0[i].x, x0[i].y, x0[i].z, d[i].x, d[i].y, d[i].z, region[i], members[i] as u8
+        );
+    }
+    write_atomic(path, s.as_bytes()).map_err(|e| io_err(path, e))
+}
+
+/// Where the runs of an experiment go.
+pub fn run_dir(out: &Path, case: usize) -> PathBuf {
+    out.join(format!("run_{case}"))
+}

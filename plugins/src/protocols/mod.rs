@@ -1,0 +1,3 @@
+//! Spin-up protocols.
+
+pub mod step_increments;

@@ -1,0 +1,390 @@
+//! `talus run`, `talus resume`, `talus check`: experiments from config files, their sweeps run
+//! in parallel, progress bars, `summary.json` and the plots.
+
+use crate::plot::{Panel, Series, Stroke, write_figure};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use talus_core::analytic::critical_spin::region_critical_spins;
+use talus_core::analytic::{ESCAPE_SPIN, LOFTING_SPIN, SEED_SSDEM_PEAKS};
+use talus_core::config::build_plugin_by_name;
+use talus_core::error::ConfigError;
+use talus_core::experiment::builder::derive;
+use talus_core::experiment::config::ExperimentConfig;
+use talus_core::experiment::run::{RunResult, prepare_aggregate, run_case, run_dir};
+use talus_core::io::write_atomic;
+use talus_core::layout::{Material, Region};
+use talus_core::registry::Category;
+use talus_core::yield_criterion::YieldCriterion;
+
+/// A failed command: bad input (exit 2) or a run that could not finish (exit 1).
+#[derive(Debug)]
+pub enum CmdError {
+    /// Bad config or options.
+    Config(ConfigError),
+    /// The run failed.
+    Run(String),
+}
+
+impl std::fmt::Display for CmdError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CmdError::Config(e) => write!(f, "{e}"),
+            CmdError::Run(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<ConfigError> for CmdError {
+    fn from(e: ConfigError) -> Self {
+        CmdError::Config(e)
+    }
+}
+
+/// `talus check`.
+pub fn check(config: &Path, sets: &[String]) -> Result<String, CmdError> {
+    let cfg = ExperimentConfig::load(config, sets)?;
+    let d = derive(&cfg.aggregate, &cfg.contact, &cfg.time);
+    let t = cfg.spinup.max_time();
+    Ok(format!(
+        "{}: valid. {} case(s); {} grains, radii {:.4}-{:.4}, grain density {:.4}\n\
+         k_n {:.4e}, k_t {:.4e}, time step {:.4e}; at most {:.0} time units = {:.3e} steps per run",
+        config.display(),
+        cfg.cases.len(),
+        cfg.aggregate.particles,
+        d.min_radius,
+        d.max_radius,
+        d.grain_density,
+        d.k_n,
+        d.k_t,
+        d.dt,
+        t,
+        t / d.dt
+    ))
+}
+
+/// `talus resume DIR`.
+pub fn resume(dir: &Path) -> Result<String, CmdError> {
+    let cfg_path = dir.join("config.toml");
+    if !cfg_path.exists() {
+        return Err(CmdError::Config(ConfigError::new(
+            "DIR",
+            format!(
+                "{} has no config.toml; is it an experiment directory written by `talus run`?",
+                dir.display()
+            ),
+        )));
+    }
+    run_in(ExperimentConfig::load(&cfg_path, &[])?, dir)
+}
+
+/// `talus run CONFIG`.
+pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String, CmdError> {
+    let cfg = ExperimentConfig::load(config, sets)?;
+    let out: PathBuf = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
+    std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
+    let text = toml::to_string(&cfg.table).map_err(|e| CmdError::Run(e.to_string()))?;
+    write_atomic(&out.join("config.toml"), text.as_bytes())
+        .map_err(|e| CmdError::Run(e.to_string()))?;
+    run_in(cfg, &out)
+}
+
+fn style() -> ProgressStyle {
+    ProgressStyle::with_template("{prefix:>10} [{bar:30}] {percent:>3}% {msg} (eta {eta})")
+        .expect("template")
+        .progress_chars("=> ")
+}
+
+fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
+    let bars = MultiProgress::new();
+    let build_bar = bars.add(
+        ProgressBar::new(1000)
+            .with_style(style())
+            .with_prefix("aggregate"),
+    );
+    let prep = prepare_aggregate(&cfg, out, &|f| build_bar.set_position((f * 1000.0) as u64))
+        .map_err(CmdError::Run)?;
+    build_bar.finish_with_message(format!(
+        "porosity {:.3}, coordination {:.2}",
+        prep.build.porosity, prep.build.coordination
+    ));
+    let n = cfg.cases.len();
+    let cores = std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1);
+    let concurrent = n.min(cores).max(1);
+    let threads = (cores / concurrent).max(1);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<RunResult, String>>>> =
+        Mutex::new((0..n).map(|_| None).collect());
+    let case_bars: Vec<ProgressBar> = (0..n)
+        .map(|k| {
+            bars.add(
+                ProgressBar::new(1000)
+                    .with_style(style())
+                    .with_prefix(format!("run {k}")),
+            )
+        })
+        .collect();
+    std::thread::scope(|s| {
+        for _ in 0..concurrent {
+            s.spawn(|| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= n {
+                        break;
+                    }
+                    let bar = &case_bars[k];
+                    let r = pool.install(|| {
+                        run_case(&cfg, k, &prep, &run_dir(out, k), &|p| {
+                            bar.set_position((p.fraction * 1000.0) as u64);
+                            bar.set_message(format!(
+                                "step {} t {:.1} spin {:.4}",
+                                p.step, p.time, p.spin
+                            ));
+                        })
+                    });
+                    match &r {
+                        Ok(res) => bar.finish_with_message(format!(
+                            "peak {:.4} at t {:.1}",
+                            res.peak_spin, res.peak_time
+                        )),
+                        Err(e) => bar.abandon_with_message(e.clone()),
+                    }
+                    results.lock().expect("lock")[k] = Some(r);
+                }
+            });
+        }
+    });
+    let results: Vec<Result<RunResult, String>> = results
+        .into_inner()
+        .expect("lock")
+        .into_iter()
+        .map(|r| r.expect("every case ran"))
+        .collect();
+    let mut ok = Vec::new();
+    let mut errors = Vec::new();
+    for r in results {
+        match r {
+            Ok(v) => ok.push(v),
+            Err(e) => errors.push(e),
+        }
+    }
+    let summary = json!({
+        "name": cfg.name,
+        "aggregate": prep.build,
+        "derived": prep.derived,
+        "machine": machine(),
+        "normalisation": "spin / sqrt(pi G rho_bulk); cohesion / (pi rho_bulk^2 G R^2); time / (1/sqrt(pi G rho_bulk))",
+        "runs": ok,
+    });
+    let sp = out.join("summary.json");
+    write_atomic(
+        &sp,
+        serde_json::to_string_pretty(&summary)
+            .expect("json")
+            .as_bytes(),
+    )
+    .map_err(|e| CmdError::Run(e.to_string()))?;
+    plots(&cfg, out, &ok).map_err(CmdError::Run)?;
+    let mut text = format!("wrote {}\n", sp.display());
+    for r in &ok {
+        text += &format!(
+            "run {}: core {:.2}, shell cohesion {}, peak spin {:.4} at t {:.1} (bounds {:.4}-{:.4}), lofted {}, escaped {}, {:.0} s\n",
+            r.case,
+            r.core_radius,
+            r.shell_cohesion,
+            r.peak_spin,
+            r.peak_time,
+            r.analytic.shell_lower_bound_spin.unwrap_or(f64::NAN),
+            r.analytic.shell_upper_bound_spin.unwrap_or(f64::NAN),
+            r.lofted,
+            r.escaped,
+            r.wall_seconds
+        );
+    }
+    if errors.is_empty() {
+        Ok(text)
+    } else {
+        Err(CmdError::Run(format!("{text}{}", errors.join("\n"))))
+    }
+}
+
+fn machine() -> serde_json::Value {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_default();
+    json!({ "cores": std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1), "cpu": cpu, "os": std::env::consts::OS })
+}
+
+fn read_series(path: &Path) -> Vec<(f64, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut f = l.split(',');
+            Some((f.next()?.parse().ok()?, f.next()?.parse().ok()?))
+        })
+        .collect()
+}
+
+fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), String> {
+    // spin against time (seed Fig. 3)
+    let series: Vec<Series> = runs
+        .iter()
+        .map(|r| Series {
+            label: format!("core {:.1}", r.core_radius),
+            points: read_series(&run_dir(out, r.case).join("series.csv")),
+            stroke: Stroke::Thin,
+            color: r.case,
+        })
+        .collect();
+    write_figure(
+        &out.join("spin_vs_time"),
+        &[Panel {
+            title: "Spin-up (seed Fig. 3)".into(),
+            x_label: "time × sqrt(π G ρ)".into(),
+            y_label: "spin / sqrt(π G ρ)".into(),
+            x_range: None,
+            y_range: None,
+            series,
+        }],
+    )?;
+    // peaks over the analytic bounds (seed Fig. 4)
+    let phi = cfg.friction_angle_deg.to_radians();
+    let mc: Box<dyn YieldCriterion> =
+        build_plugin_by_name(Category::YieldCriterion, "mohr-coulomb", "criteria")
+            .map_err(|e| e.to_string())?;
+    let y = runs.first().map(|r| r.shell_cohesion).unwrap_or(0.1);
+    let (mut lo, mut up) = (Vec::new(), Vec::new());
+    for k in 0..=98 {
+        let rb = k as f64 / 100.0;
+        let shell = Region {
+            name: "shell".into(),
+            inner_radius: rb,
+            outer_radius: 1.0,
+            material: Material { cohesion: y },
+        };
+        let s = region_critical_spins(&shell, y, mc.as_ref(), phi, cfg.poisson_ratio);
+        lo.push((rb, s.lower_bound_spin.unwrap_or(f64::NAN)));
+        up.push((rb, s.upper_bound_spin.unwrap_or(f64::NAN)));
+    }
+    let flat = |w: f64| vec![(0.0, w), (1.0, w)];
+    write_figure(
+        &out.join("peaks_vs_bounds"),
+        &[Panel {
+            title: format!("Peak spin vs analytic bounds (shell cohesion {y:.3}, MC)"),
+            x_label: "core radius R_b / R".into(),
+            y_label: "spin / sqrt(π G ρ)".into(),
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((0.9, 1.8)),
+            series: vec![
+                Series {
+                    label: "upper bound".into(),
+                    points: up,
+                    stroke: Stroke::Bold,
+                    color: 0,
+                },
+                Series {
+                    label: "lower bound".into(),
+                    points: lo,
+                    stroke: Stroke::Bold,
+                    color: 1,
+                },
+                Series {
+                    label: "talus SSDEM".into(),
+                    points: runs.iter().map(|r| (r.core_radius, r.peak_spin)).collect(),
+                    stroke: Stroke::Markers,
+                    color: 2,
+                },
+                Series {
+                    label: "seed SSDEM".into(),
+                    points: SEED_SSDEM_PEAKS.to_vec(),
+                    stroke: Stroke::Markers,
+                    color: 6,
+                },
+                Series {
+                    label: "lofting".into(),
+                    points: flat(LOFTING_SPIN),
+                    stroke: Stroke::Dotted,
+                    color: 3,
+                },
+                Series {
+                    label: "escape".into(),
+                    points: flat(ESCAPE_SPIN),
+                    stroke: Stroke::Dashed,
+                    color: 3,
+                },
+            ],
+        }],
+    )?;
+    // displacement slices (seed Figs. 5-7)
+    for r in runs {
+        let dir = run_dir(out, r.case);
+        let text =
+            std::fs::read_to_string(dir.join("displacement.csv")).map_err(|e| e.to_string())?;
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
+            .collect();
+        let slab = 0.1;
+        let mut panels = Vec::new();
+        for (axis, (a, b), name) in [
+            (0usize, (1usize, 2usize), "x"),
+            (1, (0, 2), "y"),
+            (2, (0, 1), "z"),
+        ] {
+            let (mut seg_core, mut seg_shell) = (Vec::new(), Vec::new());
+            for row in rows
+                .iter()
+                .filter(|row| row.len() >= 8 && row[axis].abs() < slab)
+            {
+                let s = [(row[a], row[b]), (row[a] + row[3 + a], row[b] + row[3 + b])];
+                if row[6] == 0.0 && r.core_cohesion.is_some() {
+                    seg_core.extend(s)
+                } else {
+                    seg_shell.extend(s)
+                }
+            }
+            let labels = ["yz", "xz", "xy"];
+            panels.push(Panel {
+                title: format!("slice |{name}| < {slab}, view from +{name}"),
+                x_label: labels[axis][0..1].into(),
+                y_label: labels[axis][1..2].into(),
+                x_range: Some((-1.6, 1.6)),
+                y_range: Some((-1.6, 1.6)),
+                series: vec![
+                    Series {
+                        label: "shell".into(),
+                        points: seg_shell,
+                        stroke: Stroke::Segments,
+                        color: 1,
+                    },
+                    Series {
+                        label: "core".into(),
+                        points: seg_core,
+                        stroke: Stroke::Segments,
+                        color: 0,
+                    },
+                ],
+            });
+        }
+        write_figure(&dir.join("displacement_slices"), &panels)?;
+    }
+    Ok(())
+}
