@@ -24,7 +24,7 @@ use super::particles::Vec3;
 use std::fmt::Debug;
 
 /// One candidate contact: geometry filled in by the engine, forces filled in by the slots.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactWork {
     /// First grain.
     pub i: u32,

@@ -40,7 +40,7 @@ impl Hasher for IntHasher {
 type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// The Verlet pair list, grouped by contact law.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NeighborList {
     /// Verlet skin (length).
     pub skin: f64,

@@ -40,14 +40,22 @@ impl Default for Watchdog {
     }
 }
 
+fn pair_label(i: u32, j: u32) -> String {
+    if j == u32::MAX {
+        format!("grain {i} with a wall")
+    } else {
+        format!("grains {i} and {j}")
+    }
+}
+
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineError {
     /// An overlap passed the stop threshold.
     #[error(
-        "overlap of grains {i} and {j} reached {:.1} % of the smaller radius (limit {:.1} %) at step {step}, time {time:.6e}; \
+        "overlap of {} reached {:.1} % of the smaller radius (limit {:.1} %) at step {step}, time {time:.6e}; \
          the contact is not resolved: try a time step of at most {suggested_dt:.3e} (now {dt:.3e}) or a stiffer normal model"
-    , 100.0 * ratio, 100.0 * limit)]
+    , pair_label(*i, *j), 100.0 * ratio, 100.0 * limit)]
     Overlap {
         /// First grain.
         i: u32,
@@ -83,7 +91,7 @@ pub enum EngineError {
 }
 
 /// Per-step contact statistics.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepStats {
     /// Grain-grain contacts in overlap.
     pub contacts: usize,
@@ -104,12 +112,24 @@ pub struct SimulationState {
     pub step: u64,
     /// Time step.
     pub dt: f64,
-    /// Candidate pairs of the Verlet list.
-    pub pairs: Vec<(u32, u32)>,
-    /// Contact histories aligned with `pairs`.
+    /// The Verlet list as it stands.
+    pub neighbors: NeighborList,
+    /// Contact records of the last force evaluation.
+    pub works: Vec<ContactWork>,
+    /// Per-pair forces of the last evaluation.
+    pub pair_forces: Vec<PairForce>,
+    /// Contact histories aligned with the pairs.
     pub history: Vec<ContactHistory>,
+    /// Forces of the last evaluation.
+    pub force: Vec<Vec3>,
+    /// Torques of the last evaluation.
+    pub torque: Vec<Vec3>,
+    /// Statistics of the last evaluation.
+    pub stats: StepStats,
     /// Cached field accelerations (for refresh intervals > 1).
     pub field_cache: Vec<Vec<Vec3>>,
+    /// Whether the forces match the state (false before the first evaluation).
+    pub forces_current: bool,
 }
 
 /// A DEM simulation: state, models and scratch buffers.
@@ -198,16 +218,24 @@ impl Simulation {
     }
 
     /// The dynamic state, for checkpoints: with the same models, [`Simulation::import_state`]
-    /// continues bit-identically.
+    /// continues bit-identically. It includes the last force evaluation and the contact springs
+    /// as that evaluation left them: recomputing forces on resume would advance the springs a
+    /// second time.
     pub fn export_state(&self) -> SimulationState {
         SimulationState {
             particles: self.particles.clone(),
             time: self.time,
             step: self.step,
             dt: self.dt,
-            pairs: self.neighbors.pairs.clone(),
+            neighbors: self.neighbors.clone(),
+            works: self.works.clone(),
+            pair_forces: self.pair_forces.clone(),
             history: self.history.clone(),
+            force: self.force.clone(),
+            torque: self.torque.clone(),
+            stats: self.stats,
             field_cache: self.field_acc.clone(),
+            forces_current: self.forces_current,
         }
     }
 
@@ -217,13 +245,16 @@ impl Simulation {
         self.time = s.time;
         self.step = s.step;
         self.dt = s.dt;
-        self.neighbors = NeighborList::new(self.neighbors.skin);
-        self.neighbors.pairs = s.pairs;
+        self.neighbors = s.neighbors;
+        self.works = s.works;
+        self.pair_forces = s.pair_forces;
         self.history = s.history;
-        self.works.clear();
+        self.force = s.force;
+        self.torque = s.torque;
+        self.stats = s.stats;
         self.field_acc = s.field_cache;
         self.field_acc.resize(self.fields.len(), Vec::new());
-        self.forces_current = false;
+        self.forces_current = s.forces_current;
     }
 
     /// Advance `n` steps.
@@ -519,7 +550,7 @@ pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) {
 }
 
 /// The net effect of one contact on its two grains.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairForce {
     /// Force on i (on j: the opposite).
     pub force: Vec3,

@@ -172,12 +172,15 @@ pub fn build_aggregate(
     .parse()
     .map_err(|e| format!("internal: {e}"))?;
     let law = build_contact_law(&law_t, "aggregate").map_err(|e| e.to_string())?;
-    let rc = spec.cloud_radius;
+    // the wall stops one grain radius outside the nominal surface: grain centres then reach
+    // r ≈ 1 and the wall never forces the packing denser than it can settle
+    let rc = spec.cloud_radius + d.max_radius;
+    let r_final = 1.0 + d.max_radius;
     let wall = Wall::Sphere {
         centre: [0.0; 3],
         radius: rc,
-        radius_rate: -(rc - 1.0) / spec.compaction_time,
-        min_radius: 1.0,
+        radius_rate: -(rc - r_final) / spec.compaction_time,
+        min_radius: r_final,
     };
     let boundary = Boundary {
         periodic: [None; 3],

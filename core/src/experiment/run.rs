@@ -72,14 +72,29 @@ pub fn prepare_aggregate(
             }
             p.velocity.iter_mut().for_each(|v| *v = Vec3::zeros());
             p.spin.iter_mut().for_each(|v| *v = Vec3::zeros());
+            // contacts of the packing as it lies, for the coordination number
+            let probe: toml::Table = "[normal]\nmodel = \"hooke\"\nstiffness = 1.0"
+                .parse()
+                .expect("toml");
+            let law = crate::dem::config::build_contact_law(&probe, "aggregate")
+                .map_err(|e| e.to_string())?;
+            let mut sim = Simulation::new(
+                p.clone(),
+                PairTable::single("grain", law),
+                Vec::new(),
+                Boundary::default(),
+                1.0,
+                0.0,
+            );
+            sim.compute_forces().map_err(|e| e.to_string())?;
             let build = BuildReport {
                 grains: p.len(),
                 porosity: s.porosity,
-                coordination: f64::NAN,
+                coordination: super::measure::coordination_number(sim.contacts(), &members),
                 radius: s.radius(),
                 deeve_axes: s.deeve_axes,
                 bulk_density: s.bulk_density,
-                max_overlap_ratio: f64::NAN,
+                max_overlap_ratio: sim.stats.max_overlap_ratio,
                 steps: 0,
             };
             (p, build)
@@ -534,7 +549,7 @@ pub fn run_case(
         Tracker {
             next_sample: 0.0,
             rows: 0,
-            peak_spin: f64::NEG_INFINITY,
+            peak_spin: -1.0, // spins are >= 0; JSON cannot hold -inf
             peak_time: 0.0,
             peak_state: None,
             peak_demands: Vec::new(),

@@ -1,0 +1,234 @@
+//! The experiment runner: config validation, bit-identical resume after an interruption, and
+//! the physics of a tiny spin-up (porosity, rigid increments, outputs).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn talus(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("run talus");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const TINY: &str = r#"
+name = "tiny"
+[aggregate]
+particles = 80
+seed = 3
+overlap_target = 0.01
+compaction_time = 3.0
+settle_time = 4.0
+[spinup]
+model = "step-increments"
+initial_spin = 0.6
+ramp_increment = 0.2
+increment = 0.05
+hold = 0.5
+stop_after_peak = 1.0
+max_spin = 0.9
+[gravity]
+model = "direct"
+refresh_every = 2
+[layout]
+model = "core-shell"
+core_radius = 0.5
+[output]
+series_every = 0.1
+checkpoint_seconds = 1.0e9
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("talus-exp-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write_config(dir: &Path, text: &str) -> String {
+    let p = dir.join("tiny.toml");
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn strip_wall(v: &mut serde_json::Value) {
+    v.as_object_mut().unwrap().remove("wall_seconds");
+}
+
+#[test]
+fn interrupted_run_resumes_bit_identically() {
+    let a = scratch("a");
+    let cfg = write_config(&a, TINY);
+    let (code, _, err) = talus(&["run", &cfg, "--out", a.join("out").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+
+    let b = scratch("b");
+    let cfg_b = write_config(&b, TINY);
+    let out_b = b.join("out");
+    let (code, _, err) = talus(&[
+        "run",
+        &cfg_b,
+        "--out",
+        out_b.to_str().unwrap(),
+        "--set",
+        "output.halt_after_steps=700",
+    ]);
+    assert_eq!(code, 1, "the halted run must fail: {err}");
+    assert!(err.contains("halted after 700 steps"), "{err}");
+    assert!(out_b.join("run_0/checkpoint.json").exists());
+    // the resumed run must not halt again: clear the option in the stored config
+    let stored = out_b.join("config.toml");
+    let text = std::fs::read_to_string(&stored)
+        .unwrap()
+        .replace("halt_after_steps = 700", "");
+    std::fs::write(&stored, text).unwrap();
+    let (code, _, err) = talus(&["resume", out_b.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !out_b.join("run_0/checkpoint.json").exists(),
+        "checkpoint removed at the end"
+    );
+
+    let series_a = std::fs::read_to_string(a.join("out/run_0/series.csv")).unwrap();
+    let series_b = std::fs::read_to_string(out_b.join("run_0/series.csv")).unwrap();
+    assert!(series_a.lines().count() > 20);
+    let first_diff = series_a
+        .lines()
+        .zip(series_b.lines())
+        .position(|(x, y)| x != y);
+    assert!(
+        first_diff.is_none(),
+        "series differ after resume from row {first_diff:?}"
+    );
+    assert_eq!(series_a.lines().count(), series_b.lines().count());
+    let mut ra: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("out/run_0/result.json")).unwrap())
+            .unwrap();
+    let mut rb: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_b.join("run_0/result.json")).unwrap())
+            .unwrap();
+    strip_wall(&mut ra);
+    strip_wall(&mut rb);
+    assert_eq!(ra, rb);
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn tiny_spin_up_produces_every_output_and_sane_physics() {
+    let d = scratch("phys");
+    let cfg = write_config(&d, TINY);
+    let out = d.join("out");
+    let (code, _, err) = talus(&["run", &cfg, "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let run = &s["runs"][0];
+    for k in [
+        "core_radius",
+        "shell_cohesion",
+        "core_cohesion",
+        "particles",
+        "porosity",
+        "peak_spin",
+        "peak_time",
+        "lofted",
+        "escaped",
+        "wall_seconds",
+    ] {
+        assert!(!run[k].is_null(), "summary lacks {k}: {run}");
+    }
+    assert!(
+        run["analytic"]["shell_lower_bound_spin"].is_number()
+            && run["analytic"]["shell_upper_bound_spin"].is_number()
+    );
+    // a random loose packing of frictionless spheres compacted by gravity
+    let porosity = run["porosity"].as_f64().unwrap();
+    assert!((0.25..0.48).contains(&porosity), "porosity {porosity}");
+    // the ramp and increments are rigid rotations: the measured spin follows the schedule
+    // while the body is far below failure (0.9 < every bound here)
+    let peak = run["peak_spin"].as_f64().unwrap();
+    assert!((peak - 0.9).abs() < 0.03, "peak {peak}");
+    for f in [
+        "run_0/series.csv",
+        "run_0/result.json",
+        "run_0/start.vtu",
+        "run_0/end.vtu",
+        "run_0/displacement.csv",
+        "spin_vs_time.png",
+        "spin_vs_time.svg",
+        "peaks_vs_bounds.png",
+        "run_0/displacement_slices.png",
+        "aggregate.json",
+        "packing.csv",
+        "config.toml",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let vtu = std::fs::read_to_string(out.join("run_0/end.vtu")).unwrap();
+    for name in ["radius", "region", "latitude", "displacement"] {
+        assert!(
+            vtu.contains(&format!("Name=\"{name}\"")),
+            "VTU lacks {name}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn check_validates_presets_and_rejects_bad_configs() {
+    for preset in [
+        "examples/paper/quick.toml",
+        "examples/paper/hirabayashi2015.toml",
+    ] {
+        let p = format!("{}/{preset}", env!("CARGO_MANIFEST_DIR"));
+        let (code, out, err) = talus(&["check", &p]);
+        assert_eq!(code, 0, "{preset}: {err}");
+        assert!(out.contains("valid") && out.contains("time step"), "{out}");
+    }
+    let d = scratch("bad");
+    let cases = [
+        (
+            TINY.replace("particles = 80", "particles = 80\nparticle = 3"),
+            vec!["aggregate", "particle"],
+        ),
+        (
+            TINY.replace(
+                "[spinup]\nmodel = \"step-increments\"",
+                "[spinup]\nmodel = \"ramp\"",
+            ),
+            vec!["spinup.model", "\"step-increments\""],
+        ),
+        (
+            TINY.replace("hold = 0.5", "hold = -0.5"),
+            vec!["spinup.hold", "-0.5"],
+        ),
+        (
+            TINY.replace("core_radius = 0.5", "core_radius = 1.5"),
+            vec!["layout.core_radius", "[0, 1)"],
+        ),
+        (
+            TINY.replace("name = \"tiny\"", "name = \"tiny\"\nspeed = 3"),
+            vec!["speed", "\"aggregate\""],
+        ),
+    ];
+    for (text, needles) in cases {
+        let p = write_config(&d, &text);
+        let (code, _, err) = talus(&["check", &p]);
+        assert_eq!(code, 2, "{text}");
+        assert!(!err.contains("panicked"));
+        for n in needles {
+            assert!(err.contains(n), "`{err}` lacks `{n}`");
+        }
+    }
+    let p = write_config(&d, TINY);
+    let (code, _, err) = talus(&["check", &p, "--set", "aggregate.overlap_target=-1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("aggregate.overlap_target"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
