@@ -7,15 +7,12 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use talus_core::analytic::critical_spin::region_critical_spins;
-use talus_core::analytic::{ESCAPE_SPIN, LOFTING_SPIN, SEED_SSDEM_PEAKS};
 use talus_core::config::build_plugin_by_name;
 use talus_core::error::ConfigError;
 use talus_core::experiment::builder::derive;
 use talus_core::experiment::config::ExperimentConfig;
 use talus_core::experiment::run::{RunResult, prepare_aggregate, run_case, run_dir};
 use talus_core::io::write_atomic;
-use talus_core::layout::{Material, Region};
 use talus_core::registry::Category;
 use talus_core::yield_criterion::YieldCriterion;
 
@@ -270,67 +267,21 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         build_plugin_by_name(Category::YieldCriterion, "mohr-coulomb", "criteria")
             .map_err(|e| e.to_string())?;
     let y = runs.first().map(|r| r.shell_cohesion).unwrap_or(0.1);
-    let (mut lo, mut up) = (Vec::new(), Vec::new());
-    for k in 0..=98 {
-        let rb = k as f64 / 100.0;
-        let shell = Region {
-            name: "shell".into(),
-            inner_radius: rb,
-            outer_radius: 1.0,
-            material: Material { cohesion: y },
-        };
-        let s = region_critical_spins(&shell, y, mc.as_ref(), phi, cfg.poisson_ratio);
-        lo.push((rb, s.lower_bound_spin.unwrap_or(f64::NAN)));
-        up.push((rb, s.upper_bound_spin.unwrap_or(f64::NAN)));
-    }
-    let flat = |w: f64| vec![(0.0, w), (1.0, w)];
+    let radii: Vec<f64> = (0..=98).map(|k| k as f64 / 100.0).collect();
+    let curves = crate::figures::shell_spin_curves(mc.as_ref(), y, phi, cfg.poisson_ratio, &radii);
+    let ours = Series {
+        label: "talus SSDEM".into(),
+        points: runs.iter().map(|r| (r.core_radius, r.peak_spin)).collect(),
+        stroke: Stroke::Markers,
+        color: 5,
+    };
     write_figure(
         &out.join("peaks_vs_bounds"),
-        &[Panel {
-            title: format!("Peak spin vs analytic bounds (shell cohesion {y:.3}, MC)"),
-            x_label: "core radius R_b / R".into(),
-            y_label: "spin / sqrt(π G ρ)".into(),
-            x_range: Some((0.0, 1.0)),
-            y_range: Some((0.9, 1.8)),
-            series: vec![
-                Series {
-                    label: "upper bound".into(),
-                    points: up,
-                    stroke: Stroke::Bold,
-                    color: 0,
-                },
-                Series {
-                    label: "lower bound".into(),
-                    points: lo,
-                    stroke: Stroke::Bold,
-                    color: 1,
-                },
-                Series {
-                    label: "talus SSDEM".into(),
-                    points: runs.iter().map(|r| (r.core_radius, r.peak_spin)).collect(),
-                    stroke: Stroke::Markers,
-                    color: 2,
-                },
-                Series {
-                    label: "seed SSDEM".into(),
-                    points: SEED_SSDEM_PEAKS.to_vec(),
-                    stroke: Stroke::Markers,
-                    color: 6,
-                },
-                Series {
-                    label: "lofting".into(),
-                    points: flat(LOFTING_SPIN),
-                    stroke: Stroke::Dotted,
-                    color: 3,
-                },
-                Series {
-                    label: "escape".into(),
-                    points: flat(ESCAPE_SPIN),
-                    stroke: Stroke::Dashed,
-                    color: 3,
-                },
-            ],
-        }],
+        &[crate::figures::critical_spin_panel(
+            format!("Peak spin vs analytic bounds (shell cohesion {y:.3}, MC)"),
+            &curves,
+            vec![ours],
+        )],
     )?;
     // displacement slices (seed Figs. 5-7)
     for r in runs {

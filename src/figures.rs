@@ -174,9 +174,8 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
     );
     let mut panels4 = Vec::new();
     for c in &criteria {
-        let (mut lo, mut lo_g, mut up) = (Vec::new(), Vec::new(), Vec::new());
-        for rb in radii(&spec, 0.0) {
-            let s = region_critical_spins(&shell(rb, y), y, c.as_ref(), phi, nu);
+        let curves = shell_spin_curves(c.as_ref(), y, phi, nu, &radii(&spec, 0.0));
+        for (rb, s) in &curves {
             let v = |w: Option<f64>| w.unwrap_or(f64::NAN);
             let _ = writeln!(
                 csv4,
@@ -186,56 +185,12 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
                 v(s.lower_bound_spin_global),
                 v(s.upper_bound_spin)
             );
-            lo.push((rb, v(s.lower_bound_spin)));
-            lo_g.push((rb, v(s.lower_bound_spin_global)));
-            up.push((rb, v(s.upper_bound_spin)));
         }
-        let flat = |w: f64| vec![(0.0, w), (1.0, w)];
-        panels4.push(Panel {
-            title: format!("{}: shell cohesion {y}", c.label()),
-            x_label: "core radius R_b / R".into(),
-            y_label: "spin / sqrt(π G ρ)".into(),
-            x_range: Some((0.0, 1.0)),
-            y_range: Some((0.9, 1.8)),
-            series: vec![
-                Series {
-                    label: "upper bound (averaged)".into(),
-                    points: up,
-                    stroke: Stroke::Bold,
-                    color: 0,
-                },
-                Series {
-                    label: "lower bound (seed's point)".into(),
-                    points: lo,
-                    stroke: Stroke::Bold,
-                    color: 1,
-                },
-                Series {
-                    label: "lower bound (whole shell)".into(),
-                    points: lo_g,
-                    stroke: Stroke::Thin,
-                    color: 2,
-                },
-                Series {
-                    label: "seed SSDEM peaks".into(),
-                    points: SEED_SSDEM_PEAKS.to_vec(),
-                    stroke: Stroke::Markers,
-                    color: 6,
-                },
-                Series {
-                    label: "lofting √(4/3)".into(),
-                    points: flat(LOFTING_SPIN),
-                    stroke: Stroke::Dotted,
-                    color: 3,
-                },
-                Series {
-                    label: "escape √(8/3)".into(),
-                    points: flat(ESCAPE_SPIN),
-                    stroke: Stroke::Dashed,
-                    color: 3,
-                },
-            ],
-        });
+        panels4.push(critical_spin_panel(
+            format!("{}: shell cohesion {y}", c.label()),
+            &curves,
+            Vec::new(),
+        ));
     }
     put("fig4_critical_spin.csv", csv4)?;
 
@@ -250,4 +205,93 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
         files.push(p.with_extension("png"));
     }
     Ok(FigureFiles { files })
+}
+
+/// Shell critical spins (with a shell of cohesion `y`) at each core radius of `radii`.
+pub fn shell_spin_curves(
+    criterion: &dyn YieldCriterion,
+    y: f64,
+    phi: f64,
+    nu: f64,
+    radii: &[f64],
+) -> Vec<(
+    f64,
+    talus_core::analytic::critical_spin::RegionCriticalSpins,
+)> {
+    radii
+        .iter()
+        .map(|&rb| {
+            (
+                rb,
+                region_critical_spins(&shell(rb, y), y, criterion, phi, nu),
+            )
+        })
+        .collect()
+}
+
+/// The seed's Figure 4 panel: upper and lower bounds of the shell against core radius, the
+/// seed's SSDEM peaks, the lofting and escape spins, plus `extra` series (e.g. talus's peaks).
+pub fn critical_spin_panel(
+    title: String,
+    curves: &[(
+        f64,
+        talus_core::analytic::critical_spin::RegionCriticalSpins,
+    )],
+    extra: Vec<Series>,
+) -> Panel {
+    let pick =
+        |f: &dyn Fn(&talus_core::analytic::critical_spin::RegionCriticalSpins) -> Option<f64>| {
+            curves
+                .iter()
+                .map(|(rb, s)| (*rb, f(s).unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+        };
+    let flat = |w: f64| vec![(0.0, w), (1.0, w)];
+    let mut series = vec![
+        Series {
+            label: "upper bound (averaged)".into(),
+            points: pick(&|s| s.upper_bound_spin),
+            stroke: Stroke::Bold,
+            color: 0,
+        },
+        Series {
+            label: "lower bound (seed's point)".into(),
+            points: pick(&|s| s.lower_bound_spin),
+            stroke: Stroke::Bold,
+            color: 1,
+        },
+        Series {
+            label: "lower bound (whole shell)".into(),
+            points: pick(&|s| s.lower_bound_spin_global),
+            stroke: Stroke::Thin,
+            color: 2,
+        },
+        Series {
+            label: "seed SSDEM peaks".into(),
+            points: SEED_SSDEM_PEAKS.to_vec(),
+            stroke: Stroke::Markers,
+            color: 6,
+        },
+        Series {
+            label: "lofting √(4/3)".into(),
+            points: flat(LOFTING_SPIN),
+            stroke: Stroke::Dotted,
+            color: 3,
+        },
+        Series {
+            label: "escape √(8/3)".into(),
+            points: flat(ESCAPE_SPIN),
+            stroke: Stroke::Dashed,
+            color: 3,
+        },
+    ];
+    series.extend(extra);
+    Panel {
+        title,
+        x_label: "core radius R_b / R".into(),
+        y_label: "spin / sqrt(π G ρ)".into(),
+        x_range: Some((0.0, 1.0)),
+        y_range: Some((0.9, 1.8)),
+        series,
+    }
 }

@@ -2,19 +2,8 @@
 //! errors (non-zero exit, the option or key named, what is allowed) on bad input.
 
 use serde_json::Value;
-use std::process::Command;
-
-fn talus(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("run talus");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::talus;
 
 fn json(args: &[&str]) -> Value {
     let (code, out, err) = talus(args);

@@ -2,19 +2,8 @@
 //! the physics of a tiny spin-up (porosity, rigid increments, outputs).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn talus(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("run talus");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::talus;
 
 const TINY: &str = r#"
 name = "tiny"

@@ -169,16 +169,7 @@ struct CellGrid {
 impl CellGrid {
     fn new(p: &Particles, b: &Boundary, min_cell: f64) -> Self {
         let n = p.len();
-        let mut lo = Vec3::repeat(f64::INFINITY);
-        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-        for x in &p.position {
-            lo = lo.inf(x);
-            hi = hi.sup(x);
-        }
-        if n == 0 {
-            lo = Vec3::zeros();
-            hi = Vec3::zeros();
-        }
+        let (mut lo, mut hi) = p.bounding_box();
         let mut periodic = [false; 3];
         for k in 0..3 {
             if let Some([l, h]) = b.periodic[k] {

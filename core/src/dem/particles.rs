@@ -85,6 +85,17 @@ impl Particles {
             .sum()
     }
 
+    /// Axis-aligned bounding box of the centres, (lo, hi); (0, 0) when empty.
+    pub fn bounding_box(&self) -> (Vec3, Vec3) {
+        if self.is_empty() {
+            return (Vec3::zeros(), Vec3::zeros());
+        }
+        self.position.iter().fold(
+            (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+        )
+    }
+
     /// Centre of mass.
     pub fn centre_of_mass(&self) -> Vec3 {
         let m = self.total_mass();

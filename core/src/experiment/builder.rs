@@ -4,7 +4,7 @@
 
 use super::config::{AggregateSpec, ContactSpec, TimeSpec};
 use super::measure::{body_state, coordination_number, main_body};
-use super::scaling::{hertz_half_period, hertz_stiffness_for_overlap};
+use super::scaling::{hertz_half_period, hertz_impact, hertz_stiffness_for_overlap};
 use crate::dem::boundary::{Boundary, Wall};
 use crate::dem::config::{PairTable, build_contact_law};
 use crate::dem::field::Field;
@@ -52,9 +52,7 @@ pub fn derive(a: &AggregateSpec, c: &ContactSpec, t: &TimeSpec) -> Derived {
     let k_linear = 1.5 * k_n * overlap.sqrt();
     let m_eff = 0.5 * grain_density * 4.0 / 3.0 * PI * min_radius.powi(3);
     let static_half = hertz_half_period(k_n, overlap, m_eff);
-    let v = t.impact_speed;
-    let xi = (5.0 * m_eff * v * v / (4.0 * k_n)).powf(0.4);
-    let impact = 2.0 * 1.471_637_592_162_352 * xi / v;
+    let (_, impact) = hertz_impact(k_n, m_eff, t.impact_speed);
     Derived {
         min_radius,
         max_radius,

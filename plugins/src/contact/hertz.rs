@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{ContactWork, NormalModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
-/// ∫₀¹ (1 − u^{5/2})^{-1/2} du = (2/5) Γ(2/5) Γ(1/2) / Γ(9/10): the Hertz contact-time integral.
-pub const HERTZ_TIME_INTEGRAL: f64 = 1.471_637_592_162_352;
+pub use talus_core::experiment::scaling::HERTZ_TIME_INTEGRAL;
+use talus_core::experiment::scaling::hertz_impact;
 
 /// Hertz normal spring.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -19,7 +19,7 @@ pub struct Hertz {
 impl Hertz {
     /// Largest overlap of an elastic head-on impact: (5 m* v² / (4 k_n))^{2/5}.
     pub fn max_overlap(&self, m_eff: f64, speed: f64) -> f64 {
-        (5.0 * m_eff * speed * speed / (4.0 * self.stiffness)).powf(0.4)
+        hertz_impact(self.stiffness, m_eff, speed).0
     }
 }
 
@@ -33,7 +33,7 @@ impl NormalModel for Hertz {
 
     /// t_c = 2 I ξ_max / v with I the Hertz time integral (energy conservation).
     fn contact_time(&self, m_eff: f64, _r_eff: f64, speed: f64) -> f64 {
-        2.0 * HERTZ_TIME_INTEGRAL * self.max_overlap(m_eff, speed) / speed
+        hertz_impact(self.stiffness, m_eff, speed).1
     }
 
     fn power_law_exponent(&self) -> Option<f64> {

@@ -71,12 +71,7 @@ struct Octree {
 
 fn build(p: &Particles) -> Octree {
     let n = p.len();
-    let mut lo = Vec3::repeat(f64::INFINITY);
-    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-    for x in &p.position {
-        lo = lo.inf(x);
-        hi = hi.sup(x);
-    }
+    let (lo, hi) = p.bounding_box();
     let centre = (lo + hi) * 0.5;
     let size = (hi - lo).max() * 1.000_001 + 1e-300;
     let mut t = Octree {
