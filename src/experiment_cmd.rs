@@ -271,7 +271,12 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
     let curves = crate::figures::shell_spin_curves(mc.as_ref(), y, phi, cfg.poisson_ratio, &radii);
     let ours = Series {
         label: "talus SSDEM".into(),
-        points: runs.iter().map(|r| (r.core_radius, r.peak_spin)).collect(),
+        // only the runs whose shell cohesion the curves are drawn for
+        points: runs
+            .iter()
+            .filter(|r| (r.shell_cohesion - y).abs() <= 1e-12 * y.abs().max(1.0))
+            .map(|r| (r.core_radius, r.peak_spin))
+            .collect(),
         stroke: Stroke::Markers,
         color: 5,
     };

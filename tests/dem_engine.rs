@@ -319,6 +319,10 @@ fn tree_matches_direct_gravity() {
 
 /// A jittered cubic lattice of grains (no initial overlaps) falling inward and swirling.
 fn cloud_simulation(n: usize) -> Simulation {
+    cloud_simulation_with_refresh(n, 1)
+}
+
+fn cloud_simulation_with_refresh(n: usize, refresh_every: u64) -> Simulation {
     let jitter = random_cloud(n, 11);
     let mut p = Particles::default();
     let side = (n as f64).cbrt().ceil() as i32;
@@ -344,7 +348,7 @@ fn cloud_simulation(n: usize) -> Simulation {
     let fields: Vec<Box<dyn Field>> = vec![Box::new(Direct {
         gravitational_constant: 1.0,
         softening: 0.0,
-        refresh_every: 1,
+        refresh_every,
     })];
     Simulation::new(
         p,
@@ -361,7 +365,14 @@ fn cloud_simulation(n: usize) -> Simulation {
 /// conserved to rounding.
 #[test]
 fn collapsing_cloud_conserves_momenta() {
-    let mut sim = cloud_simulation(600);
+    // every step, and with gravity applied as an impulse every 4 steps
+    for refresh in [1, 4] {
+        check_cloud_momenta(refresh);
+    }
+}
+
+fn check_cloud_momenta(refresh: u64) {
+    let mut sim = cloud_simulation_with_refresh(600, refresh);
     let p0 = sim.particles.linear_momentum();
     let l0 = sim.particles.angular_momentum();
     let scale_p: f64 = sim

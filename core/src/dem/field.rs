@@ -10,10 +10,13 @@ pub trait Field: Send + Sync + Debug {
     /// Write the acceleration of every grain into `acc` (overwrite, do not add).
     fn accelerations(&self, particles: &Particles, acc: &mut [Vec3]);
 
-    /// Recompute the field only every this many steps and reuse it in between (1 = every step).
-    /// Reusing a field makes the force lag the motion: over n steps a grain moving at speed v
-    /// sees the field at a point up to n·v·dt away, a relative force error of about n·v·dt/L
-    /// with L the scale over which the field varies (the body radius for self-gravity).
+    /// Evaluate the field only every n-th step and apply it there as an impulse n·dt·a
+    /// (impulse multiple time stepping, Tuckerman, Berne & Martyna 1992; 1 = every step).
+    /// This keeps the integrator symplectic and, for pairwise fields such as direct gravity,
+    /// conserves linear and angular momentum exactly; the price is an error of order
+    /// (n·dt/T)² with T the time over which the field seen by a grain changes (for
+    /// self-gravity about 1/sqrt(G ρ)). Reusing a stale field at every step instead would
+    /// lag the motion and, in a rotating body, exert a spurious torque.
     fn refresh_interval(&self) -> u64 {
         1
     }

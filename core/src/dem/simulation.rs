@@ -417,19 +417,22 @@ impl Simulation {
                 )
         };
         // fields
+        // fields, by impulse multiple time stepping: a field with refresh interval n acts as
+        // n times its force on every n-th step and not in between (Tuckerman, Berne & Martyna
+        // 1992), so momenta stay exactly conserved for pairwise fields
         for (k, field) in self.fields.iter().enumerate() {
-            // refresh on multiples of the interval, or when there is no valid cache
-            if self.step.is_multiple_of(field.refresh_interval().max(1))
-                || self.field_acc[k].len() != n
-            {
-                self.field_acc[k].resize(n, Vec3::zeros());
-                field.accelerations(p, &mut self.field_acc[k]);
+            let every = field.refresh_interval().max(1);
+            if !self.step.is_multiple_of(every) {
+                continue;
             }
+            self.field_acc[k].resize(n, Vec3::zeros());
+            field.accelerations(p, &mut self.field_acc[k]);
             let acc = &self.field_acc[k];
+            let scale = every as f64;
             self.force
                 .par_iter_mut()
                 .enumerate()
-                .for_each(|(g, f)| *f += acc[g] * p.mass[g]);
+                .for_each(|(g, f)| *f += acc[g] * (p.mass[g] * scale));
         }
         self.forces_current = true;
         self.check(wall_max)

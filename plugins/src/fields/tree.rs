@@ -3,8 +3,10 @@
 //! centre of mass lies at distance d from the grain and δ from the cell centre is used as a
 //! multipole when d > s/θ + δ (θ the opening angle; the δ term guards against lopsided cells,
 //! Salmon & Warren 1994), else opened.
-//! The tree is built serially in a fixed order and each grain walks it independently, so the
-//! result does not depend on the number of threads.
+//! Walks are grouped by leaf (Barnes 1990): each leaf builds one interaction list, valid for all
+//! its grains, so a walk is shared by up to 8 grains. The tree is built serially in a fixed
+//! order and each leaf's sums run in a fixed order, so the result does not depend on the number
+//! of threads.
 
 use super::direct::direct_sum;
 use nalgebra::Matrix3;
@@ -65,8 +67,6 @@ struct Node {
 struct Octree {
     nodes: Vec<Node>,
     order: Vec<usize>,
-    /// position of each grain in `order`
-    slot: Vec<usize>,
 }
 
 fn build(p: &Particles) -> Octree {
@@ -74,15 +74,8 @@ fn build(p: &Particles) -> Octree {
     let (lo, hi) = p.bounding_box();
     let centre = (lo + hi) * 0.5;
     let size = (hi - lo).max() * 1.000_001 + 1e-300;
-    let mut t = Octree {
-        nodes: Vec::new(),
-        order: (0..n).collect(),
-        slot: vec![0; n],
-    };
+    let mut t = Octree { nodes: Vec::new(), order: (0..n).collect() };
     build_node(&mut t, p, 0, n, centre, size, 0);
-    for (k, &g) in t.order.iter().enumerate() {
-        t.slot[g] = k;
-    }
     t
 }
 
@@ -154,38 +147,63 @@ fn build_node(
 }
 
 impl Tree {
-    fn walk(&self, t: &Octree, p: &Particles, i: usize) -> Vec3 {
+    /// Multipole acceleration at `x` from `node` (monopole, plus quadrupole if enabled).
+    #[inline]
+    fn multipole(&self, node: &Node, x: &Vec3) -> Vec3 {
+        let g = self.gravitational_constant;
+        let r = node.com - x; // from the grain to the centre of mass
+        let d2 = r.norm_squared();
+        let inv = 1.0 / d2.sqrt();
+        let inv3 = inv * inv * inv;
+        let mut a = r * (g * node.mass * inv3);
+        if self.quadrupole {
+            let s = -r;
+            let inv5 = inv3 * inv * inv;
+            let qs = node.quad * s;
+            a += (qs * inv5 - s * (2.5 * s.dot(&qs) * inv5 * inv * inv)) * g;
+        }
+        a
+    }
+
+    /// Accelerations of the grains of one leaf, from one interaction list shared by the leaf
+    /// (Barnes 1990): a node is used as a multipole when it is far enough from *every* grain of
+    /// the leaf, i.e. when s/θ + δ is smaller than its distance to the leaf's bounding sphere.
+    fn leaf_accelerations(&self, t: &Octree, p: &Particles, leaf: usize) -> Vec<(usize, Vec3)> {
         let g = self.gravitational_constant;
         let e2 = self.softening * self.softening;
-        let x = p.position[i];
-        let mut a = Vec3::zeros();
+        let lf = &t.nodes[leaf];
+        let members = &t.order[lf.start..lf.end];
+        let radius = members.iter().map(|&k| (p.position[k] - lf.com).norm()).fold(0.0, f64::max);
+        let (mut far, mut near) = (Vec::new(), Vec::new());
         let mut stack = vec![0u32];
         while let Some(id) = stack.pop() {
             let node = &t.nodes[id as usize];
-            let r = node.com - x;
-            let d2 = r.norm_squared();
-            let inside = (node.start..node.end).contains(&t.slot[i]);
-            if node.children.is_empty() {
-                a += direct_sum(p, i, t.order[node.start..node.end].iter().copied(), g, e2);
-            } else if !inside && {
-                let reach = node.size / self.opening_angle + node.offset;
-                reach * reach < d2
-            } {
-                // multipole about the node's centre of mass; r points from the grain to it
-                let inv = 1.0 / d2.sqrt();
-                let inv3 = inv * inv * inv;
-                a += r * (g * node.mass * inv3);
-                if self.quadrupole {
-                    let s = -r; // from the centre of mass to the grain
-                    let inv5 = inv3 * inv * inv;
-                    let qs = node.quad * s;
-                    a += (qs * inv5 - s * (2.5 * s.dot(&qs) * inv5 * inv * inv)) * g;
-                }
+            let encloses = node.start <= lf.start && lf.end <= node.end;
+            let gap = (node.com - lf.com).norm() - radius;
+            let reach = node.size / self.opening_angle + node.offset;
+            if !encloses && gap > 0.0 && reach < gap {
+                far.push(id);
+            } else if node.children.is_empty() {
+                near.push(id);
             } else {
                 stack.extend(node.children.iter().rev());
             }
         }
-        a
+        members
+            .iter()
+            .map(|&i| {
+                let x = p.position[i];
+                let mut a = Vec3::zeros();
+                for &id in &far {
+                    a += self.multipole(&t.nodes[id as usize], &x);
+                }
+                for &id in &near {
+                    let n = &t.nodes[id as usize];
+                    a += direct_sum(p, i, t.order[n.start..n.end].iter().copied(), g, e2);
+                }
+                (i, a)
+            })
+            .collect()
     }
 }
 
@@ -196,9 +214,11 @@ impl Field for Tree {
             return;
         }
         let t = build(p);
-        acc.par_iter_mut()
-            .enumerate()
-            .for_each(|(i, a)| *a = self.walk(&t, p, i));
+        let leaves: Vec<usize> = (0..t.nodes.len()).filter(|&k| t.nodes[k].children.is_empty()).collect();
+        let parts: Vec<Vec<(usize, Vec3)>> = leaves.par_iter().map(|&l| self.leaf_accelerations(&t, p, l)).collect();
+        for (i, a) in parts.into_iter().flatten() {
+            acc[i] = a;
+        }
     }
 
     fn refresh_interval(&self) -> u64 {
