@@ -52,7 +52,7 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(text) => {
-            println!("{}", text.trim_end());
+            print_out(&text);
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -65,7 +65,7 @@ fn main() -> ExitCode {
 fn finish(r: Result<String, experiment_cmd::CmdError>) -> ExitCode {
     match r {
         Ok(text) => {
-            println!("{}", text.trim_end());
+            print_out(&text);
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -76,4 +76,11 @@ fn finish(r: Result<String, experiment_cmd::CmdError>) -> ExitCode {
             })
         }
     }
+}
+
+/// Print to stdout; a closed pipe (e.g. `talus plugins | head -1`) is not an error.
+fn print_out(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{}", text.trim_end()).and_then(|_| out.flush());
 }
