@@ -175,13 +175,15 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
             Err(e) => errors.push(e),
         }
     }
+    let runs_json: Vec<serde_json::Value> =
+        ok.iter().map(|r| with_cohesion_bracket(&cfg, r)).collect();
     let summary = json!({
         "name": cfg.name,
         "aggregate": prep.build,
         "derived": prep.derived,
         "machine": machine(),
         "normalisation": "spin / sqrt(pi G rho_bulk); cohesion / (pi rho_bulk^2 G R^2); time / (1/sqrt(pi G rho_bulk))",
-        "runs": ok,
+        "runs": runs_json,
     });
     let sp = out.join("summary.json");
     write_atomic(
@@ -343,4 +345,38 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         write_figure(&dir.join("displacement_slices"), &panels)?;
     }
     Ok(())
+}
+
+/// A run's summary entry, plus `shell_cohesion_at_peak`: the range of bulk shell cohesion that
+/// would make the shell fail at the measured peak spin, [averaged-stress cohesion, elastic
+/// lower-bound cohesion at the seed's point] (Mohr-Coulomb, the run's layout). A nominal
+/// cohesion outside it means the aggregate's bulk cohesion is not the nominal one.
+fn with_cohesion_bracket(cfg: &ExperimentConfig, r: &RunResult) -> serde_json::Value {
+    let mut v = serde_json::to_value(r).expect("serialise");
+    let phi = cfg.friction_angle_deg.to_radians();
+    if let Ok(mc) = build_plugin_by_name::<dyn YieldCriterion>(
+        Category::YieldCriterion,
+        "mohr-coulomb",
+        "criteria",
+    ) {
+        let field =
+            talus_core::analytic::elastic::ElasticField::new(r.peak_spin, cfg.poisson_ratio);
+        let shell = talus_core::layout::Region {
+            name: "shell".into(),
+            inner_radius: r.core_radius,
+            outer_radius: 1.0,
+            material: talus_core::layout::Material {
+                cohesion: r.shell_cohesion,
+            },
+        };
+        let lo = talus_core::analytic::bounds::averaged_demand(&field, &shell, mc.as_ref(), phi);
+        let hi = talus_core::analytic::bounds::point_demand(
+            &field,
+            talus_core::analytic::bounds::seed_point(&shell),
+            mc.as_ref(),
+            phi,
+        );
+        v["shell_cohesion_at_peak"] = json!([lo, hi]);
+    }
+    v
 }

@@ -74,7 +74,10 @@ fn build(p: &Particles) -> Octree {
     let (lo, hi) = p.bounding_box();
     let centre = (lo + hi) * 0.5;
     let size = (hi - lo).max() * 1.000_001 + 1e-300;
-    let mut t = Octree { nodes: Vec::new(), order: (0..n).collect() };
+    let mut t = Octree {
+        nodes: Vec::new(),
+        order: (0..n).collect(),
+    };
     build_node(&mut t, p, 0, n, centre, size, 0);
     t
 }
@@ -173,7 +176,10 @@ impl Tree {
         let e2 = self.softening * self.softening;
         let lf = &t.nodes[leaf];
         let members = &t.order[lf.start..lf.end];
-        let radius = members.iter().map(|&k| (p.position[k] - lf.com).norm()).fold(0.0, f64::max);
+        let radius = members
+            .iter()
+            .map(|&k| (p.position[k] - lf.com).norm())
+            .fold(0.0, f64::max);
         let (mut far, mut near) = (Vec::new(), Vec::new());
         let mut stack = vec![0u32];
         while let Some(id) = stack.pop() {
@@ -214,8 +220,13 @@ impl Field for Tree {
             return;
         }
         let t = build(p);
-        let leaves: Vec<usize> = (0..t.nodes.len()).filter(|&k| t.nodes[k].children.is_empty()).collect();
-        let parts: Vec<Vec<(usize, Vec3)>> = leaves.par_iter().map(|&l| self.leaf_accelerations(&t, p, l)).collect();
+        let leaves: Vec<usize> = (0..t.nodes.len())
+            .filter(|&k| t.nodes[k].children.is_empty())
+            .collect();
+        let parts: Vec<Vec<(usize, Vec3)>> = leaves
+            .par_iter()
+            .map(|&l| self.leaf_accelerations(&t, p, l))
+            .collect();
         for (i, a) in parts.into_iter().flatten() {
             acc[i] = a;
         }
