@@ -26,37 +26,83 @@ fn one() -> u64 {
     1
 }
 
-/// Acceleration at grain `i` from grains `js` (skipping `i`), softened by `eps2`.
-#[inline]
-pub fn direct_sum(
-    p: &Particles,
-    i: usize,
-    js: impl Iterator<Item = usize>,
-    g: f64,
-    eps2: f64,
-) -> Vec3 {
-    let xi = p.position[i];
-    let mut a = Vec3::zeros();
-    for j in js {
-        if j == i {
-            continue;
+/// Positions and masses as separate arrays, for vectorised pair sums.
+#[derive(Debug, Clone, Default)]
+pub struct Sources {
+    /// x coordinates.
+    pub x: Vec<f64>,
+    /// y coordinates.
+    pub y: Vec<f64>,
+    /// z coordinates.
+    pub z: Vec<f64>,
+    /// masses.
+    pub m: Vec<f64>,
+}
+
+impl Sources {
+    /// The grains in the order given by `order`.
+    pub fn gather(p: &Particles, order: impl Iterator<Item = usize>) -> Self {
+        let mut s = Sources::default();
+        for k in order {
+            let x = p.position[k];
+            s.x.push(x.x);
+            s.y.push(x.y);
+            s.z.push(x.z);
+            s.m.push(p.mass[k]);
         }
-        let d = p.position[j] - xi;
-        let r2 = d.norm_squared() + eps2;
-        a += d * (g * p.mass[j] / (r2 * r2.sqrt()));
+        s
     }
-    a
+}
+
+const LANES: usize = 4;
+
+/// Σ_j G m_j (x_j − x) / (|x_j − x|² + ε²)^{3/2} over the sources in `range`. A source at
+/// exactly `x` (the grain itself) contributes nothing when ε = 0 (its offset is zero). Four
+/// fixed accumulator lanes keep the summation order fixed (results do not depend on threads)
+/// and let the compiler vectorise the loop.
+#[inline]
+pub fn pair_sum(s: &Sources, range: std::ops::Range<usize>, x: &Vec3, g: f64, eps2: f64) -> Vec3 {
+    let (xs, ys, zs, ms) = (
+        &s.x[range.clone()],
+        &s.y[range.clone()],
+        &s.z[range.clone()],
+        &s.m[range],
+    );
+    let mut acc = [[0.0f64; LANES]; 3];
+    let n = xs.len() / LANES * LANES;
+    for c in (0..n).step_by(LANES) {
+        for l in 0..LANES {
+            let (dx, dy, dz) = (xs[c + l] - x.x, ys[c + l] - x.y, zs[c + l] - x.z);
+            let r2 = (dx * dx + dy * dy + dz * dz + eps2).max(1e-100);
+            let w = ms[c + l] / (r2 * r2.sqrt());
+            acc[0][l] += dx * w;
+            acc[1][l] += dy * w;
+            acc[2][l] += dz * w;
+        }
+    }
+    let mut a = Vec3::new(
+        acc[0].iter().sum(),
+        acc[1].iter().sum(),
+        acc[2].iter().sum(),
+    );
+    for k in n..xs.len() {
+        let (dx, dy, dz) = (xs[k] - x.x, ys[k] - x.y, zs[k] - x.z);
+        let r2 = (dx * dx + dy * dy + dz * dz + eps2).max(1e-100);
+        let w = ms[k] / (r2 * r2.sqrt());
+        a += Vec3::new(dx, dy, dz) * w;
+    }
+    a * g
 }
 
 #[typetag::serde(name = "direct")]
 impl Field for Direct {
     fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
         let (g, e2) = (self.gravitational_constant, self.softening * self.softening);
+        let src = Sources::gather(p, 0..p.len());
         acc.par_iter_mut()
             .enumerate()
-            .for_each(|(i, a)| *a = direct_sum(p, i, 0..p.len(), g, e2));
+            .for_each(|(i, a)| *a = pair_sum(&src, 0..p.len(), &p.position[i], g, e2));
     }
-
     fn refresh_interval(&self) -> u64 {
         self.refresh_every
     }

@@ -8,7 +8,7 @@
 //! order and each leaf's sums run in a fixed order, so the result does not depend on the number
 //! of threads.
 
-use super::direct::direct_sum;
+use super::direct::{Sources, pair_sum};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -171,7 +171,13 @@ impl Tree {
     /// Accelerations of the grains of one leaf, from one interaction list shared by the leaf
     /// (Barnes 1990): a node is used as a multipole when it is far enough from *every* grain of
     /// the leaf, i.e. when s/θ + δ is smaller than its distance to the leaf's bounding sphere.
-    fn leaf_accelerations(&self, t: &Octree, p: &Particles, leaf: usize) -> Vec<(usize, Vec3)> {
+    fn leaf_accelerations(
+        &self,
+        t: &Octree,
+        src: &Sources,
+        p: &Particles,
+        leaf: usize,
+    ) -> Vec<(usize, Vec3)> {
         let g = self.gravitational_constant;
         let e2 = self.softening * self.softening;
         let lf = &t.nodes[leaf];
@@ -205,7 +211,7 @@ impl Tree {
                 }
                 for &id in &near {
                     let n = &t.nodes[id as usize];
-                    a += direct_sum(p, i, t.order[n.start..n.end].iter().copied(), g, e2);
+                    a += pair_sum(src, n.start..n.end, &x, g, e2);
                 }
                 (i, a)
             })
@@ -223,9 +229,11 @@ impl Field for Tree {
         let leaves: Vec<usize> = (0..t.nodes.len())
             .filter(|&k| t.nodes[k].children.is_empty())
             .collect();
+        // sources in tree order: every leaf is a contiguous slice
+        let src = Sources::gather(p, t.order.iter().copied());
         let parts: Vec<Vec<(usize, Vec3)>> = leaves
             .par_iter()
-            .map(|&l| self.leaf_accelerations(&t, p, l))
+            .map(|&l| self.leaf_accelerations(&t, &src, p, l))
             .collect();
         for (i, a) in parts.into_iter().flatten() {
             acc[i] = a;
