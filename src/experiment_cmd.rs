@@ -85,8 +85,21 @@ pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String,
         .unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
     std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
     let text = toml::to_string(&cfg.table).map_err(|e| CmdError::Run(e.to_string()))?;
-    write_atomic(&out.join("config.toml"), text.as_bytes())
-        .map_err(|e| CmdError::Run(e.to_string()))?;
+    let stored = out.join("config.toml");
+    if let Ok(previous) = std::fs::read_to_string(&stored)
+        && previous != text
+    {
+        return Err(CmdError::Config(ConfigError::new(
+            "--out",
+            format!(
+                "{} already holds an experiment with a different config; its results would be reused. \
+                 Use a new --out, delete the directory, or `talus resume {}` to continue it",
+                out.display(),
+                out.display()
+            ),
+        )));
+    }
+    write_atomic(&stored, text.as_bytes()).map_err(|e| CmdError::Run(e.to_string()))?;
     run_in(cfg, &out)
 }
 

@@ -216,6 +216,16 @@ fn check_validates_presets_and_rejects_bad_configs() {
         }
     }
     let p = write_config(&d, TINY);
+    // a directory holding another experiment is not silently reused
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("config.toml"), "name = \"other\"\n").unwrap();
+    let (code, _, err) = talus(&["run", &p, "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("different config") && err.contains("talus resume"),
+        "{err}"
+    );
     let (code, _, err) = talus(&["check", &p, "--set", "aggregate.overlap_target=-1"]);
     assert_eq!(code, 2);
     assert!(err.contains("aggregate.overlap_target"), "{err}");
