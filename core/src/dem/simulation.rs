@@ -126,8 +126,6 @@ pub struct SimulationState {
     pub torque: Vec<Vec3>,
     /// Statistics of the last evaluation.
     pub stats: StepStats,
-    /// Cached field accelerations (for refresh intervals > 1).
-    pub field_cache: Vec<Vec<Vec3>>,
     /// Whether the forces match the state (false before the first evaluation).
     pub forces_current: bool,
 }
@@ -160,6 +158,7 @@ pub struct Simulation {
     history: Vec<ContactHistory>,
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
+    /// scratch: the accelerations of each field at its last evaluation
     field_acc: Vec<Vec<Vec3>>,
     forces_current: bool,
 }
@@ -234,7 +233,6 @@ impl Simulation {
             force: self.force.clone(),
             torque: self.torque.clone(),
             stats: self.stats,
-            field_cache: self.field_acc.clone(),
             forces_current: self.forces_current,
         }
     }
@@ -252,8 +250,6 @@ impl Simulation {
         self.force = s.force;
         self.torque = s.torque;
         self.stats = s.stats;
-        self.field_acc = s.field_cache;
-        self.field_acc.resize(self.fields.len(), Vec::new());
         self.forces_current = s.forces_current;
     }
 

@@ -157,7 +157,7 @@ pub fn love_weber_stress(
 ) -> StressTensor {
     let mut s = Matrix3::zeros();
     for c in contacts.iter().filter(|c| c.active) {
-        let (i, j) = (c.i as usize, c.j as usize);
+        let i = c.i as usize;
         let dist = c.lever_i + c.lever_j;
         let mid = p.position[i] + c.normal * c.lever_i;
         let r = (mid - centre).norm();
@@ -166,7 +166,6 @@ pub fn love_weber_stress(
         }
         let f = -c.normal * c.normal_force() + c.tangential;
         let l = c.normal * dist;
-        let _ = j;
         s += f * l.transpose();
     }
     let vol = 4.0 / 3.0 * PI * (outer.powi(3) - inner.powi(3));

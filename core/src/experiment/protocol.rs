@@ -23,6 +23,3 @@ pub trait SpinProtocol: Send + Sync + Debug {
     /// Hard stop time.
     fn max_time(&self) -> f64;
 }
-
-/// Registry parameters shared by protocol plugins' descriptors (documentation only).
-pub const PROTOCOL_CATEGORY: crate::registry::Category = crate::registry::Category::SpinProtocol;
