@@ -68,23 +68,23 @@ pub fn pair_sum(s: &Sources, range: std::ops::Range<usize>, x: &Vec3, g: f64, ep
         &s.z[range.clone()],
         &s.m[range],
     );
-    let mut acc = [[0.0f64; LANES]; 3];
-    let n = xs.len() / LANES * LANES;
-    for c in (0..n).step_by(LANES) {
+    let (mut ax, mut ay, mut az) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let chunks = xs
+        .chunks_exact(LANES)
+        .zip(ys.chunks_exact(LANES))
+        .zip(zs.chunks_exact(LANES).zip(ms.chunks_exact(LANES)));
+    for ((cx, cy), (cz, cm)) in chunks {
         for l in 0..LANES {
-            let (dx, dy, dz) = (xs[c + l] - x.x, ys[c + l] - x.y, zs[c + l] - x.z);
+            let (dx, dy, dz) = (cx[l] - x.x, cy[l] - x.y, cz[l] - x.z);
             let r2 = (dx * dx + dy * dy + dz * dz + eps2).max(1e-100);
-            let w = ms[c + l] / (r2 * r2.sqrt());
-            acc[0][l] += dx * w;
-            acc[1][l] += dy * w;
-            acc[2][l] += dz * w;
+            let w = cm[l] / (r2 * r2.sqrt());
+            ax[l] += dx * w;
+            ay[l] += dy * w;
+            az[l] += dz * w;
         }
     }
-    let mut a = Vec3::new(
-        acc[0].iter().sum(),
-        acc[1].iter().sum(),
-        acc[2].iter().sum(),
-    );
+    let mut a = Vec3::new(ax.iter().sum(), ay.iter().sum(), az.iter().sum());
+    let n = xs.len() / LANES * LANES;
     for k in n..xs.len() {
         let (dx, dy, dz) = (xs[k] - x.x, ys[k] - x.y, zs[k] - x.z);
         let r2 = (dx * dx + dy * dy + dz * dz + eps2).max(1e-100);
