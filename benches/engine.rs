@@ -51,18 +51,8 @@ fn full_step(c: &mut Criterion) {
 fn gravity(c: &mut Criterion) {
     let bed = lattice_bed(10, 10, 30).particles;
     let mut acc = vec![Vec3::zeros(); bed.len()];
-    let direct = Direct {
-        gravitational_constant: 1.0,
-        softening: 0.0,
-        refresh_every: 1,
-    };
-    let tree = Tree {
-        gravitational_constant: 1.0,
-        opening_angle: 0.5,
-        quadrupole: true,
-        softening: 0.0,
-        refresh_every: 1,
-    };
+    let direct = Direct::new(1.0);
+    let tree = Tree::new(1.0);
     c.bench_function("gravity_direct_3000", |b| {
         b.iter(|| direct.accelerations(black_box(&bed), &mut acc))
     });

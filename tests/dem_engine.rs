@@ -214,11 +214,7 @@ fn run_two_body_orbit(steps_per_orbit: u64, orbits: u64) -> (f64, f64, f64) {
     let vc = (g * 2.0 / 1.0f64).sqrt() * 0.5; // each body's circular speed about the centre
     p.velocity[0] = Vec3::new(0.0, -0.8 * vc, 0.0);
     p.velocity[1] = Vec3::new(0.0, 0.8 * vc, 0.0);
-    let field = Direct {
-        gravitational_constant: g,
-        softening: 0.0,
-        refresh_every: 1,
-    };
+    let field = Direct::new(g);
     let e0 = p.kinetic_energy() + field.potential_energy(&p).unwrap();
     let l0 = p.angular_momentum().z;
     // period of the relative orbit: semi-major axis from the vis-viva equation
@@ -283,19 +279,8 @@ fn tree_matches_direct_gravity() {
     let p = random_cloud(3000, 7);
     let mut a_direct = vec![Vec3::zeros(); p.len()];
     let mut a_tree = vec![Vec3::zeros(); p.len()];
-    Direct {
-        gravitational_constant: 1.0,
-        softening: 0.0,
-        refresh_every: 1,
-    }
-    .accelerations(&p, &mut a_direct);
-    let tree = Tree {
-        gravitational_constant: 1.0,
-        opening_angle: 0.5,
-        quadrupole: true,
-        softening: 0.0,
-        refresh_every: 1,
-    };
+    Direct::new(1.0).accelerations(&p, &mut a_direct);
+    let tree = Tree::new(1.0);
     tree.accelerations(&p, &mut a_tree);
     let rms = |a: &[Vec3]| {
         let s: f64 = a

@@ -49,6 +49,20 @@ pub fn merge_slots(base: &toml::Table, over: &toml::Table) -> toml::Table {
     out
 }
 
+/// Build the plugin of an optional slot (`None` when the slot is absent or `model = "none"`).
+fn optional_slot<T: ?Sized>(
+    value: Option<&toml::Value>,
+    slot: &str,
+    key: &str,
+) -> Result<Option<Box<T>>, ConfigError>
+where
+    Box<T>: serde::de::DeserializeOwned,
+{
+    value
+        .map(|v| build_plugin::<T>(slot_category(slot), v, &join_key(key, slot)))
+        .transpose()
+}
+
 /// Build a contact law from a table of slot tables at `key` (e.g. `contact`).
 pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, ConfigError> {
     reject_unknown_keys(slots, key, &SLOTS)?;
@@ -69,42 +83,14 @@ pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, C
     })?;
     let normal =
         build_plugin::<dyn NormalModel>(slot_category("normal"), normal_v, &path("normal"))?;
-    let mut damping = match get("damping") {
-        Some(v) => Some(build_plugin::<dyn DampingModel>(
-            slot_category("damping"),
-            v,
-            &path("damping"),
-        )?),
-        None => None,
-    };
+    let mut damping: Option<Box<dyn DampingModel>> = optional_slot(get("damping"), "damping", key)?;
     if let Some(d) = damping.as_mut() {
         d.prepare(normal.as_ref())
             .map_err(|m| ConfigError::new(path("damping"), m))?;
     }
-    let cohesion = match get("cohesion") {
-        Some(v) => Some(build_plugin::<dyn CohesionModel>(
-            slot_category("cohesion"),
-            v,
-            &path("cohesion"),
-        )?),
-        None => None,
-    };
-    let tangential = match get("tangential") {
-        Some(v) => Some(build_plugin::<dyn TangentialModel>(
-            slot_category("tangential"),
-            v,
-            &path("tangential"),
-        )?),
-        None => None,
-    };
-    let rolling = match get("rolling") {
-        Some(v) => Some(build_plugin::<dyn RollingModel>(
-            slot_category("rolling"),
-            v,
-            &path("rolling"),
-        )?),
-        None => None,
-    };
+    let cohesion = optional_slot::<dyn CohesionModel>(get("cohesion"), "cohesion", key)?;
+    let tangential = optional_slot::<dyn TangentialModel>(get("tangential"), "tangential", key)?;
+    let rolling = optional_slot::<dyn RollingModel>(get("rolling"), "rolling", key)?;
     Ok(ContactLaw {
         normal,
         damping,

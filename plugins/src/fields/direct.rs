@@ -26,6 +26,17 @@ fn one() -> u64 {
     1
 }
 
+impl Direct {
+    /// Newtonian (unsoftened) direct gravity evaluated every step.
+    pub fn new(gravitational_constant: f64) -> Self {
+        Self {
+            gravitational_constant,
+            softening: 0.0,
+            refresh_every: 1,
+        }
+    }
+}
+
 /// Positions and masses as separate arrays, for vectorised pair sums.
 #[derive(Debug, Clone, Default)]
 pub struct Sources {

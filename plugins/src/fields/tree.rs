@@ -49,6 +49,19 @@ fn one() -> u64 {
     1
 }
 
+impl Tree {
+    /// The defaults: opening angle 0.5, quadrupoles, no softening, every step.
+    pub fn new(gravitational_constant: f64) -> Self {
+        Self {
+            gravitational_constant,
+            opening_angle: half(),
+            quadrupole: true,
+            softening: 0.0,
+            refresh_every: 1,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Node {
     size: f64,
