@@ -467,3 +467,27 @@ fn benchmark_bed_is_stable() {
         );
     }
 }
+
+/// Overlaps past the warning threshold are counted (and the first is reported on stderr),
+/// without stopping the run.
+#[test]
+fn watchdog_counts_large_overlaps_without_stopping() {
+    let mut p = Particles::default();
+    p.push(Vec3::new(-0.05, 0.0, 0.0), 0.05, 1.5, 0);
+    p.push(Vec3::new(0.05, 0.0, 0.0), 0.05, 1.5, 0);
+    p.velocity[0] = Vec3::new(0.5, 0.0, 0.0);
+    p.velocity[1] = Vec3::new(-0.5, 0.0, 0.0);
+    // soft spring: the overlap peaks at v sqrt(m*/k) = 18 % of a radius, between the 3 % warning and the
+    // 20 % stop thresholds
+    let l = law("[contact.normal]\nmodel = \"hooke\"\nstiffness = 5.0\n");
+    let mut sim = Simulation::new(
+        p,
+        PairTable::single("g", l),
+        Vec::new(),
+        Boundary::default(),
+        1e-4,
+        0.01,
+    );
+    sim.run(3000).unwrap();
+    assert!(sim.stats.overlap_warnings > 0);
+}

@@ -97,7 +97,8 @@ pub struct StepStats {
     pub contacts: usize,
     /// Largest overlap / smaller radius.
     pub max_overlap_ratio: f64,
-    /// Steps on which an overlap exceeded the warning threshold.
+    /// Steps on which an overlap exceeded the warning threshold (the first one is also
+    /// reported on stderr).
     pub overlap_warnings: u64,
 }
 
@@ -467,6 +468,17 @@ impl Simulation {
         self.stats.contacts = contacts;
         self.stats.max_overlap_ratio = ratio;
         if ratio > self.watchdog.warn_overlap {
+            if self.stats.overlap_warnings == 0 {
+                eprintln!(
+                    "warning: overlap of {} reached {:.1} % of the smaller radius at step {}, time {:.4e} \
+                     (warning threshold {:.1} %; later ones are only counted)",
+                    pair_label(pair.0, pair.1),
+                    100.0 * ratio,
+                    self.step,
+                    self.time,
+                    100.0 * self.watchdog.warn_overlap
+                );
+            }
             self.stats.overlap_warnings += 1;
         }
         if ratio > self.watchdog.stop_overlap {

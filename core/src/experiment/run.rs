@@ -187,6 +187,10 @@ pub struct RunResult {
     pub dt: f64,
     /// Wall-clock seconds of the spin-up (summed over resumes).
     pub wall_seconds: f64,
+    /// Steps on which an overlap exceeded 3 % of a radius (`null` in results written before
+    /// this was recorded).
+    #[serde(default)]
+    pub overlap_warning_steps: Option<u64>,
 }
 
 /// Peak tracking and bookkeeping that a checkpoint must carry.
@@ -765,6 +769,7 @@ pub fn run_case(
         steps: sim.step,
         dt: sim.dt,
         wall_seconds: wall0 + start.elapsed().as_secs_f64(),
+        overlap_warning_steps: Some(sim.stats.overlap_warnings),
     };
     write_atomic(
         &result_path,
