@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 mod common;
-use common::talus;
+use common::{assert_fails_with, talus};
 
 fn json(args: &[&str]) -> Value {
     let (code, out, err) = talus(args);
@@ -307,18 +307,17 @@ fn bad_config_files_name_file_and_key() {
     for (name, text, needles) in cases {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
-        let (code, _, err) = talus(&[
-            "analytic",
-            "bounds",
-            "--spin",
-            "1",
-            "--config",
-            p.to_str().unwrap(),
-        ]);
-        assert_ne!(code, 0);
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{err}` lacks `{n}`");
-        }
+        assert_fails_with(
+            &[
+                "analytic",
+                "bounds",
+                "--spin",
+                "1",
+                "--config",
+                p.to_str().unwrap(),
+            ],
+            &needles,
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -482,23 +481,21 @@ fn probe_collision_contract_and_errors() {
     for (name, text, needles) in cases {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
-        let (code, _, err) = talus(&[
-            "probe",
-            "collision",
-            "--contact",
-            p.to_str().unwrap(),
-            "--radius",
-            "0.05",
-            "--density",
-            "1.5",
-            "--velocity",
-            "1",
-        ]);
-        assert_ne!(code, 0, "{name}");
-        assert!(!err.contains("panicked"), "{name}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{err}` lacks `{n}`");
-        }
+        assert_fails_with(
+            &[
+                "probe",
+                "collision",
+                "--contact",
+                p.to_str().unwrap(),
+                "--radius",
+                "0.05",
+                "--density",
+                "1.5",
+                "--velocity",
+                "1",
+            ],
+            &needles,
+        );
     }
     let (code, _, err) = talus(&[
         "probe",
