@@ -388,6 +388,40 @@ fn check_cloud_momenta(refresh: u64) {
     assert!(spin > 0.0, "friction and rolling should spin grains");
 }
 
+/// The contact list handed to measurements (Love-Weber stress, clusters) carries the forces the
+/// integrator applied: without fields, each grain's force is the sum over its contacts; normals
+/// are unit vectors and normal forces match the normal part of the pair force.
+#[test]
+fn contact_list_matches_the_applied_forces() {
+    let mut sim = cloud_simulation(400);
+    sim.fields.clear();
+    sim.run(2000).unwrap();
+    let contacts = sim.contacts();
+    assert!(contacts.len() > 50, "{} contacts", contacts.len());
+    assert_eq!(contacts.len(), sim.stats.contacts);
+    let mut sum = vec![Vec3::zeros(); sim.particles.len()];
+    for c in &contacts {
+        assert!(c.i < c.j && c.overlap > 0.0);
+        assert!((c.normal.norm() - 1.0).abs() < 1e-12);
+        let fn_from_force = -c.force.dot(&c.normal);
+        assert!(
+            (fn_from_force - c.normal_force).abs() <= 1e-9 * c.force.norm().max(1e-300),
+            "{fn_from_force} vs {}",
+            c.normal_force
+        );
+        sum[c.i as usize] += c.force;
+        sum[c.j as usize] -= c.force;
+    }
+    let scale = sim.forces().iter().map(|f| f.norm()).fold(0.0, f64::max);
+    for (g, f) in sim.forces().iter().enumerate() {
+        assert!(
+            (f - sum[g]).norm() <= 1e-12 * scale,
+            "grain {g}: {f} vs {}",
+            sum[g]
+        );
+    }
+}
+
 #[test]
 fn one_and_two_threads_give_identical_results() {
     let run = |threads: usize| {

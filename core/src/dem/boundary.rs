@@ -37,6 +37,7 @@ pub enum Wall {
 impl Wall {
     /// For a grain at `x` with radius `a` at time `t`: overlap (> 0 in contact) and the unit
     /// normal pointing from the grain towards the wall.
+    #[inline]
     pub fn contact(&self, x: &Vec3, a: f64, t: f64) -> (f64, Vec3) {
         match self {
             Wall::Plane { point, normal } => {

@@ -86,6 +86,7 @@ impl ContactWork {
     }
 
     /// Signed total normal force F_n = F_r − F_c (positive = repulsive).
+    #[inline]
     pub fn normal_force(&self) -> f64 {
         self.repulsive - self.cohesion
     }
@@ -102,17 +103,19 @@ pub struct ContactHistory {
 
 /// Rotate a history vector into the current tangent plane (normal `n`), keeping its length:
 /// the spring turns rigidly with the contact.
+#[inline]
 pub fn project_to_tangent_plane(v: Vec3, n: &Vec3) -> Vec3 {
-    let len = v.norm();
-    if len == 0.0 {
+    let len2 = v.norm_squared();
+    if len2 == 0.0 {
         return v;
     }
     let p = v - n * v.dot(n);
-    let plen = p.norm();
-    if plen < 1e-300 {
+    let plen2 = p.norm_squared();
+    // a history (nearly) parallel to the new normal has no tangential direction left
+    if plen2 <= 1e-30 * len2 {
         Vec3::zeros()
     } else {
-        p * (len / plen)
+        p * (len2 / plen2).sqrt()
     }
 }
 

@@ -3,7 +3,7 @@
 
 use super::boundary::Boundary;
 use super::config::PairTable;
-use super::contact::{ContactHistory, ContactWork};
+use super::contact::{ContactHistory, ContactLaw, ContactWork};
 use super::field::Field;
 use super::neighbor::NeighborList;
 use super::particles::{Particles, Vec3};
@@ -11,6 +11,9 @@ use rayon::prelude::*;
 
 /// Contacts per parallel work chunk.
 const CHUNK: usize = 64;
+
+/// Smallest number of grains a thread takes in per-grain passes.
+const GRAIN_BLOCK: usize = 256;
 
 /// Overlap watchdog thresholds, as fractions of the smaller radius of a pair.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -115,8 +118,6 @@ pub struct SimulationState {
     pub dt: f64,
     /// The Verlet list as it stands.
     pub neighbors: NeighborList,
-    /// Contact records of the last force evaluation.
-    pub works: Vec<ContactWork>,
     /// Per-pair forces of the last evaluation.
     pub pair_forces: Vec<PairForce>,
     /// Contact histories aligned with the pairs.
@@ -154,7 +155,6 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
-    works: Vec<ContactWork>,
     pair_forces: Vec<PairForce>,
     history: Vec<ContactHistory>,
     force: Vec<Vec3>,
@@ -187,7 +187,6 @@ impl Simulation {
             watchdog: Watchdog::default(),
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
-            works: Vec::new(),
             pair_forces: Vec::new(),
             history: Vec::new(),
             force: vec![Vec3::zeros(); n],
@@ -207,12 +206,39 @@ impl Simulation {
         &self.torque
     }
 
-    /// The contact records of the last evaluation (active and inactive candidates).
-    pub fn contacts(&self) -> &[ContactWork] {
-        &self.works
+    /// The grain-grain contacts of the last force evaluation (grains in overlap), in pair-list
+    /// order. Geometry is recomputed from the current positions, which are those of that
+    /// evaluation; forces are the ones it applied.
+    pub fn contacts(&self) -> Vec<Contact> {
+        let (p, b) = (&self.particles, &self.boundary);
+        self.neighbors
+            .pairs
+            .iter()
+            .zip(&self.pair_forces)
+            .filter(|(_, f)| f.active)
+            .map(|(&(i, j), f)| {
+                let mut w = ContactWork {
+                    i,
+                    j,
+                    ..Default::default()
+                };
+                contact_geometry(&mut w, p, b);
+                Contact {
+                    i,
+                    j,
+                    normal: w.normal,
+                    overlap: w.overlap,
+                    lever_i: w.lever_i,
+                    lever_j: w.lever_j,
+                    normal_force: f.normal_force,
+                    force: f.force,
+                }
+            })
+            .collect()
     }
 
-    /// The contact histories, aligned with [`Simulation::contacts`].
+    /// The contact histories, aligned with the candidate pairs of the Verlet list
+    /// ([`NeighborList::pairs`]); zero for pairs not in contact.
     pub fn histories(&self) -> &[ContactHistory] {
         &self.history
     }
@@ -228,7 +254,6 @@ impl Simulation {
             step: self.step,
             dt: self.dt,
             neighbors: self.neighbors.clone(),
-            works: self.works.clone(),
             pair_forces: self.pair_forces.clone(),
             history: self.history.clone(),
             force: self.force.clone(),
@@ -245,7 +270,6 @@ impl Simulation {
         self.step = s.step;
         self.dt = s.dt;
         self.neighbors = s.neighbors;
-        self.works = s.works;
         self.pair_forces = s.pair_forces;
         self.history = s.history;
         self.force = s.force;
@@ -267,16 +291,22 @@ impl Simulation {
         if !self.forces_current {
             self.compute_forces()?;
         }
-        let h = 0.5 * self.dt;
-        self.kick(h);
-        let dt = self.dt;
+        let (h, dt) = (0.5 * self.dt, self.dt);
         let b = &self.boundary;
+        let (f, t) = (&self.force, &self.torque);
         let p = &mut self.particles;
+        let (m, r) = (&p.mass, &p.radius);
+        // first half kick and drift in one pass
         p.position
             .par_iter_mut()
-            .zip(p.velocity.par_iter())
-            .for_each(|(x, v)| {
-                *x += v * dt;
+            .zip(p.velocity.par_iter_mut())
+            .zip(p.spin.par_iter_mut())
+            .enumerate()
+            .with_min_len(GRAIN_BLOCK)
+            .for_each(|(i, ((x, v), w))| {
+                *v += f[i] * (h / m[i]);
+                *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
+                *x += *v * dt;
                 b.wrap(x);
             });
         self.time += dt;
@@ -292,12 +322,13 @@ impl Simulation {
         let (m, r) = (&p.mass, &p.radius);
         p.velocity
             .par_iter_mut()
+            .zip(p.spin.par_iter_mut())
             .enumerate()
-            .for_each(|(i, v)| *v += f[i] * (h / m[i]));
-        p.spin
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, w)| *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i])));
+            .with_min_len(GRAIN_BLOCK)
+            .for_each(|(i, (v, w))| {
+                *v += f[i] * (h / m[i]);
+                *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
+            });
     }
 
     /// Evaluate every force and torque at the current state.
@@ -310,46 +341,50 @@ impl Simulation {
             self.history =
                 self.neighbors
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
-            self.works = self
-                .neighbors
-                .pairs
-                .iter()
-                .map(|&(i, j)| ContactWork {
-                    i,
-                    j,
-                    ..Default::default()
-                })
-                .collect();
-            self.pair_forces = vec![PairForce::default(); self.works.len()];
+            self.pair_forces = vec![PairForce::default(); self.neighbors.pairs.len()];
         }
         let dt = self.dt;
         let (p, b) = (&self.particles, &self.boundary);
+        let mut tally = ChunkTally::default();
         for &(start, end, law) in &self.neighbors.groups {
             let law = &self.table.laws[law as usize];
-            self.works[start..end]
-                .par_chunks_mut(CHUNK)
+            let t = self.neighbors.pairs[start..end]
+                .par_chunks(CHUNK)
                 .zip(self.history[start..end].par_chunks_mut(CHUNK))
                 .zip(self.pair_forces[start..end].par_chunks_mut(CHUNK))
-                .for_each(|((w, h), out)| {
-                    for c in w.iter_mut() {
-                        contact_geometry(c, p, b);
-                    }
-                    law.evaluate(w, h, dt);
-                    for (o, c) in out.iter_mut().zip(w.iter()) {
-                        *o = PairForce::of(c);
-                    }
-                });
+                .enumerate()
+                .map_init(ChunkScratch::new, |scratch, (k, ((pairs, h), out))| {
+                    scratch.evaluate(law, pairs, h, out, p, b, dt, start + k * CHUNK)
+                })
+                .reduce(ChunkTally::default, ChunkTally::merge);
+            tally = tally.merge(t);
         }
-        // gather per grain in a fixed order: identical results for any thread count
+        // fields, by impulse multiple time stepping: a field with refresh interval n acts as
+        // n times its force on every n-th step and not in between (Tuckerman, Berne & Martyna
+        // 1992), so momenta stay exactly conserved for pairwise fields
+        let mut due: Vec<(usize, f64)> = Vec::with_capacity(self.fields.len());
+        for (k, field) in self.fields.iter().enumerate() {
+            let every = field.refresh_interval().max(1);
+            if self.step.is_multiple_of(every) {
+                self.field_acc[k].resize(n, Vec3::zeros());
+                field.accelerations(p, &mut self.field_acc[k]);
+                due.push((k, every as f64));
+            }
+        }
+        // one pass per grain: contact forces gathered in a fixed order (identical results for
+        // any thread count), then walls, then fields; and the finiteness watchdog
         let pf = &self.pair_forces;
         let nb = &self.neighbors;
+        let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
-        self.force
+        let grains = self
+            .force
             .par_iter_mut()
             .zip(self.torque.par_iter_mut())
             .enumerate()
-            .for_each(|(g, (f, t))| {
+            .with_min_len(GRAIN_BLOCK)
+            .map(|(g, (f, t))| {
                 let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
                 for &a in &nb.adjacency
                     [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
@@ -363,103 +398,60 @@ impl Simulation {
                         ts += c.torque_j;
                     }
                 }
+                let mut worst = 0.0f64;
+                for wall in &b.walls {
+                    let (ov, nrm) = wall.contact(&p.position[g], p.radius[g], time);
+                    if ov <= 0.0 {
+                        continue;
+                    }
+                    let law = &table.laws[table.law_of(p.material[g], p.material[g]) as usize];
+                    fs -= nrm
+                        * wall_push(
+                            law,
+                            &p.velocity[g],
+                            p,
+                            g,
+                            ov,
+                            &nrm,
+                            wall.surface_speed(time),
+                        );
+                    worst = worst.max(ov / p.radius[g]);
+                }
+                for &(k, scale) in &due {
+                    fs += field_acc[k][g] * (p.mass[g] * scale);
+                }
                 *f = fs;
                 *t = ts;
+                let finite = p.position[g].iter().all(|x| x.is_finite())
+                    && p.velocity[g].iter().all(|x| x.is_finite())
+                    && p.spin[g].iter().all(|x| x.is_finite());
+                GrainTally {
+                    wall_ratio: worst,
+                    wall_grain: g as u32,
+                    non_finite: if finite { usize::MAX } else { g },
+                }
+            })
+            .reduce(GrainTally::default, GrainTally::merge);
+        let wall_max = (grains.wall_ratio, grains.wall_grain);
+        if grains.non_finite != usize::MAX {
+            return Err(EngineError::NonFinite {
+                i: grains.non_finite,
+                step: self.step,
+                time: self.time,
+                dt: self.dt,
             });
-        // walls
-        let (time, table) = (self.time, &self.table);
-        let wall_max = if b.walls.is_empty() {
-            (0.0, 0u32)
-        } else {
-            self.force
-                .par_iter_mut()
-                .enumerate()
-                .map(|(g, f)| {
-                    let mut worst = 0.0f64;
-                    for wall in &b.walls {
-                        let (ov, nrm) = wall.contact(&p.position[g], p.radius[g], time);
-                        if ov <= 0.0 {
-                            continue;
-                        }
-                        let law = &table.laws[table.law_of(p.material[g], p.material[g]) as usize];
-                        let mut w = ContactWork {
-                            active: true,
-                            normal: nrm,
-                            overlap: ov,
-                            overlap_rate: p.velocity[g].dot(&nrm) - wall.surface_speed(time),
-                            radius_i: p.radius[g],
-                            radius_j: f64::INFINITY,
-                            effective_radius: p.radius[g],
-                            effective_mass: p.mass[g],
-                            ..Default::default()
-                        };
-                        let (fe, k) = law.normal.elastic(ov, &w);
-                        w.elastic = fe;
-                        w.stiffness = k;
-                        w.damping = law.damping.as_ref().map_or(0.0, |d| d.force(&w));
-                        *f -= nrm * (fe + w.damping).max(0.0);
-                        worst = worst.max(ov / p.radius[g]);
-                    }
-                    (worst, g as u32)
-                })
-                .reduce(
-                    || (0.0, 0),
-                    |a, c| {
-                        if c.0 > a.0 || (c.0 == a.0 && c.1 < a.1) {
-                            c
-                        } else {
-                            a
-                        }
-                    },
-                )
-        };
-        // fields
-        // fields, by impulse multiple time stepping: a field with refresh interval n acts as
-        // n times its force on every n-th step and not in between (Tuckerman, Berne & Martyna
-        // 1992), so momenta stay exactly conserved for pairwise fields
-        for (k, field) in self.fields.iter().enumerate() {
-            let every = field.refresh_interval().max(1);
-            if !self.step.is_multiple_of(every) {
-                continue;
-            }
-            self.field_acc[k].resize(n, Vec3::zeros());
-            field.accelerations(p, &mut self.field_acc[k]);
-            let acc = &self.field_acc[k];
-            let scale = every as f64;
-            self.force
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(g, f)| *f += acc[g] * (p.mass[g] * scale));
         }
         self.forces_current = true;
-        self.check(wall_max)
+        self.check(tally, wall_max)
     }
 
-    fn check(&mut self, wall: (f64, u32)) -> Result<(), EngineError> {
-        let (contacts, worst) = self
-            .works
-            .par_iter()
-            .enumerate()
-            .filter(|(_, w)| w.active)
-            .map(|(k, w)| (1usize, (w.overlap / w.radius_i.min(w.radius_j), k)))
-            .reduce(
-                || (0, (0.0, usize::MAX)),
-                |a, b| {
-                    (
-                        a.0 + b.0,
-                        if b.1.0 > a.1.0 || (b.1.0 == a.1.0 && b.1.1 < a.1.1) {
-                            b.1
-                        } else {
-                            a.1
-                        },
-                    )
-                },
-            );
-        let mut ratio = worst.0;
-        let mut pair = if worst.1 == usize::MAX {
+    fn check(&mut self, tally: ChunkTally, wall: (f64, u32)) -> Result<(), EngineError> {
+        let contacts = tally.contacts;
+        let mut ratio = tally.worst_ratio;
+        let mut pair = if tally.worst_pair == usize::MAX {
             (0, 0)
         } else {
-            (self.works[worst.1].i, self.works[worst.1].j)
+            self.neighbors.pairs[tally.worst_pair]
         };
         if wall.0 > ratio {
             ratio = wall.0;
@@ -506,26 +498,78 @@ impl Simulation {
                 suggested_dt,
             });
         }
-        let p = &self.particles;
-        if let Some(i) = (0..p.len()).find(|&i| {
-            !(p.position[i].iter().all(|x| x.is_finite())
-                && p.velocity[i].iter().all(|x| x.is_finite())
-                && p.spin[i].iter().all(|x| x.is_finite()))
-        }) {
-            return Err(EngineError::NonFinite {
-                i,
-                step: self.step,
-                time: self.time,
-                dt: self.dt,
-            });
-        }
         Ok(())
     }
 }
 
-/// Fill the geometric part of a contact record from the grains' state.
+/// Repulsive force magnitude (elastic plus damping, clamped at 0) of a wall on grain `g` at
+/// overlap `ov` along the wall's outward normal `nrm`; `surface_speed` is the wall's speed
+/// along `nrm`.
+fn wall_push(
+    law: &ContactLaw,
+    v: &Vec3,
+    p: &Particles,
+    g: usize,
+    ov: f64,
+    nrm: &Vec3,
+    surface_speed: f64,
+) -> f64 {
+    let mut w = ContactWork {
+        active: true,
+        normal: *nrm,
+        overlap: ov,
+        overlap_rate: v.dot(nrm) - surface_speed,
+        radius_i: p.radius[g],
+        radius_j: f64::INFINITY,
+        effective_radius: p.radius[g],
+        effective_mass: p.mass[g],
+        ..Default::default()
+    };
+    let (fe, k) = law.normal.elastic(ov, &w);
+    w.elastic = fe;
+    w.stiffness = k;
+    w.damping = law.damping.as_ref().map_or(0.0, |d| d.force(&w));
+    (fe + w.damping).max(0.0)
+}
+
+/// Per-grain watchdog results of a set of grains.
+#[derive(Debug, Clone, Copy)]
+struct GrainTally {
+    /// Largest wall overlap / radius.
+    wall_ratio: f64,
+    /// The grain with it.
+    wall_grain: u32,
+    /// The first grain with a non-finite state (`usize::MAX`: none).
+    non_finite: usize,
+}
+
+impl Default for GrainTally {
+    fn default() -> Self {
+        Self {
+            wall_ratio: 0.0,
+            wall_grain: 0,
+            non_finite: usize::MAX,
+        }
+    }
+}
+
+impl GrainTally {
+    /// Combine two tallies independently of the thread split (ties go to the lower grain).
+    fn merge(self, o: Self) -> Self {
+        let take = o.wall_ratio > self.wall_ratio
+            || (o.wall_ratio == self.wall_ratio && o.wall_grain < self.wall_grain);
+        Self {
+            wall_ratio: if take { o.wall_ratio } else { self.wall_ratio },
+            wall_grain: if take { o.wall_grain } else { self.wall_grain },
+            non_finite: self.non_finite.min(o.non_finite),
+        }
+    }
+}
+
+/// Fill the geometric part of a contact record from the grains' state; returns whether the
+/// grains overlap (`c.active`).
 #[inline]
-pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) {
+pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) -> bool {
     let (i, j) = (c.i as usize, c.j as usize);
     let d = b.displacement(&p.position[i], &p.position[j]);
     let dist2 = d.norm_squared();
@@ -534,16 +578,17 @@ pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) {
     if dist2 >= reach * reach || dist2 == 0.0 {
         c.active = false;
         c.overlap = 0.0;
-        return;
+        return false;
     }
     let dist = dist2.sqrt();
-    let n = d / dist;
+    let n = d * (1.0 / dist);
     let overlap = reach - dist;
     let (li, lj) = (ai - 0.5 * overlap, aj - 0.5 * overlap);
     let dv = p.velocity[i] - p.velocity[j];
     let v_rel = dv + (p.spin[i] * li + p.spin[j] * lj).cross(&n);
     let (mi, mj) = (p.mass[i], p.mass[j]);
-    let (ii, ij) = (0.4 * mi * ai * ai, 0.4 * mj * aj * aj);
+    // I + m a² = 1.4 m a² for a solid sphere about its contact point
+    let (ri, rj) = (1.4 * mi * ai * ai, 1.4 * mj * aj * aj);
     c.active = true;
     c.normal = n;
     c.overlap = overlap;
@@ -552,17 +597,147 @@ pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) {
     c.radius_j = aj;
     c.effective_radius = ai * aj / reach;
     c.effective_mass = mi * mj / (mi + mj);
-    c.rolling_inertia = 1.0 / (1.0 / (ii + mi * ai * ai) + 1.0 / (ij + mj * aj * aj));
+    c.rolling_inertia = ri * rj / (ri + rj);
     c.lever_i = li;
     c.lever_j = lj;
     c.tangential_velocity = v_rel - n * v_rel.dot(&n);
     c.relative_spin = p.spin[i] - p.spin[j];
     c.clear_outputs();
+    true
+}
+
+/// A grain-grain contact of the last force evaluation, as [`Simulation::contacts`] lists it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// First grain.
+    pub i: u32,
+    /// Second grain (i < j).
+    pub j: u32,
+    /// Unit normal from i to j.
+    pub normal: Vec3,
+    /// Overlap ξ = a_i + a_j − |x_j − x_i| (length, > 0).
+    pub overlap: f64,
+    /// Distance from the centre of i to the contact point, a_i − ξ/2 (length).
+    pub lever_i: f64,
+    /// Distance from the centre of j to the contact point, a_j − ξ/2 (length).
+    pub lever_j: f64,
+    /// Signed normal force F_n = F_r − F_c (force units; positive = repulsive).
+    pub normal_force: f64,
+    /// Total contact force on i from j (normal and tangential); on j it is the opposite.
+    pub force: Vec3,
+}
+
+/// Contact count and worst overlap of a set of chunks.
+#[derive(Debug, Clone, Copy)]
+struct ChunkTally {
+    contacts: usize,
+    worst_ratio: f64,
+    /// index into the pair list (`usize::MAX`: none)
+    worst_pair: usize,
+}
+
+impl Default for ChunkTally {
+    fn default() -> Self {
+        Self {
+            contacts: 0,
+            worst_ratio: 0.0,
+            worst_pair: usize::MAX,
+        }
+    }
+}
+
+impl ChunkTally {
+    /// Combine two tallies; ties go to the lower pair index, so the result does not depend on
+    /// how the chunks were split between threads.
+    fn merge(self, o: Self) -> Self {
+        let take = o.worst_ratio > self.worst_ratio
+            || (o.worst_ratio == self.worst_ratio && o.worst_pair < self.worst_pair);
+        Self {
+            contacts: self.contacts + o.contacts,
+            worst_ratio: if take {
+                o.worst_ratio
+            } else {
+                self.worst_ratio
+            },
+            worst_pair: if take { o.worst_pair } else { self.worst_pair },
+        }
+    }
+}
+
+/// Per-thread scratch for one chunk: the chunk's *active* contacts, packed, so that every slot
+/// pass runs over a few kilobytes that stay in the L1 cache.
+struct ChunkScratch {
+    works: Vec<ContactWork>,
+    history: Vec<ContactHistory>,
+    slot: Vec<u32>,
+}
+
+impl ChunkScratch {
+    fn new() -> Self {
+        Self {
+            works: vec![ContactWork::default(); CHUNK],
+            history: vec![ContactHistory::default(); CHUNK],
+            slot: vec![0; CHUNK],
+        }
+    }
+
+    /// Evaluate one chunk of candidate pairs (`first` is the index of `pairs[0]` in the pair
+    /// list): geometry, packing of the active ones, every slot of `law`, and the per-pair
+    /// forces and histories written back. Pairs out of contact get zero force and lose their
+    /// history.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        &mut self,
+        law: &ContactLaw,
+        pairs: &[(u32, u32)],
+        history: &mut [ContactHistory],
+        out: &mut [PairForce],
+        p: &Particles,
+        b: &Boundary,
+        dt: f64,
+        first: usize,
+    ) -> ChunkTally {
+        let mut m = 0;
+        for (k, &(i, j)) in pairs.iter().enumerate() {
+            let w = &mut self.works[m];
+            w.i = i;
+            w.j = j;
+            if contact_geometry(w, p, b) {
+                self.history[m] = history[k];
+                self.slot[m] = k as u32;
+                m += 1;
+            } else {
+                history[k] = ContactHistory::default();
+                out[k] = PairForce::default();
+            }
+        }
+        law.evaluate(&mut self.works[..m], &mut self.history[..m], dt);
+        let mut tally = ChunkTally {
+            contacts: m,
+            ..Default::default()
+        };
+        for q in 0..m {
+            let k = self.slot[q] as usize;
+            let w = &self.works[q];
+            history[k] = self.history[q];
+            out[k] = PairForce::of(w);
+            let ratio = w.overlap / w.radius_i.min(w.radius_j);
+            if ratio > tally.worst_ratio {
+                tally.worst_ratio = ratio;
+                tally.worst_pair = first + k;
+            }
+        }
+        tally
+    }
 }
 
 /// The net effect of one contact on its two grains.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairForce {
+    /// Whether the grains were in contact.
+    pub active: bool,
+    /// Signed normal force (positive = repulsive).
+    pub normal_force: f64,
     /// Force on i (on j: the opposite).
     pub force: Vec3,
     /// Torque on i.
@@ -579,8 +754,11 @@ impl PairForce {
             return Self::default();
         }
         let arm = w.normal.cross(&w.tangential);
+        let fn_ = w.normal_force();
         Self {
-            force: -w.normal * w.normal_force() + w.tangential,
+            active: true,
+            normal_force: fn_,
+            force: -w.normal * fn_ + w.tangential,
             torque_i: arm * w.lever_i + w.rolling,
             torque_j: arm * w.lever_j - w.rolling,
         }

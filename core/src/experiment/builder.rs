@@ -209,9 +209,10 @@ pub fn build_aggregate(
     sim.boundary.walls.clear();
     run_to(&mut sim, t_end).map_err(|e| format!("aggregate build (settling): {e}"))?;
     // quench, centre, and measure
-    let members = main_body(sim.particles.len(), sim.contacts());
+    let contacts = sim.contacts();
+    let members = main_body(sim.particles.len(), &contacts);
     let state = body_state(&sim.particles, &members);
-    let coordination = coordination_number(sim.contacts(), &members);
+    let coordination = coordination_number(&contacts, &members);
     let mut p = Particles::default();
     for (i, _) in members.iter().enumerate().filter(|m| *m.1) {
         {

@@ -1,15 +1,15 @@
 //! Measurements on an aggregate: which grains form the body, its spin, shape and porosity, and
 //! the average stress of a region from its contacts.
 
-use crate::dem::contact::ContactWork;
 use crate::dem::particles::{Particles, Vec3};
+use crate::dem::simulation::Contact;
 use crate::stress::StressTensor;
 use nalgebra::Matrix3;
 use std::f64::consts::PI;
 
 /// Grains connected to the largest cluster of touching grains (`true` = in the main body).
 /// Grains with no contact path to it are lofted (or escaped).
-pub fn main_body(n: usize, contacts: &[ContactWork]) -> Vec<bool> {
+pub fn main_body(n: usize, contacts: &[Contact]) -> Vec<bool> {
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -18,7 +18,7 @@ pub fn main_body(n: usize, contacts: &[ContactWork]) -> Vec<bool> {
         }
         x
     }
-    for c in contacts.iter().filter(|c| c.active) {
+    for c in contacts {
         let (a, b) = (find(&mut parent, c.i), find(&mut parent, c.j));
         if a != b {
             let (lo, hi) = if a < b { (a, b) } else { (b, a) };
@@ -125,11 +125,11 @@ impl BodyState {
 }
 
 /// Mean number of contacts per grain among `members` (contacts with both grains members).
-pub fn coordination_number(contacts: &[ContactWork], members: &[bool]) -> f64 {
+pub fn coordination_number(contacts: &[Contact], members: &[bool]) -> f64 {
     let n = members.iter().filter(|&&m| m).count().max(1);
     let c = contacts
         .iter()
-        .filter(|c| c.active && members[c.i as usize] && members[c.j as usize])
+        .filter(|c| members[c.i as usize] && members[c.j as usize])
         .count();
     2.0 * c as f64 / n as f64
 }
@@ -149,14 +149,14 @@ pub fn escaped(p: &Particles, members: &[bool], body: &BodyState, g: f64) -> Vec
 /// in length units): σ̄ = (1/V) Σ sym(f ⊗ l) over the contacts whose midpoint lies in the shell,
 /// f the force on i from j and l = x_j − x_i. **Tension positive.** `V` is the shell's volume.
 pub fn love_weber_stress(
-    contacts: &[ContactWork],
+    contacts: &[Contact],
     p: &Particles,
     centre: &Vec3,
     inner: f64,
     outer: f64,
 ) -> StressTensor {
     let mut s = Matrix3::zeros();
-    for c in contacts.iter().filter(|c| c.active) {
+    for c in contacts {
         let i = c.i as usize;
         let dist = c.lever_i + c.lever_j;
         let mid = p.position[i] + c.normal * c.lever_i;
@@ -164,7 +164,7 @@ pub fn love_weber_stress(
         if r < inner || r >= outer {
             continue;
         }
-        let f = -c.normal * c.normal_force() + c.tangential;
+        let f = c.force;
         let l = c.normal * dist;
         s += f * l.transpose();
     }

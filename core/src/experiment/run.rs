@@ -90,7 +90,7 @@ pub fn prepare_aggregate(
             let build = BuildReport {
                 grains: p.len(),
                 porosity: s.porosity,
-                coordination: super::measure::coordination_number(sim.contacts(), &members),
+                coordination: super::measure::coordination_number(&sim.contacts(), &members),
                 radius: s.radius(),
                 deeve_axes: s.deeve_axes,
                 bulk_density: s.bulk_density,
@@ -370,14 +370,15 @@ fn sample(
     unit: f64,
 ) -> Sample {
     let p = &sim.particles;
-    let members = main_body(p.len(), sim.contacts());
+    let contacts = sim.contacts();
+    let members = main_body(p.len(), &contacts);
     let body = body_state(p, &members);
     let esc = escaped(p, &members, &body, G_NORMALISED).len();
     let mut demands = Vec::new();
     let mut stresses = Vec::new();
     for g in &asm.regions {
         let s = love_weber_stress(
-            sim.contacts(),
+            &contacts,
             p,
             &body.centre,
             g.inner_radius * r_body,
@@ -446,7 +447,7 @@ fn series_row(t: f64, s: &Sample, contacts: usize) -> String {
 
 fn apply_increment(sim: &mut Simulation, dw: f64) {
     let p = &sim.particles;
-    let members = main_body(p.len(), sim.contacts());
+    let members = main_body(p.len(), &sim.contacts());
     let body = body_state(p, &members);
     let axis = if body.spin.norm() > 1e-12 {
         body.spin.normalize()

@@ -34,13 +34,10 @@ impl TangentialModel for LinearSpring {
         let u = project_to_tangent_plane(h.tangential, &w.normal) + w.tangential_velocity * dt;
         let trial = -u * self.stiffness - w.tangential_velocity * self.damping;
         let limit = self.friction * self.cap.of(w);
-        let mag = trial.norm();
-        if mag > limit {
-            let f = if mag > 0.0 {
-                trial * (limit / mag)
-            } else {
-                trial
-            };
+        let mag2 = trial.norm_squared();
+        if mag2 > limit * limit {
+            // sliding: the force sits on the Coulomb cone (mag2 > 0 here)
+            let f = trial * (limit / mag2.sqrt());
             h.tangential = -(f + w.tangential_velocity * self.damping) / self.stiffness;
             w.tangential = f;
         } else {

@@ -42,10 +42,10 @@ impl RollingModel for SpringLimit {
             .unwrap_or(2.25 * w.stiffness * self.friction * self.friction * r * r);
         let mut m = project_to_tangent_plane(h.rolling, &n) - rel * (kr * dt);
         let limit = self.friction * r * self.cap.of(w);
-        let mag = m.norm();
-        let damping = if mag >= limit {
-            if mag > 0.0 {
-                m *= limit / mag;
+        let mag2 = m.norm_squared();
+        let damping = if mag2 >= limit * limit {
+            if mag2 > 0.0 {
+                m *= limit / mag2.sqrt();
             }
             talus_core::dem::particles::Vec3::zeros()
         } else {
