@@ -162,34 +162,104 @@ fn build_node(
     id
 }
 
-impl Tree {
-    /// Multipole acceleration at `x` from `node` (monopole, plus quadrupole if enabled).
-    #[inline]
-    fn multipole(&self, node: &Node, x: &Vec3) -> Vec3 {
-        let g = self.gravitational_constant;
-        let r = node.com - x; // from the grain to the centre of mass
-        let d2 = r.norm_squared();
-        let inv = 1.0 / d2.sqrt();
-        let inv3 = inv * inv * inv;
-        let mut a = r * (g * node.mass * inv3);
-        if self.quadrupole {
-            let s = -r;
-            let inv5 = inv3 * inv * inv;
-            let qs = node.quad * s;
-            a += (qs * inv5 - s * (2.5 * s.dot(&qs) * inv5 * inv * inv)) * g;
+/// The far (multipole) part of one leaf's interaction list: per node, its centre of mass
+/// (x, y, z), mass and the six independent components of its traceless quadrupole
+/// (Q_xx, Q_yy, Q_zz, Q_xy, Q_xz, Q_yz), packed in one record for a bounds-check-free sum.
+#[derive(Default)]
+struct FarList {
+    nodes: Vec<[f64; 10]>,
+}
+
+impl FarList {
+    fn push(&mut self, n: &Node) {
+        let q = &n.quad;
+        self.nodes.push([
+            n.com.x,
+            n.com.y,
+            n.com.z,
+            n.mass,
+            q[(0, 0)],
+            q[(1, 1)],
+            q[(2, 2)],
+            q[(0, 1)],
+            q[(0, 2)],
+            q[(1, 2)],
+        ]);
+    }
+
+    /// Σ over the nodes of the monopole and (if `quadrupole`) quadrupole acceleration at `x`,
+    /// without the factor G: with s = x − com, a = −M s/|s|³ + Q s/|s|⁵ − (5/2)(sᵀQs) s/|s|⁷.
+    /// Fixed accumulator lanes keep the summation order independent of threads.
+    fn sum(&self, x: &Vec3, quadrupole: bool) -> Vec3 {
+        const L: usize = 4;
+        let (mut ax, mut ay, mut az) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
+        let chunks = self.nodes.chunks_exact(L);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for l in 0..L {
+                let (fx, fy, fz) = far_term(&c[l], x, quadrupole);
+                ax[l] += fx;
+                ay[l] += fy;
+                az[l] += fz;
+            }
+        }
+        let mut a = Vec3::new(ax.iter().sum(), ay.iter().sum(), az.iter().sum());
+        for r in rest {
+            let (fx, fy, fz) = far_term(r, x, quadrupole);
+            a += Vec3::new(fx, fy, fz);
         }
         a
     }
 
+    fn clear(&mut self) {
+        self.nodes.clear();
+    }
+}
+
+/// The acceleration of one far node (record as in [`FarList`]) at `x`, without G.
+#[inline(always)]
+fn far_term(r: &[f64; 10], x: &Vec3, quadrupole: bool) -> (f64, f64, f64) {
+    let (sx, sy, sz) = (x.x - r[0], x.y - r[1], x.z - r[2]);
+    let d2 = sx * sx + sy * sy + sz * sz;
+    let inv = 1.0 / d2.sqrt();
+    let inv2 = inv * inv;
+    let inv3 = inv * inv2;
+    let mono = -r[3] * inv3;
+    let (mut fx, mut fy, mut fz) = (sx * mono, sy * mono, sz * mono);
+    if quadrupole {
+        let qx = r[4] * sx + r[7] * sy + r[8] * sz;
+        let qy = r[7] * sx + r[5] * sy + r[9] * sz;
+        let qz = r[8] * sx + r[9] * sy + r[6] * sz;
+        let inv5 = inv3 * inv2;
+        let c = 2.5 * (sx * qx + sy * qy + sz * qz) * inv5 * inv2;
+        fx += qx * inv5 - sx * c;
+        fy += qy * inv5 - sy * c;
+        fz += qz * inv5 - sz * c;
+    }
+    (fx, fy, fz)
+}
+
+/// Reusable per-thread buffers of a leaf walk.
+#[derive(Default)]
+struct WalkScratch {
+    far: FarList,
+    near: Sources,
+    stack: Vec<u32>,
+}
+
+impl Tree {
     /// Accelerations of the grains of one leaf, from one interaction list shared by the leaf
     /// (Barnes 1990): a node is used as a multipole when it is far enough from *every* grain of
     /// the leaf, i.e. when s/θ + δ is smaller than its distance to the leaf's bounding sphere.
+    /// The near grains are copied into one contiguous list, so each grain's direct sum is a
+    /// single vectorised loop.
     fn leaf_accelerations(
         &self,
         t: &Octree,
         src: &Sources,
         p: &Particles,
         leaf: usize,
+        scratch: &mut WalkScratch,
     ) -> Vec<(usize, Vec3)> {
         let g = self.gravitational_constant;
         let e2 = self.softening * self.softening;
@@ -199,17 +269,27 @@ impl Tree {
             .iter()
             .map(|&k| (p.position[k] - lf.com).norm())
             .fold(0.0, f64::max);
-        let (mut far, mut near) = (Vec::new(), Vec::new());
-        let mut stack = vec![0u32];
+        let WalkScratch { far, near, stack } = scratch;
+        far.clear();
+        near.x.clear();
+        near.y.clear();
+        near.z.clear();
+        near.m.clear();
+        stack.clear();
+        stack.push(0);
         while let Some(id) = stack.pop() {
             let node = &t.nodes[id as usize];
             let encloses = node.start <= lf.start && lf.end <= node.end;
             let gap = (node.com - lf.com).norm() - radius;
             let reach = node.size / self.opening_angle + node.offset;
             if !encloses && gap > 0.0 && reach < gap {
-                far.push(id);
+                far.push(node);
             } else if node.children.is_empty() {
-                near.push(id);
+                let r = node.start..node.end;
+                near.x.extend_from_slice(&src.x[r.clone()]);
+                near.y.extend_from_slice(&src.y[r.clone()]);
+                near.z.extend_from_slice(&src.z[r.clone()]);
+                near.m.extend_from_slice(&src.m[r]);
             } else {
                 stack.extend(node.children.iter().rev());
             }
@@ -218,14 +298,8 @@ impl Tree {
             .iter()
             .map(|&i| {
                 let x = p.position[i];
-                let mut a = Vec3::zeros();
-                for &id in &far {
-                    a += self.multipole(&t.nodes[id as usize], &x);
-                }
-                for &id in &near {
-                    let n = &t.nodes[id as usize];
-                    a += pair_sum(src, n.start..n.end, &x, g, e2);
-                }
+                let a =
+                    far.sum(&x, self.quadrupole) * g + pair_sum(near, 0..near.x.len(), &x, g, e2);
                 (i, a)
             })
             .collect()
@@ -246,7 +320,9 @@ impl Field for Tree {
         let src = Sources::gather(p, t.order.iter().copied());
         let parts: Vec<Vec<(usize, Vec3)>> = leaves
             .par_iter()
-            .map(|&l| self.leaf_accelerations(&t, &src, p, l))
+            .map_init(WalkScratch::default, |scratch, &l| {
+                self.leaf_accelerations(&t, &src, p, l, scratch)
+            })
             .collect();
         for (i, a) in parts.into_iter().flatten() {
             acc[i] = a;
