@@ -1,5 +1,5 @@
 //! Criterion benches: the contact kernel, a full step on dense beds of 3000 and 30000 grains,
-//! and self-gravity per step at 3000 grains (direct vs tree). Run: `cargo bench --bench engine`.
+//! a Verlet-list rebuild and self-gravity per step at 3000 grains (direct vs tree). Run: `cargo bench --bench engine`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -48,6 +48,17 @@ fn full_step(c: &mut Criterion) {
     }
 }
 
+fn neighbor_build(c: &mut Criterion) {
+    let mut sim = bed_simulation(lattice_bed(10, 10, 30));
+    sim.run(5).expect("bed runs");
+    let history = sim.histories().to_vec();
+    let (p, b, t) = (&sim.particles, &sim.boundary, &sim.table);
+    let mut list = sim.neighbors.clone();
+    c.bench_function("neighbor_build_3000", |bench| {
+        bench.iter(|| list.build(black_box(p), b, t, &history))
+    });
+}
+
 fn gravity(c: &mut Criterion) {
     let bed = lattice_bed(10, 10, 30).particles;
     let mut acc = vec![Vec3::zeros(); bed.len()];
@@ -64,6 +75,6 @@ fn gravity(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = contact_kernel, full_step, gravity
+    targets = contact_kernel, full_step, neighbor_build, gravity
 }
 criterion_main!(benches);
