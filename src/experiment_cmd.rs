@@ -254,12 +254,24 @@ fn read_series(path: &Path) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A legend label: the core radius and the cohesions of a core-shell run, or the cohesion of a
+/// homogeneous one.
+fn run_label(r: &RunResult) -> String {
+    match r.core_cohesion {
+        Some(cc) => format!(
+            "core {:.1} (c {} / {})",
+            r.core_radius, r.shell_cohesion, cc
+        ),
+        None => format!("homogeneous (c {})", r.shell_cohesion),
+    }
+}
+
 fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), String> {
     // spin against time (seed Fig. 3)
     let series: Vec<Series> = runs
         .iter()
         .map(|r| Series {
-            label: format!("core {:.1}", r.core_radius),
+            label: run_label(r),
             points: read_series(&run_dir(out, r.case).join("series.csv")),
             stroke: Stroke::Thin,
             color: r.case,

@@ -111,6 +111,31 @@ fn data_range(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     )
 }
 
+/// The corner of the plot (upper right preferred on ties) whose quarter holds the fewest data
+/// points, for the legend.
+fn emptiest_corner(
+    panel: &Panel,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let mut count = [0usize; 4]; // upper right, lower right, upper left, lower left
+    for s in &panel.series {
+        for &(x, y) in &s.points {
+            if !(x.is_finite() && y.is_finite()) || x < x0 || x > x1 || y < y0 || y > y1 {
+                continue;
+            }
+            count[usize::from(y < ym) + 2 * usize::from(x < xm)] += 1;
+        }
+    }
+    match (0..4).min_by_key(|&k| (count[k], k)) {
+        Some(1) => SeriesLabelPosition::LowerRight,
+        Some(2) => SeriesLabelPosition::UpperLeft,
+        Some(3) => SeriesLabelPosition::LowerLeft,
+        _ => SeriesLabelPosition::UpperRight,
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
@@ -172,7 +197,7 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 12))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(emptiest_corner(panel, (x0, x1), (y0, y1)))
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
