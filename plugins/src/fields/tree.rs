@@ -82,6 +82,47 @@ struct Octree {
     order: Vec<usize>,
 }
 
+/// What a walk reads of a node, packed (48 bytes): centre of mass, the opening reach
+/// s/θ + δ, the grain range and the children (a range of `WalkTree::children`).
+#[derive(Clone, Copy)]
+struct WalkNode {
+    com: [f64; 3],
+    reach: f64,
+    start: u32,
+    end: u32,
+    first_child: u32,
+    child_count: u32,
+}
+
+/// The octree as the walks see it, for one opening angle.
+struct WalkTree {
+    nodes: Vec<WalkNode>,
+    children: Vec<u32>,
+}
+
+impl WalkTree {
+    fn new(t: &Octree, opening_angle: f64) -> Self {
+        let mut children = Vec::new();
+        let nodes = t
+            .nodes
+            .iter()
+            .map(|n| {
+                let first_child = children.len() as u32;
+                children.extend_from_slice(&n.children);
+                WalkNode {
+                    com: [n.com.x, n.com.y, n.com.z],
+                    reach: n.size / opening_angle + n.offset,
+                    start: n.start as u32,
+                    end: n.end as u32,
+                    first_child,
+                    child_count: n.children.len() as u32,
+                }
+            })
+            .collect();
+        Self { nodes, children }
+    }
+}
+
 fn build(p: &Particles) -> Octree {
     let n = p.len();
     let (lo, hi) = p.bounding_box();
@@ -256,6 +297,7 @@ impl Tree {
     fn leaf_accelerations(
         &self,
         t: &Octree,
+        w: &WalkTree,
         src: &Sources,
         p: &Particles,
         leaf: usize,
@@ -277,21 +319,24 @@ impl Tree {
         near.m.clear();
         stack.clear();
         stack.push(0);
+        let lc = lf.com;
+        let (start, end) = (lf.start as u32, lf.end as u32);
         while let Some(id) = stack.pop() {
-            let node = &t.nodes[id as usize];
-            let encloses = node.start <= lf.start && lf.end <= node.end;
-            let gap = (node.com - lf.com).norm() - radius;
-            let reach = node.size / self.opening_angle + node.offset;
-            if !encloses && gap > 0.0 && reach < gap {
-                far.push(node);
-            } else if node.children.is_empty() {
-                let r = node.start..node.end;
+            let node = &w.nodes[id as usize];
+            let encloses = node.start <= start && end <= node.end;
+            let d = Vec3::new(node.com[0] - lc.x, node.com[1] - lc.y, node.com[2] - lc.z);
+            let gap = d.norm() - radius;
+            if !encloses && gap > 0.0 && node.reach < gap {
+                far.push(&t.nodes[id as usize]);
+            } else if node.child_count == 0 {
+                let r = node.start as usize..node.end as usize;
                 near.x.extend_from_slice(&src.x[r.clone()]);
                 near.y.extend_from_slice(&src.y[r.clone()]);
                 near.z.extend_from_slice(&src.z[r.clone()]);
                 near.m.extend_from_slice(&src.m[r]);
             } else {
-                stack.extend(node.children.iter().rev());
+                let c = node.first_child as usize..(node.first_child + node.child_count) as usize;
+                stack.extend(w.children[c].iter().rev());
             }
         }
         members
@@ -313,6 +358,7 @@ impl Field for Tree {
             return;
         }
         let t = build(p);
+        let walk = WalkTree::new(&t, self.opening_angle);
         let leaves: Vec<usize> = (0..t.nodes.len())
             .filter(|&k| t.nodes[k].children.is_empty())
             .collect();
@@ -321,7 +367,7 @@ impl Field for Tree {
         let parts: Vec<Vec<(usize, Vec3)>> = leaves
             .par_iter()
             .map_init(WalkScratch::default, |scratch, &l| {
-                self.leaf_accelerations(&t, &src, p, l, scratch)
+                self.leaf_accelerations(&t, &walk, &src, p, l, scratch)
             })
             .collect();
         for (i, a) in parts.into_iter().flatten() {
