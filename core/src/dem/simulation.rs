@@ -405,16 +405,7 @@ impl Simulation {
                         continue;
                     }
                     let law = &table.laws[table.law_of(p.material[g], p.material[g]) as usize];
-                    fs -= nrm
-                        * wall_push(
-                            law,
-                            &p.velocity[g],
-                            p,
-                            g,
-                            ov,
-                            &nrm,
-                            wall.surface_speed(time),
-                        );
+                    fs -= nrm * wall_push(law, p, g, ov, &nrm, wall.surface_speed(time));
                     worst = worst.max(ov / p.radius[g]);
                 }
                 for &(k, scale) in &due {
@@ -426,13 +417,14 @@ impl Simulation {
                     && p.velocity[g].iter().all(|x| x.is_finite())
                     && p.spin[g].iter().all(|x| x.is_finite());
                 GrainTally {
-                    wall_ratio: worst,
-                    wall_grain: g as u32,
+                    wall: Worst {
+                        ratio: worst,
+                        index: g,
+                    },
                     non_finite: if finite { usize::MAX } else { g },
                 }
             })
             .reduce(GrainTally::default, GrainTally::merge);
-        let wall_max = (grains.wall_ratio, grains.wall_grain);
         if grains.non_finite != usize::MAX {
             return Err(EngineError::NonFinite {
                 i: grains.non_finite,
@@ -442,20 +434,20 @@ impl Simulation {
             });
         }
         self.forces_current = true;
-        self.check(tally, wall_max)
+        self.check(tally, grains.wall)
     }
 
-    fn check(&mut self, tally: ChunkTally, wall: (f64, u32)) -> Result<(), EngineError> {
+    fn check(&mut self, tally: ChunkTally, wall: Worst) -> Result<(), EngineError> {
         let contacts = tally.contacts;
-        let mut ratio = tally.worst_ratio;
-        let mut pair = if tally.worst_pair == usize::MAX {
+        let mut ratio = tally.worst.ratio;
+        let mut pair = if tally.worst.index == usize::MAX {
             (0, 0)
         } else {
-            self.neighbors.pairs[tally.worst_pair]
+            self.neighbors.pairs[tally.worst.index]
         };
-        if wall.0 > ratio {
-            ratio = wall.0;
-            pair = (wall.1, u32::MAX);
+        if wall.ratio > ratio {
+            ratio = wall.ratio;
+            pair = (wall.index as u32, u32::MAX);
         }
         self.stats.contacts = contacts;
         self.stats.max_overlap_ratio = ratio;
@@ -507,7 +499,6 @@ impl Simulation {
 /// along `nrm`.
 fn wall_push(
     law: &ContactLaw,
-    v: &Vec3,
     p: &Particles,
     g: usize,
     ov: f64,
@@ -518,7 +509,7 @@ fn wall_push(
         active: true,
         normal: *nrm,
         overlap: ov,
-        overlap_rate: v.dot(nrm) - surface_speed,
+        overlap_rate: p.velocity[g].dot(nrm) - surface_speed,
         radius_i: p.radius[g],
         radius_j: f64::INFINITY,
         effective_radius: p.radius[g],
@@ -532,35 +523,27 @@ fn wall_push(
     (fe + w.damping).max(0.0)
 }
 
-/// Per-grain watchdog results of a set of grains.
+/// Per-grain watchdog results of a set of grains: the worst wall overlap (index: the grain)
+/// and the first grain with a non-finite state (`usize::MAX`: none).
 #[derive(Debug, Clone, Copy)]
 struct GrainTally {
-    /// Largest wall overlap / radius.
-    wall_ratio: f64,
-    /// The grain with it.
-    wall_grain: u32,
-    /// The first grain with a non-finite state (`usize::MAX`: none).
+    wall: Worst,
     non_finite: usize,
 }
 
 impl Default for GrainTally {
     fn default() -> Self {
         Self {
-            wall_ratio: 0.0,
-            wall_grain: 0,
+            wall: Worst::default(),
             non_finite: usize::MAX,
         }
     }
 }
 
 impl GrainTally {
-    /// Combine two tallies independently of the thread split (ties go to the lower grain).
     fn merge(self, o: Self) -> Self {
-        let take = o.wall_ratio > self.wall_ratio
-            || (o.wall_ratio == self.wall_ratio && o.wall_grain < self.wall_grain);
         Self {
-            wall_ratio: if take { o.wall_ratio } else { self.wall_ratio },
-            wall_grain: if take { o.wall_grain } else { self.wall_grain },
+            wall: self.wall.merge(o.wall),
             non_finite: self.non_finite.min(o.non_finite),
         }
     }
@@ -627,39 +610,46 @@ pub struct Contact {
     pub force: Vec3,
 }
 
-/// Contact count and worst overlap of a set of chunks.
+/// The largest overlap ratio seen and where (a pair or grain index; `usize::MAX`: none).
+/// Merging keeps the larger ratio and, on ties, the lower index, so the result does not depend
+/// on how the work was split between threads.
 #[derive(Debug, Clone, Copy)]
-struct ChunkTally {
-    contacts: usize,
-    worst_ratio: f64,
-    /// index into the pair list (`usize::MAX`: none)
-    worst_pair: usize,
+struct Worst {
+    ratio: f64,
+    index: usize,
 }
 
-impl Default for ChunkTally {
+impl Default for Worst {
     fn default() -> Self {
         Self {
-            contacts: 0,
-            worst_ratio: 0.0,
-            worst_pair: usize::MAX,
+            ratio: 0.0,
+            index: usize::MAX,
         }
     }
 }
 
-impl ChunkTally {
-    /// Combine two tallies; ties go to the lower pair index, so the result does not depend on
-    /// how the chunks were split between threads.
+impl Worst {
     fn merge(self, o: Self) -> Self {
-        let take = o.worst_ratio > self.worst_ratio
-            || (o.worst_ratio == self.worst_ratio && o.worst_pair < self.worst_pair);
+        if o.ratio > self.ratio || (o.ratio == self.ratio && o.index < self.index) {
+            o
+        } else {
+            self
+        }
+    }
+}
+
+/// Contact count and worst overlap (index into the pair list) of a set of chunks.
+#[derive(Debug, Clone, Copy, Default)]
+struct ChunkTally {
+    contacts: usize,
+    worst: Worst,
+}
+
+impl ChunkTally {
+    fn merge(self, o: Self) -> Self {
         Self {
             contacts: self.contacts + o.contacts,
-            worst_ratio: if take {
-                o.worst_ratio
-            } else {
-                self.worst_ratio
-            },
-            worst_pair: if take { o.worst_pair } else { self.worst_pair },
+            worst: self.worst.merge(o.worst),
         }
     }
 }
@@ -721,10 +711,13 @@ impl ChunkScratch {
             let w = &self.works[q];
             history[k] = self.history[q];
             out[k] = PairForce::of(w);
+            // k increases, so a strict comparison keeps the lowest index on ties
             let ratio = w.overlap / w.radius_i.min(w.radius_j);
-            if ratio > tally.worst_ratio {
-                tally.worst_ratio = ratio;
-                tally.worst_pair = first + k;
+            if ratio > tally.worst.ratio {
+                tally.worst = Worst {
+                    ratio,
+                    index: first + k,
+                };
             }
         }
         tally

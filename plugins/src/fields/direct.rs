@@ -51,6 +51,21 @@ pub struct Sources {
 }
 
 impl Sources {
+    /// Empty every array, keeping the capacity.
+    pub fn clear(&mut self) {
+        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.m] {
+            v.clear();
+        }
+    }
+
+    /// Append the sources `range` of `other`.
+    pub fn extend_from(&mut self, other: &Sources, range: std::ops::Range<usize>) {
+        self.x.extend_from_slice(&other.x[range.clone()]);
+        self.y.extend_from_slice(&other.y[range.clone()]);
+        self.z.extend_from_slice(&other.z[range.clone()]);
+        self.m.extend_from_slice(&other.m[range]);
+    }
+
     /// The grains in the order given by `order`.
     pub fn gather(p: &Particles, order: impl Iterator<Item = usize>) -> Self {
         let mut s = Sources::default();

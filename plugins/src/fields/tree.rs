@@ -251,10 +251,6 @@ impl FarList {
         }
         a
     }
-
-    fn clear(&mut self) {
-        self.nodes.clear();
-    }
 }
 
 /// The acceleration of one far node (record as in [`FarList`]) at `x`, without G.
@@ -312,11 +308,8 @@ impl Tree {
             .map(|&k| (p.position[k] - lf.com).norm())
             .fold(0.0, f64::max);
         let WalkScratch { far, near, stack } = scratch;
-        far.clear();
-        near.x.clear();
-        near.y.clear();
-        near.z.clear();
-        near.m.clear();
+        far.nodes.clear();
+        near.clear();
         stack.clear();
         stack.push(0);
         let lc = lf.com;
@@ -329,11 +322,7 @@ impl Tree {
             if !encloses && gap > 0.0 && node.reach < gap {
                 far.push(&t.nodes[id as usize]);
             } else if node.child_count == 0 {
-                let r = node.start as usize..node.end as usize;
-                near.x.extend_from_slice(&src.x[r.clone()]);
-                near.y.extend_from_slice(&src.y[r.clone()]);
-                near.z.extend_from_slice(&src.z[r.clone()]);
-                near.m.extend_from_slice(&src.m[r]);
+                near.extend_from(src, node.start as usize..node.end as usize);
             } else {
                 let c = node.first_child as usize..(node.first_child + node.child_count) as usize;
                 stack.extend(w.children[c].iter().rev());
