@@ -67,13 +67,23 @@ impl NeighborList {
         }
     }
 
+    /// Positions at the last build (empty before the first).
+    pub fn reference(&self) -> &[Vec3] {
+        &self.reference
+    }
+
+    /// Squared displacement since the last build beyond which the list is stale, (skin/2)².
+    pub fn rebuild_distance2(&self) -> f64 {
+        0.25 * self.skin * self.skin
+    }
+
     /// Whether the list must be rebuilt (a grain moved more than skin/2, or the grain count
     /// changed).
     pub fn needs_rebuild(&self, p: &Particles, boundary: &Boundary) -> bool {
         if self.reference.len() != p.len() {
             return true;
         }
-        let limit = 0.25 * self.skin * self.skin;
+        let limit = self.rebuild_distance2();
         p.position
             .iter()
             .zip(&self.reference)

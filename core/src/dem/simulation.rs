@@ -286,58 +286,56 @@ impl Simulation {
         Ok(())
     }
 
-    /// One kick-drift-kick step.
+    /// One kick-drift-kick step. The opening half kick, the drift and the Verlet-list check
+    /// share one pass over the grains; the closing half kick is applied in the force gather.
     pub fn advance(&mut self) -> Result<(), EngineError> {
         if !self.forces_current {
-            self.compute_forces()?;
+            self.evaluate(None, None)?;
         }
         let (h, dt) = (0.5 * self.dt, self.dt);
         let b = &self.boundary;
         let (f, t) = (&self.force, &self.torque);
         let p = &mut self.particles;
         let (m, r) = (&p.mass, &p.radius);
-        // first half kick and drift in one pass
-        p.position
+        let reference = self.neighbors.reference();
+        let limit = self.neighbors.rebuild_distance2();
+        let stale = reference.len() != m.len();
+        let moved = p
+            .position
             .par_iter_mut()
             .zip(p.velocity.par_iter_mut())
             .zip(p.spin.par_iter_mut())
             .enumerate()
             .with_min_len(GRAIN_BLOCK)
-            .for_each(|(i, ((x, v), w))| {
+            .map(|(i, ((x, v), w))| {
                 *v += f[i] * (h / m[i]);
                 *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
                 *x += *v * dt;
                 b.wrap(x);
-            });
+                stale || b.displacement(&reference[i], x).norm_squared() > limit
+            })
+            // no short circuit: every grain must drift
+            .reduce(|| false, |a, c| a || c);
         self.time += dt;
         self.step += 1;
-        self.compute_forces()?;
-        self.kick(h);
-        Ok(())
-    }
-
-    fn kick(&mut self, h: f64) {
-        let p = &mut self.particles;
-        let (f, t) = (&self.force, &self.torque);
-        let (m, r) = (&p.mass, &p.radius);
-        p.velocity
-            .par_iter_mut()
-            .zip(p.spin.par_iter_mut())
-            .enumerate()
-            .with_min_len(GRAIN_BLOCK)
-            .for_each(|(i, (v, w))| {
-                *v += f[i] * (h / m[i]);
-                *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
-            });
+        self.evaluate(Some(h), Some(moved))
     }
 
     /// Evaluate every force and torque at the current state.
     pub fn compute_forces(&mut self) -> Result<(), EngineError> {
+        self.evaluate(None, None)
+    }
+
+    /// Evaluate every force and torque; with `kick = Some(h)`, also kick velocities and spins
+    /// by the new forces over a time `h` in the same pass. `rebuild`: whether the Verlet list is
+    /// known to be stale (`None`: check here).
+    fn evaluate(&mut self, kick: Option<f64>, rebuild: Option<bool>) -> Result<(), EngineError> {
         let n = self.particles.len();
-        if self
-            .neighbors
-            .needs_rebuild(&self.particles, &self.boundary)
-        {
+        let rebuild = rebuild.unwrap_or_else(|| {
+            self.neighbors
+                .needs_rebuild(&self.particles, &self.boundary)
+        });
+        if rebuild {
             self.history =
                 self.neighbors
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
@@ -372,25 +370,30 @@ impl Simulation {
             }
         }
         // one pass per grain: contact forces gathered in a fixed order (identical results for
-        // any thread count), then walls, then fields; and the finiteness watchdog
+        // any thread count), then walls, then fields; the finiteness watchdog; and the closing
+        // half kick
         let pf = &self.pair_forces;
         let nb = &self.neighbors;
         let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
+        let p = &mut self.particles;
+        let (x, a, m, mat) = (&p.position, &p.radius, &p.mass, &p.material);
         let grains = self
             .force
             .par_iter_mut()
             .zip(self.torque.par_iter_mut())
+            .zip(p.velocity.par_iter_mut())
+            .zip(p.spin.par_iter_mut())
             .enumerate()
             .with_min_len(GRAIN_BLOCK)
-            .map(|(g, (f, t))| {
+            .map(|(g, (((f, t), v), w))| {
                 let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
-                for &a in &nb.adjacency
+                for &e in &nb.adjacency
                     [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
                 {
-                    let c = &pf[(a >> 1) as usize];
-                    if a & 1 == 0 {
+                    let c = &pf[(e >> 1) as usize];
+                    if e & 1 == 0 {
                         fs += c.force;
                         ts += c.torque_i;
                     } else {
@@ -400,22 +403,27 @@ impl Simulation {
                 }
                 let mut worst = 0.0f64;
                 for wall in &b.walls {
-                    let (ov, nrm) = wall.contact(&p.position[g], p.radius[g], time);
+                    let (ov, nrm) = wall.contact(&x[g], a[g], time);
                     if ov <= 0.0 {
                         continue;
                     }
-                    let law = &table.laws[table.law_of(p.material[g], p.material[g]) as usize];
-                    fs -= nrm * wall_push(law, p, g, ov, &nrm, wall.surface_speed(time));
-                    worst = worst.max(ov / p.radius[g]);
+                    let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
+                    let grain = (*v, a[g], m[g]);
+                    fs -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed(time));
+                    worst = worst.max(ov / a[g]);
                 }
                 for &(k, scale) in &due {
-                    fs += field_acc[k][g] * (p.mass[g] * scale);
+                    fs += field_acc[k][g] * (m[g] * scale);
                 }
                 *f = fs;
                 *t = ts;
-                let finite = p.position[g].iter().all(|x| x.is_finite())
-                    && p.velocity[g].iter().all(|x| x.is_finite())
-                    && p.spin[g].iter().all(|x| x.is_finite());
+                let finite = x[g].iter().all(|c| c.is_finite())
+                    && v.iter().all(|c| c.is_finite())
+                    && w.iter().all(|c| c.is_finite());
+                if let Some(h) = kick {
+                    *v += fs * (h / m[g]);
+                    *w += ts * (h / (0.4 * m[g] * a[g] * a[g]));
+                }
                 GrainTally {
                     wall: Worst {
                         ratio: worst,
@@ -494,13 +502,12 @@ impl Simulation {
     }
 }
 
-/// Repulsive force magnitude (elastic plus damping, clamped at 0) of a wall on grain `g` at
-/// overlap `ov` along the wall's outward normal `nrm`; `surface_speed` is the wall's speed
-/// along `nrm`.
+/// Repulsive force magnitude (elastic plus damping, clamped at 0) of a wall on a grain
+/// (velocity, radius, mass) at overlap `ov` along the wall's outward normal `nrm`;
+/// `surface_speed` is the wall's speed along `nrm`.
 fn wall_push(
     law: &ContactLaw,
-    p: &Particles,
-    g: usize,
+    (velocity, radius, mass): (Vec3, f64, f64),
     ov: f64,
     nrm: &Vec3,
     surface_speed: f64,
@@ -509,11 +516,11 @@ fn wall_push(
         active: true,
         normal: *nrm,
         overlap: ov,
-        overlap_rate: p.velocity[g].dot(nrm) - surface_speed,
-        radius_i: p.radius[g],
+        overlap_rate: velocity.dot(nrm) - surface_speed,
+        radius_i: radius,
         radius_j: f64::INFINITY,
-        effective_radius: p.radius[g],
-        effective_mass: p.mass[g],
+        effective_radius: radius,
+        effective_mass: mass,
         ..Default::default()
     };
     let (fe, k) = law.normal.elastic(ov, &w);
