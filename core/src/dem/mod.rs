@@ -7,6 +7,7 @@
 //! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
 //! - [`simulation`]: the kick-drift-kick integrator with watchdogs.
+//! - [`team`]: the persistent thread team that runs each step's parallel phases.
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe.
 //!
@@ -22,3 +23,4 @@ pub mod neighbor;
 pub mod particles;
 pub mod probe;
 pub mod simulation;
+pub mod team;

@@ -7,13 +7,15 @@ use super::contact::{ContactHistory, ContactLaw, ContactWork};
 use super::field::Field;
 use super::neighbor::NeighborList;
 use super::particles::{Particles, Vec3};
-use rayon::prelude::*;
+use super::team::{Disjoint, Member, Team};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Contacts per parallel work chunk.
 const CHUNK: usize = 64;
 
-/// Smallest number of grains a thread takes in per-grain passes.
-const GRAIN_BLOCK: usize = 256;
+/// Smallest system that is split over a thread team; smaller ones run on the calling thread.
+const TEAM_MIN_GRAINS: usize = 256;
 
 /// Overlap watchdog thresholds, as fractions of the smaller radius of a pair.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -162,6 +164,48 @@ pub struct Simulation {
     /// scratch: the accelerations of each field at its last evaluation
     field_acc: Vec<Vec<Vec3>>,
     forces_current: bool,
+    /// the thread team of the step (`None`: the calling thread alone)
+    team: Option<Team>,
+    /// per team member: scratch of the contact pass
+    scratch: Vec<Mutex<ChunkScratch>>,
+    /// scratch: (start, end, law) of each work chunk of the contact pass
+    chunks: Vec<(usize, usize, u16)>,
+}
+
+/// Run `job` on every member of `team`, or on the calling thread alone.
+fn on_team(team: &Option<Team>, job: impl Fn(Member<'_>) + Sync) {
+    match team {
+        Some(t) => t.run(job),
+        None => job(Member::alone()),
+    }
+}
+
+/// Read-only view of the grain state the contact geometry needs.
+#[derive(Clone, Copy)]
+pub struct GrainView<'a> {
+    /// Centres.
+    pub position: &'a [Vec3],
+    /// Velocities.
+    pub velocity: &'a [Vec3],
+    /// Angular velocities.
+    pub spin: &'a [Vec3],
+    /// Radii.
+    pub radius: &'a [f64],
+    /// Masses.
+    pub mass: &'a [f64],
+}
+
+impl<'a> GrainView<'a> {
+    /// The view of a whole particle set.
+    pub fn of(p: &'a Particles) -> Self {
+        Self {
+            position: &p.position,
+            velocity: &p.velocity,
+            spin: &p.spin,
+            radius: &p.radius,
+            mass: &p.mass,
+        }
+    }
 }
 
 impl Simulation {
@@ -193,6 +237,9 @@ impl Simulation {
             torque: vec![Vec3::zeros(); n],
             field_acc: vec![Vec::new(); nf],
             forces_current: false,
+            team: None,
+            scratch: Vec::new(),
+            chunks: Vec::new(),
         }
     }
 
@@ -222,7 +269,7 @@ impl Simulation {
                     j,
                     ..Default::default()
                 };
-                contact_geometry(&mut w, p, b);
+                contact_geometry(&mut w, &GrainView::of(p), b);
                 Contact {
                     i,
                     j,
@@ -292,33 +339,47 @@ impl Simulation {
         if !self.forces_current {
             self.evaluate(None, None)?;
         }
+        self.ensure_team();
         let (h, dt) = (0.5 * self.dt, self.dt);
+        let n = self.particles.len();
         let b = &self.boundary;
         let (f, t) = (&self.force, &self.torque);
         let p = &mut self.particles;
+        let (xs, vs, ws) = (
+            Disjoint::new(&mut p.position),
+            Disjoint::new(&mut p.velocity),
+            Disjoint::new(&mut p.spin),
+        );
         let (m, r) = (&p.mass, &p.radius);
         let reference = self.neighbors.reference();
         let limit = self.neighbors.rebuild_distance2();
-        let stale = reference.len() != m.len();
-        let moved = p
-            .position
-            .par_iter_mut()
-            .zip(p.velocity.par_iter_mut())
-            .zip(p.spin.par_iter_mut())
-            .enumerate()
-            .with_min_len(GRAIN_BLOCK)
-            .map(|(i, ((x, v), w))| {
-                *v += f[i] * (h / m[i]);
-                *w += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
-                *x += *v * dt;
-                b.wrap(x);
-                stale || b.displacement(&reference[i], x).norm_squared() > limit
-            })
-            // no short circuit: every grain must drift
-            .reduce(|| false, |a, c| a || c);
+        let stale = reference.len() != n;
+        let moved = AtomicBool::new(stale);
+        on_team(&self.team, |member| {
+            let part = member.share(n);
+            // SAFETY: the members' shares are disjoint and nothing else touches these arrays
+            let (x, v, w) = unsafe {
+                (
+                    xs.part(part.clone()),
+                    vs.part(part.clone()),
+                    ws.part(part.clone()),
+                )
+            };
+            let mut far = false;
+            for (k, i) in part.enumerate() {
+                v[k] += f[i] * (h / m[i]);
+                w[k] += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
+                x[k] += v[k] * dt;
+                b.wrap(&mut x[k]);
+                far |= !stale && b.displacement(&reference[i], &x[k]).norm_squared() > limit;
+            }
+            if far {
+                moved.store(true, Ordering::Relaxed);
+            }
+        });
         self.time += dt;
         self.step += 1;
-        self.evaluate(Some(h), Some(moved))
+        self.evaluate(Some(h), Some(moved.into_inner()))
     }
 
     /// Evaluate every force and torque at the current state.
@@ -326,10 +387,29 @@ impl Simulation {
         self.evaluate(None, None)
     }
 
+    /// Create (or resize) the thread team to the current rayon pool's size; systems too small
+    /// to gain run on the calling thread alone.
+    fn ensure_team(&mut self) {
+        let want = if self.particles.len() >= TEAM_MIN_GRAINS {
+            rayon::current_num_threads()
+        } else {
+            1
+        };
+        let have = self.team.as_ref().map_or(1, Team::size);
+        if want != have {
+            self.team = (want > 1).then(|| Team::new(want));
+        }
+        if self.scratch.len() < want {
+            self.scratch
+                .resize_with(want, || Mutex::new(ChunkScratch::new()));
+        }
+    }
+
     /// Evaluate every force and torque; with `kick = Some(h)`, also kick velocities and spins
     /// by the new forces over a time `h` in the same pass. `rebuild`: whether the Verlet list is
     /// known to be stale (`None`: check here).
     fn evaluate(&mut self, kick: Option<f64>, rebuild: Option<bool>) -> Result<(), EngineError> {
+        self.ensure_team();
         let n = self.particles.len();
         let rebuild = rebuild.unwrap_or_else(|| {
             self.neighbors
@@ -341,64 +421,108 @@ impl Simulation {
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
             self.pair_forces = vec![PairForce::default(); self.neighbors.pairs.len()];
         }
-        let dt = self.dt;
-        let (p, b) = (&self.particles, &self.boundary);
-        let mut tally = ChunkTally::default();
-        for &(start, end, law) in &self.neighbors.groups {
-            let law = &self.table.laws[law as usize];
-            let t = self.neighbors.pairs[start..end]
-                .par_chunks(CHUNK)
-                .zip(self.history[start..end].par_chunks_mut(CHUNK))
-                .zip(self.pair_forces[start..end].par_chunks_mut(CHUNK))
-                .enumerate()
-                .map_init(ChunkScratch::new, |scratch, (k, ((pairs, h), out))| {
-                    scratch.evaluate(law, pairs, h, out, p, b, dt, start + k * CHUNK)
-                })
-                .reduce(ChunkTally::default, ChunkTally::merge);
-            tally = tally.merge(t);
-        }
-        // fields, by impulse multiple time stepping: a field with refresh interval n acts as
-        // n times its force on every n-th step and not in between (Tuckerman, Berne & Martyna
-        // 1992), so momenta stay exactly conserved for pairwise fields
+        // fields first (they may use the rayon pool themselves), by impulse multiple time
+        // stepping: a field with refresh interval n acts as n times its force on every n-th
+        // step and not in between (Tuckerman, Berne & Martyna 1992), so momenta stay exactly
+        // conserved for pairwise fields
         let mut due: Vec<(usize, f64)> = Vec::with_capacity(self.fields.len());
         for (k, field) in self.fields.iter().enumerate() {
             let every = field.refresh_interval().max(1);
             if self.step.is_multiple_of(every) {
                 self.field_acc[k].resize(n, Vec3::zeros());
-                field.accelerations(p, &mut self.field_acc[k]);
+                field.accelerations(&self.particles, &mut self.field_acc[k]);
                 due.push((k, every as f64));
             }
         }
-        // one pass per grain: contact forces gathered in a fixed order (identical results for
-        // any thread count), then walls, then fields; the finiteness watchdog; and the closing
-        // half kick
-        let pf = &self.pair_forces;
-        let nb = &self.neighbors;
-        let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
+        // work chunks of the contact pass: CHUNK pairs of one law each
+        self.chunks.clear();
+        for &(start, end, law) in &self.neighbors.groups {
+            self.chunks.extend(
+                (start..end)
+                    .step_by(CHUNK)
+                    .map(|s| (s, (s + CHUNK).min(end), law)),
+            );
+        }
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
+        let dt = self.dt;
+        let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
+        let (b, nb, chunks, scratch) =
+            (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
         let p = &mut self.particles;
-        let (x, a, m, mat) = (&p.position, &p.radius, &p.mass, &p.material);
-        let grains = self
-            .force
-            .par_iter_mut()
-            .zip(self.torque.par_iter_mut())
-            .zip(p.velocity.par_iter_mut())
-            .zip(p.spin.par_iter_mut())
-            .enumerate()
-            .with_min_len(GRAIN_BLOCK)
-            .map(|(g, (((f, t), v), w))| {
-                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+        let (a, m, mat) = (&p.radius, &p.mass, &p.material);
+        let (xs, vs, ws) = (
+            Disjoint::new(&mut p.position),
+            Disjoint::new(&mut p.velocity),
+            Disjoint::new(&mut p.spin),
+        );
+        let (hs, outs) = (
+            Disjoint::new(&mut self.history),
+            Disjoint::new(&mut self.pair_forces),
+        );
+        let (fs_all, ts_all) = (
+            Disjoint::new(&mut self.force),
+            Disjoint::new(&mut self.torque),
+        );
+        let contact_tally = Mutex::new(ChunkTally::default());
+        let grain_tally = Mutex::new(GrainTally::default());
+        on_team(&self.team, |member| {
+            // 1. contacts: each member takes a contiguous run of chunks (the pairs of nearby
+            //    grain indices stay on one core for the gather); each pair's force and history
+            //    are written by the one member that owns its chunk
+            {
+                // SAFETY: nobody writes the grain state in this phase
+                let view = unsafe {
+                    GrainView {
+                        position: xs.all(),
+                        velocity: vs.all(),
+                        spin: ws.all(),
+                        radius: a,
+                        mass: m,
+                    }
+                };
+                let mut s = scratch[member.index]
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner());
+                let mut mine = ChunkTally::default();
+                for &(start, end, law) in &chunks[member.share(chunks.len())] {
+                    // SAFETY: chunks are disjoint and each belongs to one member
+                    let (h, out) = unsafe { (hs.part(start..end), outs.part(start..end)) };
+                    let law = &table.laws[law as usize];
+                    let pairs = &nb.pairs[start..end];
+                    mine = mine.merge(s.evaluate(law, pairs, h, out, &view, b, dt, start));
+                }
+                let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
+                *total = total.merge(mine);
+            }
+            member.barrier();
+            // 2. per grain: contact forces gathered in a fixed order (identical results for
+            //    any team size), then walls, then fields; the finiteness watchdog; and the
+            //    closing half kick
+            let part = member.share(n);
+            // SAFETY: pair forces are only read from here on; the grain shares are disjoint
+            let (pf, x) = unsafe { (outs.all(), xs.all()) };
+            let (v, w, f, t) = unsafe {
+                (
+                    vs.part(part.clone()),
+                    ws.part(part.clone()),
+                    fs_all.part(part.clone()),
+                    ts_all.part(part.clone()),
+                )
+            };
+            let mut mine = GrainTally::default();
+            for (k, g) in part.enumerate() {
+                let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
                 for &e in &nb.adjacency
                     [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
                 {
                     let c = &pf[(e >> 1) as usize];
                     if e & 1 == 0 {
-                        fs += c.force;
-                        ts += c.torque_i;
+                        fg += c.force;
+                        tg += c.torque_i;
                     } else {
-                        fs -= c.force;
-                        ts += c.torque_j;
+                        fg -= c.force;
+                        tg += c.torque_j;
                     }
                 }
                 let mut worst = 0.0f64;
@@ -408,31 +532,37 @@ impl Simulation {
                         continue;
                     }
                     let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
-                    let grain = (*v, a[g], m[g]);
-                    fs -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed(time));
+                    let grain = (v[k], a[g], m[g]);
+                    fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed(time));
                     worst = worst.max(ov / a[g]);
                 }
-                for &(k, scale) in &due {
-                    fs += field_acc[k][g] * (m[g] * scale);
+                for &(q, scale) in &due {
+                    fg += field_acc[q][g] * (m[g] * scale);
                 }
-                *f = fs;
-                *t = ts;
+                f[k] = fg;
+                t[k] = tg;
                 let finite = x[g].iter().all(|c| c.is_finite())
-                    && v.iter().all(|c| c.is_finite())
-                    && w.iter().all(|c| c.is_finite());
+                    && v[k].iter().all(|c| c.is_finite())
+                    && w[k].iter().all(|c| c.is_finite());
                 if let Some(h) = kick {
-                    *v += fs * (h / m[g]);
-                    *w += ts * (h / (0.4 * m[g] * a[g] * a[g]));
+                    v[k] += fg * (h / m[g]);
+                    w[k] += tg * (h / (0.4 * m[g] * a[g] * a[g]));
                 }
-                GrainTally {
+                mine = mine.merge(GrainTally {
                     wall: Worst {
                         ratio: worst,
                         index: g,
                     },
                     non_finite: if finite { usize::MAX } else { g },
-                }
-            })
-            .reduce(GrainTally::default, GrainTally::merge);
+                });
+            }
+            let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
+            *total = total.merge(mine);
+        });
+        let tally = contact_tally
+            .into_inner()
+            .unwrap_or_else(|e| e.into_inner());
+        let grains = grain_tally.into_inner().unwrap_or_else(|e| e.into_inner());
         if grains.non_finite != usize::MAX {
             return Err(EngineError::NonFinite {
                 i: grains.non_finite,
@@ -559,7 +689,7 @@ impl GrainTally {
 /// Fill the geometric part of a contact record from the grains' state; returns whether the
 /// grains overlap (`c.active`).
 #[inline]
-pub fn contact_geometry(c: &mut ContactWork, p: &Particles, b: &Boundary) -> bool {
+pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) -> bool {
     let (i, j) = (c.i as usize, c.j as usize);
     let d = b.displacement(&p.position[i], &p.position[j]);
     let dist2 = d.norm_squared();
@@ -663,6 +793,7 @@ impl ChunkTally {
 
 /// Per-thread scratch for one chunk: the chunk's *active* contacts, packed, so that every slot
 /// pass runs over a few kilobytes that stay in the L1 cache.
+#[derive(Debug)]
 struct ChunkScratch {
     works: Vec<ContactWork>,
     history: Vec<ContactHistory>,
@@ -689,7 +820,7 @@ impl ChunkScratch {
         pairs: &[(u32, u32)],
         history: &mut [ContactHistory],
         out: &mut [PairForce],
-        p: &Particles,
+        p: &GrainView<'_>,
         b: &Boundary,
         dt: f64,
         first: usize,

@@ -1,0 +1,369 @@
+//! A persistent team of threads for the time step: the calling thread leads and works as
+//! member 0, helpers wait for the next job by spinning briefly, then yielding, then sleeping.
+//!
+//! A DEM step is a few short parallel phases (a drift, the contacts, the force gather) of a
+//! few hundred microseconds in all. Waking pool threads for every phase costs a noticeable share
+//! of that; a team whose members are already spinning when the leader publishes the next job
+//! starts in well under a microsecond, and a [`Team::barrier`] separates phases inside one job.
+//!
+//! Every member runs the same job with its own index; the job decides how to split the work.
+//! Results stay independent of the team size when each output is written by exactly one member
+//! and reductions are order-independent (as in the engine).
+
+use std::cell::UnsafeCell;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+
+/// Spin iterations before a waiting member starts yielding.
+const SPINS: u32 = 1 << 12;
+/// Yields before a waiting helper goes to sleep.
+const YIELDS: u32 = 64;
+
+type Job = dyn Fn(usize) + Sync;
+
+/// State shared by the leader and the helpers.
+struct Shared {
+    /// Incremented by the leader to publish a job (or the shutdown).
+    epoch: AtomicU64,
+    /// The published job, valid from an epoch bump until every helper has reported done.
+    job: UnsafeCell<Option<*const Job>>,
+    /// Helpers finished with the current job.
+    done: AtomicUsize,
+    /// Set when a member's job panicked; barriers give up instead of waiting forever.
+    poisoned: AtomicBool,
+    quit: AtomicBool,
+    sleepers: AtomicUsize,
+    lock: Mutex<()>,
+    wake: Condvar,
+    barrier_count: AtomicUsize,
+    barrier_generation: AtomicUsize,
+    size: usize,
+}
+
+// The raw job pointer is only read by helpers between its publication and their "done", while
+// the leader keeps the job alive and does not touch the cell.
+unsafe impl Sync for Shared {}
+unsafe impl Send for Shared {}
+
+/// Wait until `ready()` holds: spin, then yield.
+#[inline]
+fn spin_until(mut ready: impl FnMut() -> bool, shared: &Shared) {
+    let mut k = 0u32;
+    while !ready() {
+        if shared.poisoned.load(Ordering::Relaxed) {
+            panic!("a member of the thread team panicked");
+        }
+        if k < SPINS {
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
+        }
+        k = k.saturating_add(1);
+    }
+}
+
+/// A team of `size` threads: the caller of [`Team::run`] and `size - 1` helpers.
+pub struct Team {
+    shared: Arc<Shared>,
+    helpers: Vec<JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for Team {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Team({})", self.shared.size)
+    }
+}
+
+/// What a member sees of its team inside a job.
+#[derive(Clone, Copy)]
+pub struct Member<'a> {
+    /// This member's index, 0 for the leader.
+    pub index: usize,
+    /// Team size.
+    pub size: usize,
+    shared: Option<&'a Shared>,
+}
+
+impl Member<'_> {
+    /// The member of a team of one (no synchronisation).
+    pub fn alone() -> Member<'static> {
+        Member {
+            index: 0,
+            size: 1,
+            shared: None,
+        }
+    }
+
+    /// Wait until every member of the team has reached this barrier. Writes made before it
+    /// are visible to every member after it.
+    pub fn barrier(&self) {
+        let Some(s) = self.shared else { return };
+        let generation = s.barrier_generation.load(Ordering::Acquire);
+        if s.barrier_count.fetch_add(1, Ordering::AcqRel) + 1 == s.size {
+            s.barrier_count.store(0, Ordering::Relaxed);
+            s.barrier_generation.fetch_add(1, Ordering::Release);
+        } else {
+            spin_until(
+                || s.barrier_generation.load(Ordering::Acquire) != generation,
+                s,
+            );
+        }
+    }
+
+    /// The part `[start, end)` of `0..n` this member takes when `n` items are split into
+    /// contiguous, nearly equal parts (the first `n % size` parts one longer).
+    pub fn share(&self, n: usize) -> std::ops::Range<usize> {
+        let (q, r) = (n / self.size, n % self.size);
+        let start = self.index * q + self.index.min(r);
+        start..start + q + usize::from(self.index < r)
+    }
+}
+
+impl Team {
+    /// A team of `size` ≥ 1 members (`size - 1` helper threads are spawned).
+    pub fn new(size: usize) -> Self {
+        let size = size.max(1);
+        let shared = Arc::new(Shared {
+            epoch: AtomicU64::new(0),
+            job: UnsafeCell::new(None),
+            done: AtomicUsize::new(0),
+            poisoned: AtomicBool::new(false),
+            quit: AtomicBool::new(false),
+            sleepers: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
+            barrier_count: AtomicUsize::new(0),
+            barrier_generation: AtomicUsize::new(0),
+            size,
+        });
+        let helpers = (1..size)
+            .map(|index| {
+                let s = Arc::clone(&shared);
+                std::thread::Builder::new()
+                    .name(format!("talus-team-{index}"))
+                    .spawn(move || helper_loop(&s, index))
+                    .expect("spawn a team thread")
+            })
+            .collect();
+        Self { shared, helpers }
+    }
+
+    /// Number of members.
+    pub fn size(&self) -> usize {
+        self.shared.size
+    }
+
+    /// Run `job(member)` on every member; returns when all have finished. A panic in any
+    /// member is re-raised here after every member has stopped.
+    pub fn run<F: Fn(Member<'_>) + Sync>(&self, job: F) {
+        let s = &*self.shared;
+        let size = s.size;
+        let wrapped = |index: usize| {
+            job(Member {
+                index,
+                size,
+                shared: Some(s),
+            })
+        };
+        if size == 1 {
+            job(Member::alone());
+            return;
+        }
+        let local: &(dyn Fn(usize) + Sync + '_) = &wrapped;
+        // SAFETY: the pointer is only dereferenced by helpers until they report done, and this
+        // function does not return (or unwind) before that, so `wrapped` outlives every use.
+        let erased: *const Job =
+            unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(local) };
+        unsafe { *s.job.get() = Some(erased) };
+        s.done.store(0, Ordering::Relaxed);
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        if s.sleepers.load(Ordering::SeqCst) > 0 {
+            let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        let mine = catch_unwind(AssertUnwindSafe(|| wrapped(0)));
+        if mine.is_err() {
+            s.poisoned.store(true, Ordering::SeqCst);
+        }
+        // wait for the helpers even when poisoned: they may still read the job
+        let mut k = 0u32;
+        while s.done.load(Ordering::Acquire) != size - 1 {
+            if k < SPINS {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+            k = k.saturating_add(1);
+        }
+        unsafe { *s.job.get() = None };
+        if let Err(e) = mine {
+            resume_unwind(e);
+        }
+        if s.poisoned.load(Ordering::SeqCst) {
+            panic!("a helper of the thread team panicked");
+        }
+    }
+}
+
+fn helper_loop(s: &Shared, index: usize) {
+    let mut seen = 0u64;
+    loop {
+        // wait for a new epoch: spin, yield, then sleep
+        let mut k = 0u32;
+        loop {
+            let e = s.epoch.load(Ordering::Acquire);
+            if e != seen {
+                seen = e;
+                break;
+            }
+            if k < SPINS {
+                std::hint::spin_loop();
+            } else if k < SPINS + YIELDS {
+                std::thread::yield_now();
+            } else {
+                let mut g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+                s.sleepers.fetch_add(1, Ordering::SeqCst);
+                while s.epoch.load(Ordering::SeqCst) == seen {
+                    g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
+                }
+                s.sleepers.fetch_sub(1, Ordering::SeqCst);
+                continue;
+            }
+            k += 1;
+        }
+        if s.quit.load(Ordering::Acquire) {
+            return;
+        }
+        // SAFETY: published by the leader before the epoch bump; alive until we report done
+        let job = unsafe { (*s.job.get()).expect("a published job") };
+        let r = catch_unwind(AssertUnwindSafe(|| unsafe { (*job)(index) }));
+        if r.is_err() {
+            s.poisoned.store(true, Ordering::SeqCst);
+        }
+        s.done.fetch_add(1, Ordering::Release);
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        let s = &*self.shared;
+        s.quit.store(true, Ordering::SeqCst);
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        {
+            let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        for h in self.helpers.drain(..) {
+            let _ = h.join();
+        }
+    }
+}
+
+/// A slice shared by the members of a team for one job, each member writing only its own
+/// indices. It does not borrow: the caller keeps the underlying storage alive and unmoved for
+/// the job, and promises that no two live parts overlap and that nobody reads what another
+/// member is writing in the same phase.
+#[derive(Clone, Copy)]
+pub struct Disjoint<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: members only touch disjoint parts (or only read), as the callers promise.
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+unsafe impl<T: Send> Send for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    /// Share `v` for one job.
+    pub fn new(v: &mut [T]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// The elements `r`, for writing.
+    ///
+    /// # Safety
+    /// No other live reference (from any member) overlaps `r` while the result lives, and the
+    /// storage outlives it.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn part(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len, "part out of range");
+        // SAFETY: in bounds; exclusivity is the caller's promise
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
+    }
+
+    /// All elements, for reading.
+    ///
+    /// # Safety
+    /// Nobody writes any element while the result lives, and the storage outlives it.
+    pub unsafe fn all(&self) -> &[T] {
+        // SAFETY: the caller's promise
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_member_runs_and_barriers_order_phases() {
+        let team = Team::new(3);
+        let first = [
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+        ];
+        let seen = AtomicUsize::new(0);
+        for round in 1..=200 {
+            team.run(|m| {
+                first[m.index].store(round, Ordering::Relaxed);
+                m.barrier();
+                // after the barrier every member's phase-1 write is visible
+                if first.iter().all(|a| a.load(Ordering::Relaxed) == round) {
+                    seen.fetch_add(1, Ordering::Relaxed);
+                }
+                m.barrier();
+            });
+        }
+        assert_eq!(seen.load(Ordering::Relaxed), 600);
+    }
+
+    #[test]
+    fn shares_cover_the_range_once() {
+        for size in 1..6 {
+            for n in [0, 1, 5, 17, 100] {
+                let mut next = 0;
+                for index in 0..size {
+                    let r = Member {
+                        index,
+                        size,
+                        shared: None,
+                    }
+                    .share(n);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, n);
+            }
+        }
+    }
+
+    #[test]
+    fn a_panicking_helper_is_reported_to_the_leader() {
+        let team = Team::new(2);
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            team.run(|m| {
+                if m.index == 1 {
+                    panic!("boom");
+                }
+                m.barrier();
+            })
+        }));
+        assert!(r.is_err());
+    }
+}
