@@ -60,6 +60,27 @@ impl Wall {
         }
     }
 
+    /// The wall at time `t`, with everything that does not depend on the grain worked out
+    /// once ([`WallNow::contact`] gives the same numbers as [`Wall::contact`]).
+    pub fn at(&self, t: f64) -> WallNow {
+        match self {
+            Wall::Plane { point, normal } => WallNow::Plane {
+                point: Vec3::from(*point),
+                normal: Vec3::from(*normal).normalize(),
+            },
+            Wall::Sphere {
+                centre,
+                radius,
+                radius_rate,
+                min_radius,
+            } => WallNow::Sphere {
+                centre: Vec3::from(*centre),
+                radius: (radius + radius_rate * t).max(*min_radius),
+                speed: self.surface_speed(t),
+            },
+        }
+    }
+
     /// Normal velocity of the wall surface along `n` (towards the grain is negative).
     pub fn surface_speed(&self, t: f64) -> f64 {
         match self {
@@ -76,6 +97,56 @@ impl Wall {
                     0.0
                 }
             }
+        }
+    }
+}
+
+/// A wall frozen at one time ([`Wall::at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WallNow {
+    /// A plane through `point` with unit `normal` into the domain.
+    Plane {
+        /// A point of the plane.
+        point: Vec3,
+        /// Unit normal into the domain.
+        normal: Vec3,
+    },
+    /// A sphere of the current `radius` whose surface moves at `speed` (dR/dt).
+    Sphere {
+        /// Centre.
+        centre: Vec3,
+        /// Current radius.
+        radius: f64,
+        /// Current dR/dt (0 once at its smallest radius).
+        speed: f64,
+    },
+}
+
+impl WallNow {
+    /// For a grain at `x` with radius `a`: overlap (> 0 in contact) and the unit normal
+    /// pointing from the grain towards the wall.
+    #[inline]
+    pub fn contact(&self, x: &Vec3, a: f64) -> (f64, Vec3) {
+        match self {
+            WallNow::Plane { point, normal } => {
+                let h = (x - point).dot(normal);
+                (a - h, -normal)
+            }
+            WallNow::Sphere { centre, radius, .. } => {
+                let d = x - centre;
+                let dist = d.norm();
+                let n = if dist > 0.0 { d / dist } else { Vec3::z() };
+                (dist + a - radius, n)
+            }
+        }
+    }
+
+    /// Normal velocity of the wall surface (as [`Wall::surface_speed`]).
+    #[inline]
+    pub fn surface_speed(&self) -> f64 {
+        match self {
+            WallNow::Plane { .. } => 0.0,
+            WallNow::Sphere { speed, .. } => *speed,
         }
     }
 }

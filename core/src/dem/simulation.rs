@@ -1,7 +1,7 @@
 //! The integrator: kick-drift-kick leapfrog (velocity Verlet) for positions, velocities and
 //! grain spins, with contact forces, walls and fields; watchdogs on overlaps and NaNs.
 
-use super::boundary::Boundary;
+use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork};
 use super::field::Field;
@@ -170,6 +170,8 @@ pub struct Simulation {
     scratch: Vec<Mutex<ChunkScratch>>,
     /// scratch: (start, end, law) of each work chunk of the contact pass
     chunks: Vec<(usize, usize, u16)>,
+    /// scratch: per grain (h/m, h/I) of the current step's kicks
+    kick_factors: Vec<(f64, f64)>,
 }
 
 /// Run `job` on every member of `team`, or on the calling thread alone.
@@ -240,6 +242,7 @@ impl Simulation {
             team: None,
             scratch: Vec::new(),
             chunks: Vec::new(),
+            kick_factors: Vec::new(),
         }
     }
 
@@ -337,7 +340,7 @@ impl Simulation {
     /// share one pass over the grains; the closing half kick is applied in the force gather.
     pub fn advance(&mut self) -> Result<(), EngineError> {
         if !self.forces_current {
-            self.evaluate(None, None)?;
+            self.evaluate(false, None)?;
         }
         self.ensure_team();
         let (h, dt) = (0.5 * self.dt, self.dt);
@@ -355,20 +358,25 @@ impl Simulation {
         let limit = self.neighbors.rebuild_distance2();
         let stale = reference.len() != n;
         let moved = AtomicBool::new(stale);
+        self.kick_factors.resize(n, (0.0, 0.0));
+        let kf = Disjoint::new(&mut self.kick_factors);
         on_team(&self.team, |member| {
             let part = member.share(n);
             // SAFETY: the members' shares are disjoint and nothing else touches these arrays
-            let (x, v, w) = unsafe {
+            let (x, v, w, kf) = unsafe {
                 (
                     xs.part(part.clone()),
                     vs.part(part.clone()),
                     ws.part(part.clone()),
+                    kf.part(part.clone()),
                 )
             };
             let mut far = false;
             for (k, i) in part.enumerate() {
-                v[k] += f[i] * (h / m[i]);
-                w[k] += t[i] * (h / (0.4 * m[i] * r[i] * r[i]));
+                // h/m and h/I, kept for the closing kick of this step
+                kf[k] = (h / m[i], h / (0.4 * m[i] * r[i] * r[i]));
+                v[k] += f[i] * kf[k].0;
+                w[k] += t[i] * kf[k].1;
                 x[k] += v[k] * dt;
                 b.wrap(&mut x[k]);
                 far |= !stale && b.displacement(&reference[i], &x[k]).norm_squared() > limit;
@@ -379,12 +387,12 @@ impl Simulation {
         });
         self.time += dt;
         self.step += 1;
-        self.evaluate(Some(h), Some(moved.into_inner()))
+        self.evaluate(true, Some(moved.into_inner()))
     }
 
     /// Evaluate every force and torque at the current state.
     pub fn compute_forces(&mut self) -> Result<(), EngineError> {
-        self.evaluate(None, None)
+        self.evaluate(false, None)
     }
 
     /// Create (or resize) the thread team to the current rayon pool's size; systems too small
@@ -405,10 +413,10 @@ impl Simulation {
         }
     }
 
-    /// Evaluate every force and torque; with `kick = Some(h)`, also kick velocities and spins
-    /// by the new forces over a time `h` in the same pass. `rebuild`: whether the Verlet list is
-    /// known to be stale (`None`: check here).
-    fn evaluate(&mut self, kick: Option<f64>, rebuild: Option<bool>) -> Result<(), EngineError> {
+    /// Evaluate every force and torque; with `kick`, also give velocities and spins the closing
+    /// half kick of the step (factors h/m and h/I from the drift) in the same pass. `rebuild`:
+    /// whether the Verlet list is known to be stale (`None`: check here).
+    fn evaluate(&mut self, kick: bool, rebuild: Option<bool>) -> Result<(), EngineError> {
         self.ensure_team();
         let n = self.particles.len();
         let rebuild = rebuild.unwrap_or_else(|| {
@@ -464,6 +472,9 @@ impl Simulation {
             Disjoint::new(&mut self.force),
             Disjoint::new(&mut self.torque),
         );
+        let kick_factors = &self.kick_factors;
+        let walls: Vec<WallNow> = b.walls.iter().map(|w| w.at(time)).collect();
+        let walls = &walls;
         let contact_tally = Mutex::new(ChunkTally::default());
         let grain_tally = Mutex::new(GrainTally::default());
         on_team(&self.team, |member| {
@@ -526,14 +537,14 @@ impl Simulation {
                     }
                 }
                 let mut worst = 0.0f64;
-                for wall in &b.walls {
-                    let (ov, nrm) = wall.contact(&x[g], a[g], time);
+                for wall in walls {
+                    let (ov, nrm) = wall.contact(&x[g], a[g]);
                     if ov <= 0.0 {
                         continue;
                     }
                     let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
                     let grain = (v[k], a[g], m[g]);
-                    fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed(time));
+                    fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
                     worst = worst.max(ov / a[g]);
                 }
                 for &(q, scale) in &due {
@@ -544,9 +555,10 @@ impl Simulation {
                 let finite = x[g].iter().all(|c| c.is_finite())
                     && v[k].iter().all(|c| c.is_finite())
                     && w[k].iter().all(|c| c.is_finite());
-                if let Some(h) = kick {
-                    v[k] += fg * (h / m[g]);
-                    w[k] += tg * (h / (0.4 * m[g] * a[g] * a[g]));
+                if kick {
+                    let (kv, kw) = kick_factors[g];
+                    v[k] += fg * kv;
+                    w[k] += tg * kw;
                 }
                 mine = mine.merge(GrainTally {
                     wall: Worst {
@@ -690,16 +702,37 @@ impl GrainTally {
 /// grains overlap (`c.active`).
 #[inline]
 pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) -> bool {
-    let (i, j) = (c.i as usize, c.j as usize);
-    let d = b.displacement(&p.position[i], &p.position[j]);
-    let dist2 = d.norm_squared();
-    let (ai, aj) = (p.radius[i], p.radius[j]);
-    let reach = ai + aj;
-    if dist2 >= reach * reach || dist2 == 0.0 {
+    let (d, dist2) = separation(c.i, c.j, p, b);
+    if !touching(c.i, c.j, dist2, p) {
         c.active = false;
         c.overlap = 0.0;
         return false;
     }
+    fill_geometry(c, d, dist2, p);
+    true
+}
+
+/// Minimum-image displacement from grain i to grain j and its squared length.
+#[inline(always)]
+fn separation(i: u32, j: u32, p: &GrainView<'_>, b: &Boundary) -> (Vec3, f64) {
+    let d = b.displacement(&p.position[i as usize], &p.position[j as usize]);
+    (d, d.norm_squared())
+}
+
+/// Whether grains i and j at squared distance `dist2` overlap (coincident centres do not
+/// count: they have no normal).
+#[inline(always)]
+fn touching(i: u32, j: u32, dist2: f64, p: &GrainView<'_>) -> bool {
+    let reach = p.radius[i as usize] + p.radius[j as usize];
+    (dist2 < reach * reach) & (dist2 != 0.0)
+}
+
+/// The geometry of an overlapping pair (`c.i`, `c.j`) separated by `d` (`dist2` = |d|²).
+#[inline(always)]
+fn fill_geometry(c: &mut ContactWork, d: Vec3, dist2: f64, p: &GrainView<'_>) {
+    let (i, j) = (c.i as usize, c.j as usize);
+    let (ai, aj) = (p.radius[i], p.radius[j]);
+    let reach = ai + aj;
     let dist = dist2.sqrt();
     let n = d * (1.0 / dist);
     let overlap = reach - dist;
@@ -722,8 +755,6 @@ pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) ->
     c.lever_j = lj;
     c.tangential_velocity = v_rel - n * v_rel.dot(&n);
     c.relative_spin = p.spin[i] - p.spin[j];
-    c.clear_outputs();
-    true
 }
 
 /// A grain-grain contact of the last force evaluation, as [`Simulation::contacts`] lists it.
@@ -797,7 +828,12 @@ impl ChunkTally {
 struct ChunkScratch {
     works: Vec<ContactWork>,
     history: Vec<ContactHistory>,
+    /// chunk indices of the touching pairs
     slot: Vec<u32>,
+    /// chunk indices of the separated pairs
+    apart: Vec<u32>,
+    /// displacement and squared distance of the touching pairs
+    separation: Vec<(Vec3, f64)>,
 }
 
 impl ChunkScratch {
@@ -806,6 +842,8 @@ impl ChunkScratch {
             works: vec![ContactWork::default(); CHUNK],
             history: vec![ContactHistory::default(); CHUNK],
             slot: vec![0; CHUNK],
+            apart: vec![0; CHUNK],
+            separation: vec![(Vec3::zeros(), 0.0); CHUNK],
         }
     }
 
@@ -825,19 +863,32 @@ impl ChunkScratch {
         dt: f64,
         first: usize,
     ) -> ChunkTally {
-        let mut m = 0;
+        // 1. which pairs touch: branch-free, the indices of touching and separated pairs are
+        //    packed apart (whether a pair touches is close to a coin toss in a dense bed, so a
+        //    branch here would be mispredicted often)
+        let (mut m, mut q) = (0, 0);
         for (k, &(i, j)) in pairs.iter().enumerate() {
-            let w = &mut self.works[m];
-            w.i = i;
-            w.j = j;
-            if contact_geometry(w, p, b) {
-                self.history[m] = history[k];
-                self.slot[m] = k as u32;
-                m += 1;
-            } else {
-                history[k] = ContactHistory::default();
-                out[k] = PairForce::default();
-            }
+            let (d, dist2) = separation(i, j, p, b);
+            let on = touching(i, j, dist2, p);
+            self.slot[m] = k as u32;
+            self.apart[q] = k as u32;
+            self.separation[m] = (d, dist2);
+            m += usize::from(on);
+            q += usize::from(!on);
+        }
+        // 2. separated pairs: no force, and their springs are forgotten
+        for &k in &self.apart[..q] {
+            history[k as usize] = ContactHistory::default();
+            out[k as usize] = PairForce::default();
+        }
+        // 3. touching pairs: the full geometry, packed with their history
+        for c in 0..m {
+            let k = self.slot[c] as usize;
+            let w = &mut self.works[c];
+            (w.i, w.j) = pairs[k];
+            let (d, dist2) = self.separation[c];
+            fill_geometry(w, d, dist2, p);
+            self.history[c] = history[k];
         }
         law.evaluate(&mut self.works[..m], &mut self.history[..m], dt);
         let mut tally = ChunkTally {
@@ -849,13 +900,17 @@ impl ChunkScratch {
             let w = &self.works[q];
             history[k] = self.history[q];
             out[k] = PairForce::of(w);
-            // k increases, so a strict comparison keeps the lowest index on ties
-            let ratio = w.overlap / w.radius_i.min(w.radius_j);
-            if ratio > tally.worst.ratio {
-                tally.worst = Worst {
-                    ratio,
-                    index: first + k,
-                };
+            // k increases, so a strict comparison keeps the lowest index on ties; the division
+            // is only done for overlaps that may beat the worst so far
+            let rmin = w.radius_i.min(w.radius_j);
+            if w.overlap >= tally.worst.ratio * rmin * (1.0 - 1e-12) {
+                let ratio = w.overlap / rmin;
+                if ratio > tally.worst.ratio {
+                    tally.worst = Worst {
+                        ratio,
+                        index: first + k,
+                    };
+                }
             }
         }
         tally
