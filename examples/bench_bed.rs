@@ -47,8 +47,16 @@ fn main() {
             std::process::exit(1);
         }
         let secs = t.elapsed().as_secs_f64();
+        // a fingerprint of the final state: equal across builds that do the same arithmetic
+        let fingerprint = sim
+            .particles
+            .position
+            .iter()
+            .chain(&sim.particles.spin)
+            .flat_map(|v| v.iter())
+            .fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3));
         eprintln!(
-            "talus: {n} grains, {} contacts of {} candidate pairs, {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s)",
+            "talus: {n} grains, {} contacts of {} candidate pairs, {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s); state fingerprint {fingerprint:016x}",
             sim.stats.contacts,
             sim.neighbors.pairs.len(),
             sim.neighbors.builds

@@ -4,7 +4,7 @@
 use talus::core::dem::boundary::Boundary;
 use talus::core::dem::config::{PairTable, build_contact_law};
 use talus::core::dem::contact::{
-    ContactHistory, ContactLaw, ContactWork, project_to_tangent_plane,
+    ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES, project_to_tangent_plane,
 };
 use talus::core::dem::field::Field;
 use talus::core::dem::io::{Packing, lammps_data_string, read_lammps_data};
@@ -524,4 +524,95 @@ fn watchdog_counts_large_overlaps_without_stopping() {
     );
     sim.run(3000).unwrap();
     assert!(sim.stats.overlap_warnings > 0);
+}
+
+/// The shipped models' lane loops (`apply` on a chunk) give bit for bit what their per-contact
+/// methods give, for sticking and sliding springs, fresh (zero) and loaded histories, both cap
+/// choices and every normal/damping model.
+#[test]
+fn lane_loops_match_the_per_contact_methods_bit_for_bit() {
+    let laws = [
+        "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.damping]\nmodel = \"restitution\"\ncoefficient = 0.5\n[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 40.0\n[contact.tangential]\nmodel = \"linear-spring\"\nstiffness = 2.0e4\nfriction = 0.5\ndamping = 0.1\n[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.1\ndamping_ratio = 0.3\n",
+        "[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0e4\n[contact.damping]\nmodel = \"linear-dashpot\"\ncoefficient = 0.2\n[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 5.0\n[contact.tangential]\nmodel = \"linear-spring\"\nstiffness = 5.0e3\nfriction = 0.3\ncap = \"repulsive\"\n[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.2\nstiffness = 0.05\ncap = \"repulsive\"\n",
+    ];
+    let mut s: u64 = 7;
+    let mut uniform = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for text in laws {
+        let l = law(text);
+        let mut chunk = ContactChunk::boxed();
+        let mut works = Vec::new();
+        let mut springs = Vec::new();
+        for k in 0..LANES {
+            let n = Vec3::new(uniform(), uniform(), uniform()).normalize();
+            let mut w = pressed_contact(
+                1e-4 + 1e-3 * (uniform() + 0.5),
+                Vec3::new(uniform(), uniform(), uniform()) * 0.2,
+                Vec3::new(uniform(), uniform(), uniform()) * 5.0,
+            );
+            w.normal = n;
+            w.overlap_rate = uniform();
+            // a quarter fresh, the rest loaded (some far past the caps)
+            let big = if k % 3 == 0 { 1e2 } else { 1e-3 };
+            let h = if k % 4 == 0 {
+                ContactHistory::default()
+            } else {
+                ContactHistory {
+                    tangential: Vec3::new(uniform(), uniform(), uniform()) * big,
+                    rolling: Vec3::new(uniform(), uniform(), uniform()) * big,
+                }
+            };
+            chunk.set_geometry(k, &w);
+            chunk.set_history(k, &h);
+            works.push(w);
+            springs.push(h);
+        }
+        chunk.len = LANES;
+        l.evaluate_chunk(&mut chunk, 1e-4);
+        for k in 0..LANES {
+            let (w, h) = (&mut works[k], &mut springs[k]);
+            let (f, st) = l.normal.elastic(w.overlap, w);
+            (w.elastic, w.stiffness) = (f, st);
+            w.damping = l.damping.as_ref().unwrap().force(w);
+            w.repulsive = (w.elastic + w.damping).max(0.0);
+            w.cohesion = l.cohesion.as_ref().unwrap().force(w);
+            l.tangential.as_ref().unwrap().update(w, h, 1e-4);
+            l.rolling.as_ref().unwrap().update(w, h, 1e-4);
+            let lane = chunk.work(k);
+            let bits = |v: &Vec3| v.map(f64::to_bits);
+            assert_eq!(
+                [w.elastic, w.stiffness, w.damping, w.repulsive, w.cohesion].map(f64::to_bits),
+                [
+                    lane.elastic,
+                    lane.stiffness,
+                    lane.damping,
+                    lane.repulsive,
+                    lane.cohesion
+                ]
+                .map(f64::to_bits),
+                "normal slots, lane {k}"
+            );
+            assert_eq!(
+                bits(&w.tangential),
+                bits(&lane.tangential),
+                "friction, lane {k}"
+            );
+            assert_eq!(bits(&w.rolling), bits(&lane.rolling), "rolling, lane {k}");
+            let hl = chunk.history(k);
+            assert_eq!(
+                bits(&h.tangential),
+                bits(&hl.tangential),
+                "spring, lane {k}"
+            );
+            assert_eq!(
+                bits(&h.rolling),
+                bits(&hl.rolling),
+                "rolling spring, lane {k}"
+            );
+        }
+    }
 }

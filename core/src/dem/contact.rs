@@ -15,10 +15,13 @@
 //! the overlap rate.) Cohesion then acts toward the partner. The signed total normal force is
 //! F_n = F_r − F_c (positive = repulsive); on grain i it is −F_n n̂.
 //!
-//! **Performance.** Slots are called once per *chunk* of contacts ([`NormalModel::apply`] etc.),
-//! not once per contact. The default `apply` bodies loop over the chunk calling the per-contact
-//! method; a default method is compiled separately for every implementing type, so inside the
-//! loop the calls are static and inline. A plugin gets this for free.
+//! **Performance.** Slots are called once per [`ContactChunk`] of up to [`LANES`] touching
+//! contacts, stored as struct-of-arrays (one array per quantity), not once per contact. A plugin
+//! only has to write the per-contact method (`elastic`, `force` or `update` on a
+//! [`ContactWork`]); the default `apply` loops over the lanes calling it, statically and
+//! inline. A plugin may override `apply` with a loop over the lane arrays, which the compiler
+//! can vectorise (the shipped models do; each must give the same numbers as its per-contact
+//! method, and their tests check that).
 
 use super::particles::Vec3;
 use std::fmt::Debug;
@@ -92,6 +95,183 @@ impl ContactWork {
     }
 }
 
+/// Number of lanes (contacts) of a [`ContactChunk`].
+pub const LANES: usize = 64;
+
+/// One value per lane.
+pub type Lanes = [f64; LANES];
+/// One vector per lane, by component: `v[axis][lane]`.
+pub type Lanes3 = [[f64; LANES]; 3];
+
+/// Up to [`LANES`] touching contacts as struct-of-arrays: the engine fills the geometry and
+/// the springs, the slots fill the forces. Lanes `len..` are unused. Field meanings, units and
+/// signs are those of the same-named fields of [`ContactWork`] and [`ContactHistory`].
+#[derive(Debug, Clone)]
+#[allow(missing_docs)]
+pub struct ContactChunk {
+    /// Number of contacts in use.
+    pub len: usize,
+    pub i: [u32; LANES],
+    pub j: [u32; LANES],
+    pub normal: Lanes3,
+    pub overlap: Lanes,
+    pub overlap_rate: Lanes,
+    pub radius_i: Lanes,
+    pub radius_j: Lanes,
+    pub effective_radius: Lanes,
+    pub effective_mass: Lanes,
+    pub rolling_inertia: Lanes,
+    pub lever_i: Lanes,
+    pub lever_j: Lanes,
+    pub tangential_velocity: Lanes3,
+    pub relative_spin: Lanes3,
+    pub elastic: Lanes,
+    pub stiffness: Lanes,
+    pub damping: Lanes,
+    pub repulsive: Lanes,
+    pub cohesion: Lanes,
+    pub tangential: Lanes3,
+    pub rolling: Lanes3,
+    /// History: tangential spring elongation u_t.
+    pub spring: Lanes3,
+    /// History: rolling spring torque M_k.
+    pub rolling_spring: Lanes3,
+}
+
+/// Vector `k` of lane arrays.
+#[inline(always)]
+pub fn lane3(v: &Lanes3, k: usize) -> Vec3 {
+    Vec3::new(v[0][k], v[1][k], v[2][k])
+}
+
+/// Store vector `x` in lane `k`.
+#[inline(always)]
+pub fn set_lane3(v: &mut Lanes3, k: usize, x: &Vec3) {
+    v[0][k] = x[0];
+    v[1][k] = x[1];
+    v[2][k] = x[2];
+}
+
+impl ContactChunk {
+    /// An empty chunk, on the heap (it is about 18 kB).
+    pub fn boxed() -> Box<Self> {
+        let z = [0.0; LANES];
+        let z3 = [z; 3];
+        Box::new(Self {
+            len: 0,
+            i: [0; LANES],
+            j: [0; LANES],
+            normal: z3,
+            overlap: z,
+            overlap_rate: z,
+            radius_i: z,
+            radius_j: z,
+            effective_radius: z,
+            effective_mass: z,
+            rolling_inertia: z,
+            lever_i: z,
+            lever_j: z,
+            tangential_velocity: z3,
+            relative_spin: z3,
+            elastic: z,
+            stiffness: z,
+            damping: z,
+            repulsive: z,
+            cohesion: z,
+            tangential: z3,
+            rolling: z3,
+            spring: z3,
+            rolling_spring: z3,
+        })
+    }
+
+    /// Lane `k` as a per-contact record (active, with every input and output).
+    #[inline]
+    pub fn work(&self, k: usize) -> ContactWork {
+        ContactWork {
+            i: self.i[k],
+            j: self.j[k],
+            active: true,
+            normal: lane3(&self.normal, k),
+            overlap: self.overlap[k],
+            overlap_rate: self.overlap_rate[k],
+            radius_i: self.radius_i[k],
+            radius_j: self.radius_j[k],
+            effective_radius: self.effective_radius[k],
+            effective_mass: self.effective_mass[k],
+            rolling_inertia: self.rolling_inertia[k],
+            lever_i: self.lever_i[k],
+            lever_j: self.lever_j[k],
+            tangential_velocity: lane3(&self.tangential_velocity, k),
+            relative_spin: lane3(&self.relative_spin, k),
+            elastic: self.elastic[k],
+            stiffness: self.stiffness[k],
+            damping: self.damping[k],
+            repulsive: self.repulsive[k],
+            cohesion: self.cohesion[k],
+            tangential: lane3(&self.tangential, k),
+            rolling: lane3(&self.rolling, k),
+        }
+    }
+
+    /// The history of lane `k`.
+    #[inline]
+    pub fn history(&self, k: usize) -> ContactHistory {
+        ContactHistory {
+            tangential: lane3(&self.spring, k),
+            rolling: lane3(&self.rolling_spring, k),
+        }
+    }
+
+    /// Store the geometry (inputs) of `w` in lane `k`.
+    #[inline]
+    pub fn set_geometry(&mut self, k: usize, w: &ContactWork) {
+        self.i[k] = w.i;
+        self.j[k] = w.j;
+        set_lane3(&mut self.normal, k, &w.normal);
+        self.overlap[k] = w.overlap;
+        self.overlap_rate[k] = w.overlap_rate;
+        self.radius_i[k] = w.radius_i;
+        self.radius_j[k] = w.radius_j;
+        self.effective_radius[k] = w.effective_radius;
+        self.effective_mass[k] = w.effective_mass;
+        self.rolling_inertia[k] = w.rolling_inertia;
+        self.lever_i[k] = w.lever_i;
+        self.lever_j[k] = w.lever_j;
+        set_lane3(&mut self.tangential_velocity, k, &w.tangential_velocity);
+        set_lane3(&mut self.relative_spin, k, &w.relative_spin);
+    }
+
+    /// Store the history `h` in lane `k`.
+    #[inline]
+    pub fn set_history(&mut self, k: usize, h: &ContactHistory) {
+        set_lane3(&mut self.spring, k, &h.tangential);
+        set_lane3(&mut self.rolling_spring, k, &h.rolling);
+    }
+
+    /// Copy the slot outputs of lane `k` into `w`.
+    #[inline]
+    pub fn outputs_into(&self, k: usize, w: &mut ContactWork) {
+        w.elastic = self.elastic[k];
+        w.stiffness = self.stiffness[k];
+        w.damping = self.damping[k];
+        w.repulsive = self.repulsive[k];
+        w.cohesion = self.cohesion[k];
+        w.tangential = lane3(&self.tangential, k);
+        w.rolling = lane3(&self.rolling, k);
+    }
+
+    /// The normal force bounding friction in lane `k`: |F_r − F_c| (`total`) or F_r.
+    #[inline(always)]
+    pub fn cap_force(&self, k: usize, total: bool) -> f64 {
+        if total {
+            (self.repulsive[k] - self.cohesion[k]).abs()
+        } else {
+            self.repulsive[k]
+        }
+    }
+}
+
 /// Per-contact memory that lives as long as the contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactHistory {
@@ -105,18 +285,36 @@ pub struct ContactHistory {
 /// the spring turns rigidly with the contact.
 #[inline]
 pub fn project_to_tangent_plane(v: Vec3, n: &Vec3) -> Vec3 {
-    let len2 = v.norm_squared();
-    if len2 == 0.0 {
-        return v;
-    }
-    let p = v - n * v.dot(n);
-    let plen2 = p.norm_squared();
+    let r = tangent_projection([v[0], v[1], v[2]], [n[0], n[1], n[2]]);
+    Vec3::new(r[0], r[1], r[2])
+}
+
+/// [`project_to_tangent_plane`] on components, written without branches (selects) so that a
+/// loop over chunk lanes can be vectorised.
+#[inline(always)]
+pub fn tangent_projection(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let along = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+    let p = [
+        v[0] - n[0] * along,
+        v[1] - n[1] * along,
+        v[2] - n[2] * along,
+    ];
+    let plen2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
     // a history (nearly) parallel to the new normal has no tangential direction left
-    if plen2 <= 1e-30 * len2 {
-        Vec3::zeros()
-    } else {
-        p * (len2 / plen2).sqrt()
-    }
+    let keep = plen2 > 1e-30 * len2;
+    let scale = (len2 / plen2).sqrt();
+    let untouched = len2 == 0.0;
+    let pick = |v: f64, p: f64| {
+        if untouched {
+            v
+        } else if keep {
+            p * scale
+        } else {
+            0.0
+        }
+    };
+    [pick(v[0], p[0]), pick(v[1], p[1]), pick(v[2], p[2])]
 }
 
 /// The `normal` slot: elastic repulsion.
@@ -135,12 +333,12 @@ pub trait NormalModel: Send + Sync + Debug {
         None
     }
 
-    /// Fill `elastic` and `stiffness` of the active contacts of a chunk.
-    fn apply(&self, works: &mut [ContactWork]) {
-        for w in works.iter_mut().filter(|w| w.active) {
-            let (f, k) = self.elastic(w.overlap, w);
-            w.elastic = f;
-            w.stiffness = k;
+    /// Fill `elastic` and `stiffness` of every lane of a chunk.
+    fn apply(&self, c: &mut ContactChunk) {
+        for k in 0..c.len {
+            let (f, s) = self.elastic(c.overlap[k], &c.work(k));
+            c.elastic[k] = f;
+            c.stiffness[k] = s;
         }
     }
 }
@@ -157,10 +355,10 @@ pub trait DampingModel: Send + Sync + Debug {
         Ok(())
     }
 
-    /// Fill `damping` of the active contacts of a chunk.
-    fn apply(&self, works: &mut [ContactWork]) {
-        for w in works.iter_mut().filter(|w| w.active) {
-            w.damping = self.force(w);
+    /// Fill `damping` of every lane of a chunk.
+    fn apply(&self, c: &mut ContactChunk) {
+        for k in 0..c.len {
+            c.damping[k] = self.force(&c.work(k));
         }
     }
 }
@@ -171,10 +369,10 @@ pub trait CohesionModel: Send + Sync + Debug {
     /// Attractive magnitude ≥ 0.
     fn force(&self, work: &ContactWork) -> f64;
 
-    /// Fill `cohesion` of the active contacts of a chunk.
-    fn apply(&self, works: &mut [ContactWork]) {
-        for w in works.iter_mut().filter(|w| w.active) {
-            w.cohesion = self.force(w);
+    /// Fill `cohesion` of every lane of a chunk.
+    fn apply(&self, c: &mut ContactChunk) {
+        for k in 0..c.len {
+            c.cohesion[k] = self.force(&c.work(k));
         }
     }
 }
@@ -185,12 +383,13 @@ pub trait TangentialModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.tangential`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
 
-    /// Update every active contact of a chunk.
-    fn apply(&self, works: &mut [ContactWork], history: &mut [ContactHistory], dt: f64) {
-        for (w, h) in works.iter_mut().zip(history.iter_mut()) {
-            if w.active {
-                self.update(w, h, dt);
-            }
+    /// Update every lane of a chunk: `tangential` and the tangential spring.
+    fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        for k in 0..c.len {
+            let (mut w, mut h) = (c.work(k), c.history(k));
+            self.update(&mut w, &mut h, dt);
+            set_lane3(&mut c.tangential, k, &w.tangential);
+            set_lane3(&mut c.spring, k, &h.tangential);
         }
     }
 }
@@ -201,12 +400,13 @@ pub trait RollingModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.rolling`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
 
-    /// Update every active contact of a chunk.
-    fn apply(&self, works: &mut [ContactWork], history: &mut [ContactHistory], dt: f64) {
-        for (w, h) in works.iter_mut().zip(history.iter_mut()) {
-            if w.active {
-                self.update(w, h, dt);
-            }
+    /// Update every lane of a chunk: `rolling` and the rolling spring.
+    fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        for k in 0..c.len {
+            let (mut w, mut h) = (c.work(k), c.history(k));
+            self.update(&mut w, &mut h, dt);
+            set_lane3(&mut c.rolling, k, &w.rolling);
+            set_lane3(&mut c.rolling_spring, k, &h.rolling);
         }
     }
 }
@@ -227,39 +427,65 @@ pub struct ContactLaw {
 }
 
 impl ContactLaw {
-    /// Evaluate every slot on a chunk of contacts. Inactive contacts get zero force and their
-    /// history is cleared (a contact that opens forgets its springs).
-    pub fn evaluate(&self, works: &mut [ContactWork], history: &mut [ContactHistory], dt: f64) {
-        for (w, h) in works.iter_mut().zip(history.iter_mut()) {
-            if !w.active {
-                *h = ContactHistory::default();
-            }
-            w.elastic = 0.0;
-            w.stiffness = 0.0;
-            w.damping = 0.0;
-            w.cohesion = 0.0;
-            w.tangential = Vec3::zeros();
-            w.rolling = Vec3::zeros();
+    /// Evaluate every slot on the lanes of a chunk (all touching), in slot order: normal,
+    /// damping, the clamp F_r = max(F_e + F_d, 0), cohesion, tangential, rolling.
+    pub fn evaluate_chunk(&self, c: &mut ContactChunk, dt: f64) {
+        let n = c.len;
+        for a in [
+            &mut c.elastic,
+            &mut c.stiffness,
+            &mut c.damping,
+            &mut c.cohesion,
+        ] {
+            a[..n].fill(0.0);
         }
-        self.normal.apply(works);
+        for a in c.tangential.iter_mut().chain(c.rolling.iter_mut()) {
+            a[..n].fill(0.0);
+        }
+        self.normal.apply(c);
         if let Some(d) = &self.damping {
-            d.apply(works);
+            d.apply(c);
         }
-        for w in works.iter_mut() {
-            w.repulsive = if w.active {
-                (w.elastic + w.damping).max(0.0)
-            } else {
-                0.0
-            };
+        for k in 0..n {
+            c.repulsive[k] = (c.elastic[k] + c.damping[k]).max(0.0);
         }
-        if let Some(c) = &self.cohesion {
-            c.apply(works);
+        if let Some(m) = &self.cohesion {
+            m.apply(c);
         }
         if let Some(t) = &self.tangential {
-            t.apply(works, history, dt);
+            t.apply(c, dt);
         }
         if let Some(r) = &self.rolling {
-            r.apply(works, history, dt);
+            r.apply(c, dt);
+        }
+    }
+
+    /// Evaluate every slot on a list of contacts (packed into chunks on the way). Inactive
+    /// contacts get zero force and their history is cleared (a contact that opens forgets its
+    /// springs).
+    pub fn evaluate(&self, works: &mut [ContactWork], history: &mut [ContactHistory], dt: f64) {
+        let mut c = ContactChunk::boxed();
+        for (ws, hs) in works.chunks_mut(LANES).zip(history.chunks_mut(LANES)) {
+            c.len = 0;
+            for (w, h) in ws.iter_mut().zip(hs.iter_mut()) {
+                w.clear_outputs();
+                if w.active {
+                    c.set_geometry(c.len, w);
+                    c.set_history(c.len, h);
+                    c.len += 1;
+                } else {
+                    *h = ContactHistory::default();
+                }
+            }
+            self.evaluate_chunk(&mut c, dt);
+            let mut k = 0;
+            for (w, h) in ws.iter_mut().zip(hs.iter_mut()) {
+                if w.active {
+                    c.outputs_into(k, w);
+                    *h = c.history(k);
+                    k += 1;
+                }
+            }
         }
     }
 

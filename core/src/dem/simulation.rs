@@ -3,7 +3,7 @@
 
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
-use super::contact::{ContactHistory, ContactLaw, ContactWork};
+use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES};
 use super::field::Field;
 use super::neighbor::NeighborList;
 use super::particles::{Particles, Vec3};
@@ -11,8 +11,8 @@ use super::team::{Disjoint, Member, Team};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Contacts per parallel work chunk.
-const CHUNK: usize = 64;
+/// Contacts per work chunk (one [`ContactChunk`]).
+const CHUNK: usize = LANES;
 
 /// Smallest system that is split over a thread team; smaller ones run on the calling thread.
 const TEAM_MIN_GRAINS: usize = 256;
@@ -826,8 +826,7 @@ impl ChunkTally {
 /// pass runs over a few kilobytes that stay in the L1 cache.
 #[derive(Debug)]
 struct ChunkScratch {
-    works: Vec<ContactWork>,
-    history: Vec<ContactHistory>,
+    chunk: Box<ContactChunk>,
     /// chunk indices of the touching pairs
     slot: Vec<u32>,
     /// chunk indices of the separated pairs
@@ -839,8 +838,7 @@ struct ChunkScratch {
 impl ChunkScratch {
     fn new() -> Self {
         Self {
-            works: vec![ContactWork::default(); CHUNK],
-            history: vec![ContactHistory::default(); CHUNK],
+            chunk: ContactChunk::boxed(),
             slot: vec![0; CHUNK],
             apart: vec![0; CHUNK],
             separation: vec![(Vec3::zeros(), 0.0); CHUNK],
@@ -882,23 +880,26 @@ impl ChunkScratch {
             out[k as usize] = PairForce::default();
         }
         // 3. touching pairs: the full geometry, packed with their history
+        let ch = &mut *self.chunk;
+        ch.len = m;
         for c in 0..m {
             let k = self.slot[c] as usize;
-            let w = &mut self.works[c];
-            (w.i, w.j) = pairs[k];
             let (d, dist2) = self.separation[c];
-            fill_geometry(w, d, dist2, p);
-            self.history[c] = history[k];
+            let mut w = ContactWork::default();
+            (w.i, w.j) = pairs[k];
+            fill_geometry(&mut w, d, dist2, p);
+            ch.set_geometry(c, &w);
+            ch.set_history(c, &history[k]);
         }
-        law.evaluate(&mut self.works[..m], &mut self.history[..m], dt);
+        law.evaluate_chunk(ch, dt);
         let mut tally = ChunkTally {
             contacts: m,
             ..Default::default()
         };
         for q in 0..m {
             let k = self.slot[q] as usize;
-            let w = &self.works[q];
-            history[k] = self.history[q];
+            let w = &ch.work(q);
+            history[k] = ch.history(q);
             out[k] = PairForce::of(w);
             // k increases, so a strict comparison keeps the lowest index on ties; the division
             // is only done for overlaps that may beat the worst so far

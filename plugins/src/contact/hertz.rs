@@ -2,7 +2,7 @@
 //! Young's modulus, but the seed uses one k_n for every pair, and so does this model).
 
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactWork, NormalModel};
+use talus_core::dem::contact::{ContactChunk, ContactWork, NormalModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 pub use talus_core::experiment::scaling::HERTZ_TIME_INTEGRAL;
@@ -29,6 +29,16 @@ impl NormalModel for Hertz {
     fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
         let s = overlap.sqrt();
         (self.stiffness * overlap * s, 1.5 * self.stiffness * s)
+    }
+
+    fn apply(&self, c: &mut ContactChunk) {
+        let n = c.len;
+        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
+        for q in 0..n {
+            let s = xi[q].sqrt();
+            f[q] = self.stiffness * xi[q] * s;
+            k[q] = 1.5 * self.stiffness * s;
+        }
     }
 
     /// t_c = 2 I ξ_max / v with I the Hertz time integral (energy conservation).

@@ -1,7 +1,7 @@
 //! Linear (Hooke) normal force F_e = k ξ, for comparison.
 
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactWork, NormalModel};
+use talus_core::dem::contact::{ContactChunk, ContactWork, NormalModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Linear normal spring.
@@ -17,6 +17,14 @@ impl NormalModel for Hooke {
     #[inline]
     fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
         (self.stiffness * overlap, self.stiffness)
+    }
+
+    fn apply(&self, c: &mut ContactChunk) {
+        let n = c.len;
+        for q in 0..n {
+            c.elastic[q] = self.stiffness * c.overlap[q];
+            c.stiffness[q] = self.stiffness;
+        }
     }
 
     /// Half a period of the contact oscillator, π sqrt(m*/k).

@@ -2,7 +2,7 @@
 //! see `talus_core::dem::contact`).
 
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactWork, DampingModel};
+use talus_core::dem::contact::{ContactChunk, ContactWork, DampingModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Linear dashpot.
@@ -18,6 +18,12 @@ impl DampingModel for LinearDashpot {
     #[inline]
     fn force(&self, w: &ContactWork) -> f64 {
         self.coefficient * w.overlap_rate
+    }
+
+    fn apply(&self, c: &mut ContactChunk) {
+        for q in 0..c.len {
+            c.damping[q] = self.coefficient * c.overlap_rate[q];
+        }
     }
 }
 

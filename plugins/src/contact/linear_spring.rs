@@ -7,7 +7,8 @@
 use super::CapForce;
 use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{
-    ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane,
+    ContactChunk, ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane,
+    tangent_projection,
 };
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
@@ -43,6 +44,58 @@ impl TangentialModel for LinearSpring {
         } else {
             h.tangential = u;
             w.tangential = trial;
+        }
+    }
+
+    /// The same arithmetic as [`LinearSpring::update`], lane by lane and without branches.
+    fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        let total = self.cap == CapForce::Total;
+        let (k, d) = (self.stiffness, self.damping);
+        let n = c.len;
+        let ContactChunk {
+            normal,
+            tangential_velocity: vt,
+            spring,
+            tangential,
+            repulsive,
+            cohesion,
+            ..
+        } = c;
+        let (nx, ny, nz) = (&normal[0][..n], &normal[1][..n], &normal[2][..n]);
+        let (vx, vy, vz) = (&vt[0][..n], &vt[1][..n], &vt[2][..n]);
+        let (rep, coh) = (&repulsive[..n], &cohesion[..n]);
+        let [sx, sy, sz] = spring;
+        let (sx, sy, sz) = (&mut sx[..n], &mut sy[..n], &mut sz[..n]);
+        let [tx, ty, tz] = tangential;
+        let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
+        for q in 0..n {
+            let proj = tangent_projection([sx[q], sy[q], sz[q]], [nx[q], ny[q], nz[q]]);
+            let u = [
+                proj[0] + vx[q] * dt,
+                proj[1] + vy[q] * dt,
+                proj[2] + vz[q] * dt,
+            ];
+            let trial = [
+                -u[0] * k - vx[q] * d,
+                -u[1] * k - vy[q] * d,
+                -u[2] * k - vz[q] * d,
+            ];
+            let cap = if total {
+                (rep[q] - coh[q]).abs()
+            } else {
+                rep[q]
+            };
+            let limit = self.friction * cap;
+            let mag2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
+            let slide = mag2 > limit * limit;
+            let scale = limit / mag2.sqrt();
+            let f = [trial[0] * scale, trial[1] * scale, trial[2] * scale];
+            tx[q] = if slide { f[0] } else { trial[0] };
+            ty[q] = if slide { f[1] } else { trial[1] };
+            tz[q] = if slide { f[2] } else { trial[2] };
+            sx[q] = if slide { -(f[0] + vx[q] * d) / k } else { u[0] };
+            sy[q] = if slide { -(f[1] + vy[q] * d) / k } else { u[1] };
+            sz[q] = if slide { -(f[2] + vz[q] * d) / k } else { u[2] };
         }
     }
 }

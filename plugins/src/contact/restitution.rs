@@ -5,7 +5,7 @@
 //! that the engine's restitution equals e.
 
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{ContactWork, DampingModel, NormalModel};
+use talus_core::dem::contact::{ContactChunk, ContactWork, DampingModel, NormalModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Restitution-calibrated damping.
@@ -50,6 +50,19 @@ impl DampingModel for Restitution {
     #[inline]
     fn force(&self, w: &ContactWork) -> f64 {
         self.damping_factor * (w.effective_mass * w.stiffness).sqrt() * w.overlap_rate
+    }
+
+    fn apply(&self, c: &mut ContactChunk) {
+        let n = c.len;
+        let (m, k, rate) = (
+            &c.effective_mass[..n],
+            &c.stiffness[..n],
+            &c.overlap_rate[..n],
+        );
+        let out = &mut c.damping[..n];
+        for q in 0..n {
+            out[q] = self.damping_factor * (m[q] * k[q]).sqrt() * rate[q];
+        }
     }
 
     fn prepare(&mut self, normal: &dyn NormalModel) -> Result<(), String> {

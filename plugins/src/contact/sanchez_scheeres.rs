@@ -2,7 +2,7 @@
 //! partner while in contact (π a² σ_yy for equal spheres).
 
 use serde::{Deserialize, Serialize};
-use talus_core::dem::contact::{CohesionModel, ContactWork};
+use talus_core::dem::contact::{CohesionModel, ContactChunk, ContactWork};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
 /// Interparticle cohesion from a tensile strength.
@@ -19,6 +19,15 @@ impl CohesionModel for SanchezScheeres {
     fn force(&self, w: &ContactWork) -> f64 {
         let (a, b) = (w.radius_i * w.radius_i, w.radius_j * w.radius_j);
         2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength
+    }
+
+    fn apply(&self, c: &mut ContactChunk) {
+        let n = c.len;
+        let (ri, rj, out) = (&c.radius_i[..n], &c.radius_j[..n], &mut c.cohesion[..n]);
+        for q in 0..n {
+            let (a, b) = (ri[q] * ri[q], rj[q] * rj[q]);
+            out[q] = 2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength;
+        }
     }
 }
 

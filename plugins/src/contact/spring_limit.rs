@@ -9,7 +9,8 @@
 use super::CapForce;
 use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{
-    ContactHistory, ContactWork, RollingModel, project_to_tangent_plane,
+    ContactChunk, ContactHistory, ContactWork, RollingModel, project_to_tangent_plane,
+    tangent_projection,
 };
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
@@ -53,6 +54,80 @@ impl RollingModel for SpringLimit {
         };
         h.rolling = m;
         w.rolling = m + damping;
+    }
+
+    /// The same arithmetic as [`SpringLimit::update`], lane by lane and without branches.
+    fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        let total = self.cap == CapForce::Total;
+        let mu = self.friction;
+        let n = c.len;
+        let ContactChunk {
+            normal,
+            relative_spin,
+            effective_radius,
+            rolling_inertia,
+            stiffness,
+            repulsive,
+            cohesion,
+            rolling_spring,
+            rolling,
+            ..
+        } = c;
+        let (nx, ny, nz) = (&normal[0][..n], &normal[1][..n], &normal[2][..n]);
+        let (wx, wy, wz) = (
+            &relative_spin[0][..n],
+            &relative_spin[1][..n],
+            &relative_spin[2][..n],
+        );
+        let (rs, inertia, stiff) = (
+            &effective_radius[..n],
+            &rolling_inertia[..n],
+            &stiffness[..n],
+        );
+        let (rep, coh) = (&repulsive[..n], &cohesion[..n]);
+        let [sx, sy, sz] = rolling_spring;
+        let (sx, sy, sz) = (&mut sx[..n], &mut sy[..n], &mut sz[..n]);
+        let [ox, oy, oz] = rolling;
+        let (ox, oy, oz) = (&mut ox[..n], &mut oy[..n], &mut oz[..n]);
+        for q in 0..n {
+            let along = wx[q] * nx[q] + wy[q] * ny[q] + wz[q] * nz[q];
+            let rel = [
+                wx[q] - nx[q] * along,
+                wy[q] - ny[q] * along,
+                wz[q] - nz[q] * along,
+            ];
+            let r = rs[q];
+            let kr = self.stiffness.unwrap_or(2.25 * stiff[q] * mu * mu * r * r);
+            let proj = tangent_projection([sx[q], sy[q], sz[q]], [nx[q], ny[q], nz[q]]);
+            let step = kr * dt;
+            let m = [
+                proj[0] - rel[0] * step,
+                proj[1] - rel[1] * step,
+                proj[2] - rel[2] * step,
+            ];
+            let cap = if total {
+                (rep[q] - coh[q]).abs()
+            } else {
+                rep[q]
+            };
+            let limit = mu * r * cap;
+            let mag2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
+            let capped = mag2 >= limit * limit;
+            let scale = if capped && mag2 > 0.0 {
+                limit / mag2.sqrt()
+            } else {
+                1.0
+            };
+            let viscous = 2.0 * self.damping_ratio * (inertia[q] * kr).sqrt();
+            let mk = [m[0] * scale, m[1] * scale, m[2] * scale];
+            let damp = |x: f64| if capped { 0.0 } else { -x * viscous };
+            sx[q] = mk[0];
+            sy[q] = mk[1];
+            sz[q] = mk[2];
+            ox[q] = mk[0] + damp(rel[0]);
+            oy[q] = mk[1] + damp(rel[1]);
+            oz[q] = mk[2] + damp(rel[2]);
+        }
     }
 }
 
