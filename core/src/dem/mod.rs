@@ -3,6 +3,7 @@
 //! - [`particles`]: particle state as struct-of-arrays.
 //! - [`contact`]: the contact-law slots (normal, damping, cohesion, tangential, rolling) as
 //!   trait objects, the per-contact work record, and the material-pair table.
+//! - [`contact_pass`]: one chunk of candidate pairs through geometry, contact law and write-back.
 //! - [`neighbor`]: cell-grid Verlet pair list with a skin; contact history survives rebuilds.
 //! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
@@ -17,6 +18,7 @@
 pub mod boundary;
 pub mod config;
 pub mod contact;
+pub mod contact_pass;
 pub mod field;
 pub mod io;
 pub mod neighbor;

@@ -3,7 +3,9 @@
 
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
-use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES};
+use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
+use super::contact_pass::{ChunkScratch, ChunkTally, Worst};
+pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::neighbor::NeighborList;
 use super::particles::{Particles, Vec3};
@@ -179,34 +181,6 @@ fn on_team(team: &Option<Team>, job: impl Fn(Member<'_>) + Sync) {
     match team {
         Some(t) => t.run(job),
         None => job(Member::alone()),
-    }
-}
-
-/// Read-only view of the grain state the contact geometry needs.
-#[derive(Clone, Copy)]
-pub struct GrainView<'a> {
-    /// Centres.
-    pub position: &'a [Vec3],
-    /// Velocities.
-    pub velocity: &'a [Vec3],
-    /// Angular velocities.
-    pub spin: &'a [Vec3],
-    /// Radii.
-    pub radius: &'a [f64],
-    /// Masses.
-    pub mass: &'a [f64],
-}
-
-impl<'a> GrainView<'a> {
-    /// The view of a whole particle set.
-    pub fn of(p: &'a Particles) -> Self {
-        Self {
-            position: &p.position,
-            velocity: &p.velocity,
-            spin: &p.spin,
-            radius: &p.radius,
-            mass: &p.mass,
-        }
     }
 }
 
@@ -427,7 +401,17 @@ impl Simulation {
             self.history =
                 self.neighbors
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
-            self.pair_forces = vec![PairForce::default(); self.neighbors.pairs.len()];
+            // a pair whose spring survived the rebuild is marked active so that the contact
+            // pass clears the spring if the pair is found separated (inactive records must
+            // have zero history)
+            self.pair_forces = self
+                .history
+                .iter()
+                .map(|h| PairForce {
+                    active: *h != ContactHistory::default(),
+                    ..PairForce::default()
+                })
+                .collect();
         }
         // fields first (they may use the rayon pool themselves), by impulse multiple time
         // stepping: a field with refresh interval n acts as n times its force on every n-th
@@ -527,14 +511,12 @@ impl Simulation {
                 for &e in &nb.adjacency
                     [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
                 {
+                    // branch-free: whether g is the pair's i or j is a coin toss; x · (−1) and
+                    // a + (−x) are exact, so this sums the same numbers as a − x
                     let c = &pf[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        fg += c.force;
-                        tg += c.torque_i;
-                    } else {
-                        fg -= c.force;
-                        tg += c.torque_j;
-                    }
+                    let as_j = e & 1 == 1;
+                    fg += c.force * if as_j { -1.0 } else { 1.0 };
+                    tg += *if as_j { &c.torque_j } else { &c.torque_i };
                 }
                 let mut worst = 0.0f64;
                 for wall in walls {
@@ -698,65 +680,6 @@ impl GrainTally {
     }
 }
 
-/// Fill the geometric part of a contact record from the grains' state; returns whether the
-/// grains overlap (`c.active`).
-#[inline]
-pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) -> bool {
-    let (d, dist2) = separation(c.i, c.j, p, b);
-    if !touching(c.i, c.j, dist2, p) {
-        c.active = false;
-        c.overlap = 0.0;
-        return false;
-    }
-    fill_geometry(c, d, dist2, p);
-    true
-}
-
-/// Minimum-image displacement from grain i to grain j and its squared length.
-#[inline(always)]
-fn separation(i: u32, j: u32, p: &GrainView<'_>, b: &Boundary) -> (Vec3, f64) {
-    let d = b.displacement(&p.position[i as usize], &p.position[j as usize]);
-    (d, d.norm_squared())
-}
-
-/// Whether grains i and j at squared distance `dist2` overlap (coincident centres do not
-/// count: they have no normal).
-#[inline(always)]
-fn touching(i: u32, j: u32, dist2: f64, p: &GrainView<'_>) -> bool {
-    let reach = p.radius[i as usize] + p.radius[j as usize];
-    (dist2 < reach * reach) & (dist2 != 0.0)
-}
-
-/// The geometry of an overlapping pair (`c.i`, `c.j`) separated by `d` (`dist2` = |d|²).
-#[inline(always)]
-fn fill_geometry(c: &mut ContactWork, d: Vec3, dist2: f64, p: &GrainView<'_>) {
-    let (i, j) = (c.i as usize, c.j as usize);
-    let (ai, aj) = (p.radius[i], p.radius[j]);
-    let reach = ai + aj;
-    let dist = dist2.sqrt();
-    let n = d * (1.0 / dist);
-    let overlap = reach - dist;
-    let (li, lj) = (ai - 0.5 * overlap, aj - 0.5 * overlap);
-    let dv = p.velocity[i] - p.velocity[j];
-    let v_rel = dv + (p.spin[i] * li + p.spin[j] * lj).cross(&n);
-    let (mi, mj) = (p.mass[i], p.mass[j]);
-    // I + m a² = 1.4 m a² for a solid sphere about its contact point
-    let (ri, rj) = (1.4 * mi * ai * ai, 1.4 * mj * aj * aj);
-    c.active = true;
-    c.normal = n;
-    c.overlap = overlap;
-    c.overlap_rate = dv.dot(&n);
-    c.radius_i = ai;
-    c.radius_j = aj;
-    c.effective_radius = ai * aj / reach;
-    c.effective_mass = mi * mj / (mi + mj);
-    c.rolling_inertia = ri * rj / (ri + rj);
-    c.lever_i = li;
-    c.lever_j = lj;
-    c.tangential_velocity = v_rel - n * v_rel.dot(&n);
-    c.relative_spin = p.spin[i] - p.spin[j];
-}
-
 /// A grain-grain contact of the last force evaluation, as [`Simulation::contacts`] lists it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
@@ -776,178 +699,4 @@ pub struct Contact {
     pub normal_force: f64,
     /// Total contact force on i from j (normal and tangential); on j it is the opposite.
     pub force: Vec3,
-}
-
-/// The largest overlap ratio seen and where (a pair or grain index; `usize::MAX`: none).
-/// Merging keeps the larger ratio and, on ties, the lower index, so the result does not depend
-/// on how the work was split between threads.
-#[derive(Debug, Clone, Copy)]
-struct Worst {
-    ratio: f64,
-    index: usize,
-}
-
-impl Default for Worst {
-    fn default() -> Self {
-        Self {
-            ratio: 0.0,
-            index: usize::MAX,
-        }
-    }
-}
-
-impl Worst {
-    fn merge(self, o: Self) -> Self {
-        if o.ratio > self.ratio || (o.ratio == self.ratio && o.index < self.index) {
-            o
-        } else {
-            self
-        }
-    }
-}
-
-/// Contact count and worst overlap (index into the pair list) of a set of chunks.
-#[derive(Debug, Clone, Copy, Default)]
-struct ChunkTally {
-    contacts: usize,
-    worst: Worst,
-}
-
-impl ChunkTally {
-    fn merge(self, o: Self) -> Self {
-        Self {
-            contacts: self.contacts + o.contacts,
-            worst: self.worst.merge(o.worst),
-        }
-    }
-}
-
-/// Per-thread scratch for one chunk: the chunk's *active* contacts, packed, so that every slot
-/// pass runs over a few kilobytes that stay in the L1 cache.
-#[derive(Debug)]
-struct ChunkScratch {
-    chunk: Box<ContactChunk>,
-    /// chunk indices of the touching pairs
-    slot: Vec<u32>,
-    /// chunk indices of the separated pairs
-    apart: Vec<u32>,
-    /// displacement and squared distance of the touching pairs
-    separation: Vec<(Vec3, f64)>,
-}
-
-impl ChunkScratch {
-    fn new() -> Self {
-        Self {
-            chunk: ContactChunk::boxed(),
-            slot: vec![0; CHUNK],
-            apart: vec![0; CHUNK],
-            separation: vec![(Vec3::zeros(), 0.0); CHUNK],
-        }
-    }
-
-    /// Evaluate one chunk of candidate pairs (`first` is the index of `pairs[0]` in the pair
-    /// list): geometry, packing of the active ones, every slot of `law`, and the per-pair
-    /// forces and histories written back. Pairs out of contact get zero force and lose their
-    /// history.
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate(
-        &mut self,
-        law: &ContactLaw,
-        pairs: &[(u32, u32)],
-        history: &mut [ContactHistory],
-        out: &mut [PairForce],
-        p: &GrainView<'_>,
-        b: &Boundary,
-        dt: f64,
-        first: usize,
-    ) -> ChunkTally {
-        // 1. which pairs touch: branch-free, the indices of touching and separated pairs are
-        //    packed apart (whether a pair touches is close to a coin toss in a dense bed, so a
-        //    branch here would be mispredicted often)
-        let (mut m, mut q) = (0, 0);
-        for (k, &(i, j)) in pairs.iter().enumerate() {
-            let (d, dist2) = separation(i, j, p, b);
-            let on = touching(i, j, dist2, p);
-            self.slot[m] = k as u32;
-            self.apart[q] = k as u32;
-            self.separation[m] = (d, dist2);
-            m += usize::from(on);
-            q += usize::from(!on);
-        }
-        // 2. separated pairs: no force, and their springs are forgotten
-        for &k in &self.apart[..q] {
-            history[k as usize] = ContactHistory::default();
-            out[k as usize] = PairForce::default();
-        }
-        // 3. touching pairs: the full geometry, packed with their history
-        let ch = &mut *self.chunk;
-        ch.len = m;
-        for c in 0..m {
-            let k = self.slot[c] as usize;
-            let (d, dist2) = self.separation[c];
-            let mut w = ContactWork::default();
-            (w.i, w.j) = pairs[k];
-            fill_geometry(&mut w, d, dist2, p);
-            ch.set_geometry(c, &w);
-            ch.set_history(c, &history[k]);
-        }
-        law.evaluate_chunk(ch, dt);
-        let mut tally = ChunkTally {
-            contacts: m,
-            ..Default::default()
-        };
-        for q in 0..m {
-            let k = self.slot[q] as usize;
-            let w = &ch.work(q);
-            history[k] = ch.history(q);
-            out[k] = PairForce::of(w);
-            // k increases, so a strict comparison keeps the lowest index on ties; the division
-            // is only done for overlaps that may beat the worst so far
-            let rmin = w.radius_i.min(w.radius_j);
-            if w.overlap >= tally.worst.ratio * rmin * (1.0 - 1e-12) {
-                let ratio = w.overlap / rmin;
-                if ratio > tally.worst.ratio {
-                    tally.worst = Worst {
-                        ratio,
-                        index: first + k,
-                    };
-                }
-            }
-        }
-        tally
-    }
-}
-
-/// The net effect of one contact on its two grains.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PairForce {
-    /// Whether the grains were in contact.
-    pub active: bool,
-    /// Signed normal force (positive = repulsive).
-    pub normal_force: f64,
-    /// Force on i (on j: the opposite).
-    pub force: Vec3,
-    /// Torque on i.
-    pub torque_i: Vec3,
-    /// Torque on j.
-    pub torque_j: Vec3,
-}
-
-impl PairForce {
-    /// From an evaluated contact (zero if inactive).
-    #[inline]
-    pub fn of(w: &ContactWork) -> Self {
-        if !w.active {
-            return Self::default();
-        }
-        let arm = w.normal.cross(&w.tangential);
-        let fn_ = w.normal_force();
-        Self {
-            active: true,
-            normal_force: fn_,
-            force: -w.normal * fn_ + w.tangential,
-            torque_i: arm * w.lever_i + w.rolling,
-            torque_j: arm * w.lever_j - w.rolling,
-        }
-    }
 }
