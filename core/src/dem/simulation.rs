@@ -9,7 +9,7 @@ pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::neighbor::NeighborList;
 use super::particles::{Particles, Vec3};
-use super::team::{Disjoint, Member, Team};
+use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -172,6 +172,10 @@ pub struct Simulation {
     scratch: Vec<Mutex<ChunkScratch>>,
     /// scratch: (start, end, law) of each work chunk of the contact pass
     chunks: Vec<(usize, usize, u16)>,
+    /// touching pairs of each chunk at the last evaluation (its cost estimate)
+    chunk_cost: Vec<u32>,
+    /// first chunk of each team member, and the chunk count
+    chunk_split: Vec<usize>,
     /// scratch: per grain (h/m, h/I) of the current step's kicks
     kick_factors: Vec<(f64, f64)>,
 }
@@ -216,6 +220,8 @@ impl Simulation {
             team: None,
             scratch: Vec::new(),
             chunks: Vec::new(),
+            chunk_cost: Vec::new(),
+            chunk_split: Vec::new(),
             kick_factors: Vec::new(),
         }
     }
@@ -435,12 +441,44 @@ impl Simulation {
                     .map(|s| (s, (s + CHUNK).min(end), law)),
             );
         }
+        // split the chunks into contiguous runs of about equal cost, judged by the touching
+        // pairs each chunk had last time (the split only decides who computes what)
+        if rebuild || self.chunk_cost.len() != self.chunks.len() {
+            self.chunk_cost.clear();
+            self.chunk_cost
+                .extend(self.chunks.iter().map(|&(s, e, _)| (e - s) as u32));
+        }
+        let members = self.team.as_ref().map_or(1, Team::size);
+        self.chunk_split.clear();
+        self.chunk_split.push(0);
+        if members > 1 {
+            // a candidate pair costs about a third of a touching one
+            let cost = |c: usize| {
+                let (s, e, _) = self.chunks[c];
+                3 * self.chunk_cost[c] as usize + (e - s)
+            };
+            let total: usize = (0..self.chunks.len()).map(cost).sum();
+            let mut acc = 0;
+            for c in 0..self.chunks.len() {
+                if acc * members >= total * self.chunk_split.len() {
+                    self.chunk_split.push(c);
+                    if self.chunk_split.len() == members {
+                        break;
+                    }
+                }
+                acc += cost(c);
+            }
+        }
+        self.chunk_split.resize(members, self.chunks.len());
+        self.chunk_split.push(self.chunks.len());
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
         let dt = self.dt;
         let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
         let (b, nb, chunks, scratch) =
             (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
+        let runs = WorkRuns::new(&self.chunk_split);
+        let costs = Disjoint::new(&mut self.chunk_cost);
         let p = &mut self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
         let (xs, vs, ws) = (
@@ -462,9 +500,10 @@ impl Simulation {
         let contact_tally = Mutex::new(ChunkTally::default());
         let grain_tally = Mutex::new(GrainTally::default());
         on_team(&self.team, |member| {
-            // 1. contacts: each member takes a contiguous run of chunks (the pairs of nearby
-            //    grain indices stay on one core for the gather); each pair's force and history
-            //    are written by the one member that owns its chunk
+            // 1. contacts: each member works through a contiguous run of chunks of about equal
+            //    cost (the pairs of nearby grain indices stay on one core for the gather), then
+            //    helps with what is left of the others; each pair's force and history are
+            //    written by the one member that claimed its chunk
             {
                 // SAFETY: nobody writes the grain state in this phase
                 let view = unsafe {
@@ -480,12 +519,21 @@ impl Simulation {
                     .lock()
                     .unwrap_or_else(|e| e.into_inner());
                 let mut mine = ChunkTally::default();
-                for &(start, end, law) in &chunks[member.share(chunks.len())] {
-                    // SAFETY: chunks are disjoint and each belongs to one member
-                    let (h, out) = unsafe { (hs.part(start..end), outs.part(start..end)) };
+                while let Some(c) = runs.claim(member.index) {
+                    let (start, end, law) = chunks[c];
+                    // SAFETY: each chunk is claimed once, and chunks are disjoint
+                    let (h, out, cost) = unsafe {
+                        (
+                            hs.part(start..end),
+                            outs.part(start..end),
+                            costs.part(c..c + 1),
+                        )
+                    };
                     let law = &table.laws[law as usize];
                     let pairs = &nb.pairs[start..end];
-                    mine = mine.merge(s.evaluate(law, pairs, h, out, &view, b, dt, start));
+                    let t = s.evaluate(law, pairs, h, out, &view, b, dt, start);
+                    cost[0] = t.contacts as u32;
+                    mine = mine.merge(t);
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);

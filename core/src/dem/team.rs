@@ -306,6 +306,72 @@ impl<T> Disjoint<T> {
     }
 }
 
+/// Work items `0..n` split into one contiguous run per member. A member takes items from
+/// the front of its own run; once that is empty it takes them from the back of the run with
+/// the most left. Most items stay with their owner (locality), and nobody idles while work
+/// remains (balance). Who does an item never changes what the item computes.
+pub struct WorkRuns {
+    /// per member: next item (low 32 bits) and end (high 32 bits) of its run
+    runs: Vec<std::sync::atomic::AtomicU64>,
+}
+
+impl WorkRuns {
+    /// Runs with the given bounds: member k owns `bounds[k]..bounds[k + 1]`.
+    pub fn new(bounds: &[usize]) -> Self {
+        let runs = bounds
+            .windows(2)
+            .map(|w| {
+                assert!(w[0] <= w[1] && w[1] <= u32::MAX as usize, "bad run bounds");
+                AtomicU64::new(w[0] as u64 | (w[1] as u64) << 32)
+            })
+            .collect();
+        Self { runs }
+    }
+
+    /// The next item for `member`, or `None` when every run is empty.
+    pub fn claim(&self, member: usize) -> Option<usize> {
+        let take = |r: &AtomicU64, front: bool| -> Option<usize> {
+            let mut cur = r.load(Ordering::Acquire);
+            loop {
+                let (lo, hi) = (cur & 0xffff_ffff, cur >> 32);
+                if lo >= hi {
+                    return None;
+                }
+                let (next, item) = if front {
+                    ((lo + 1) | hi << 32, lo)
+                } else {
+                    (lo | (hi - 1) << 32, hi - 1)
+                };
+                match r.compare_exchange_weak(cur, next, Ordering::AcqRel, Ordering::Acquire) {
+                    Ok(_) => return Some(item as usize),
+                    Err(now) => cur = now,
+                }
+            }
+        };
+        if let Some(k) = take(&self.runs[member], true) {
+            return Some(k);
+        }
+        loop {
+            let left = |r: &AtomicU64| {
+                let v = r.load(Ordering::Acquire);
+                (v >> 32).saturating_sub(v & 0xffff_ffff)
+            };
+            let (victim, most) = self
+                .runs
+                .iter()
+                .enumerate()
+                .map(|(k, r)| (k, left(r)))
+                .max_by_key(|&(k, l)| (l, std::cmp::Reverse(k)))?;
+            if most == 0 {
+                return None;
+            }
+            if let Some(k) = take(&self.runs[victim], false) {
+                return Some(k);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,6 +397,26 @@ mod tests {
             });
         }
         assert_eq!(seen.load(Ordering::Relaxed), 600);
+    }
+
+    #[test]
+    fn work_runs_hand_out_every_item_once() {
+        let team = Team::new(3);
+        for bounds in [
+            vec![0, 10, 10, 40],
+            vec![0, 0, 0, 0],
+            vec![0, 100, 101, 300],
+        ] {
+            let runs = WorkRuns::new(&bounds);
+            let n = *bounds.last().unwrap();
+            let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            team.run(|m| {
+                while let Some(k) = runs.claim(m.index) {
+                    seen[k].fetch_add(1, Ordering::Relaxed);
+                }
+            });
+            assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+        }
     }
 
     #[test]
