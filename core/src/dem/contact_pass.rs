@@ -218,8 +218,30 @@ pub(crate) struct ChunkScratch {
     inputs: Box<Gathered>,
     /// chunk indices of the touching pairs
     slot: [u32; LANES],
-    /// chunk indices of the separated pairs
-    apart: [u32; LANES],
+}
+
+/// What the engine remembers of a chunk between evaluations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ChunkState {
+    /// Bit k: pair k of the chunk touched at the last evaluation (or may hold a force or a
+    /// spring: every pair's bit set when unknown, e.g. after a list rebuild).
+    pub(crate) touching_mask: u64,
+    /// Touching pairs at the last evaluation (the chunk's cost estimate).
+    pub(crate) touching: u32,
+}
+
+impl ChunkState {
+    /// The state of a chunk of `len` pairs whose records are unknown.
+    pub(crate) fn unknown(len: usize) -> Self {
+        Self {
+            touching_mask: if len >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << len) - 1
+            },
+            touching: len as u32,
+        }
+    }
 }
 
 impl ChunkScratch {
@@ -237,14 +259,13 @@ impl ChunkScratch {
                 spin_j: [z; 3],
             }),
             slot: [0; LANES],
-            apart: [0; LANES],
         }
     }
 
     /// Evaluate one chunk of at most [`LANES`] candidate pairs (`first` is the index of
     /// `pairs[0]` in the pair list): which touch, their geometry, every slot of `law`, and the
     /// per-pair forces and histories written back. Pairs out of contact get zero force and
-    /// lose their history.
+    /// lose their history; `state` says which pairs touched last time and is updated.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn evaluate(
         &mut self,
@@ -252,6 +273,7 @@ impl ChunkScratch {
         pairs: &[(u32, u32)],
         history: &mut [ContactHistory],
         out: &mut [PairForce],
+        state: &mut ChunkState,
         p: &GrainView<'_>,
         b: &Boundary,
         dt: f64,
@@ -259,32 +281,33 @@ impl ChunkScratch {
     ) -> ChunkTally {
         assert!(pairs.len() <= LANES && history.len() == pairs.len() && out.len() == pairs.len());
         let g = &mut *self.inputs;
-        // 1. which pairs touch: branch-free, the indices of touching and separated pairs are
-        //    packed apart (whether a pair touches is close to a coin toss in a dense bed, so a
-        //    branch here would be mispredicted often)
-        let (mut m, mut q) = (0, 0);
+        // 1. which pairs touch: branch-free, the indices of the touching pairs are packed
+        //    (whether a pair touches is close to a coin toss in a dense bed, so a branch here
+        //    would be mispredicted often)
+        let mut m = 0;
+        let mut now = 0u64;
         for (k, &(i, j)) in pairs.iter().enumerate() {
             let (d, dist2) = separation(i, j, p, b);
             let on = touching(i, j, dist2, p);
             self.slot[m] = k as u32;
-            self.apart[q] = k as u32;
             for a in 0..3 {
                 g.d[a][m] = d[a];
             }
             g.dist2[m] = dist2;
             m += usize::from(on);
-            q += usize::from(!on);
+            now |= u64::from(on) << k;
         }
-        // 2. separated pairs: no force, and their springs are forgotten. A record that was
-        //    inactive already is zero with a zero history (the engine keeps that invariant, also
-        //    across list rebuilds), so most separated pairs cost no stores at all
-        for &k in &self.apart[..q] {
-            let k = k as usize;
-            if out[k].active {
-                history[k] = ContactHistory::default();
-                out[k] = PairForce::default();
-            }
+        // 2. pairs that separated since the last evaluation: no force, and their springs are
+        //    forgotten (the others out of contact are zero already, and are not touched)
+        let mut opened = state.touching_mask & !now;
+        while opened != 0 {
+            let k = opened.trailing_zeros() as usize;
+            opened &= opened - 1;
+            history[k] = ContactHistory::default();
+            out[k] = PairForce::default();
         }
+        state.touching_mask = now;
+        state.touching = m as u32;
         // 3. touching pairs: gather the grains' state and the springs lane by lane ...
         let ch = &mut *self.chunk;
         ch.len = m;
@@ -336,7 +359,7 @@ impl ChunkScratch {
         law.evaluate_chunk(ch, dt);
         // 5. per-pair forces in a vectorisable loop (into the gather scratch, now free) ...
         let (force, torque_i, torque_j) = (&mut g.d, &mut g.spin_i, &mut g.spin_j);
-        let normal_force = &mut g.dist2;
+        let (normal_force, overlap_ratio) = (&mut g.dist2, &mut g.mass_i);
         for c in 0..m {
             let f = lane_pair_force(
                 [ch.normal[0][c], ch.normal[1][c], ch.normal[2][c]],
@@ -350,6 +373,8 @@ impl ChunkScratch {
                 [ch.lever_i[c], ch.lever_j[c]],
             );
             normal_force[c] = f.normal_force;
+            // overlap / smaller radius, for the watchdog
+            overlap_ratio[c] = ch.overlap[c] / ch.radius_i[c].min(ch.radius_j[c]);
             for a in 0..3 {
                 force[a][c] = f.force[a];
                 torque_i[a][c] = f.torque_i[a];
@@ -375,17 +400,13 @@ impl ChunkScratch {
                 torque_i: v(torque_i),
                 torque_j: v(torque_j),
             };
-            // k increases, so a strict comparison keeps the lowest index on ties; the division
-            // is only done for overlaps that may beat the worst so far
-            let rmin = ch.radius_i[c].min(ch.radius_j[c]);
-            if ch.overlap[c] >= tally.worst.ratio * rmin * (1.0 - 1e-12) {
-                let ratio = ch.overlap[c] / rmin;
-                if ratio > tally.worst.ratio {
-                    tally.worst = Worst {
-                        ratio,
-                        index: first + k,
-                    };
-                }
+            // k increases, so a strict comparison keeps the lowest index on ties
+            let ratio = overlap_ratio[c];
+            if ratio > tally.worst.ratio {
+                tally.worst = Worst {
+                    ratio,
+                    index: first + k,
+                };
             }
         }
         tally

@@ -4,7 +4,7 @@
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
-use super::contact_pass::{ChunkScratch, ChunkTally, Worst};
+use super::contact_pass::{ChunkScratch, ChunkState, ChunkTally, Worst};
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::neighbor::NeighborList;
@@ -172,8 +172,10 @@ pub struct Simulation {
     scratch: Vec<Mutex<ChunkScratch>>,
     /// scratch: (start, end, law) of each work chunk of the contact pass
     chunks: Vec<(usize, usize, u16)>,
-    /// touching pairs of each chunk at the last evaluation (its cost estimate)
-    chunk_cost: Vec<u32>,
+    /// per chunk: which pairs touched at the last evaluation
+    chunk_state: Vec<ChunkState>,
+    /// whether `chunk_state` describes the current pair records (false after an import)
+    chunk_state_known: bool,
     /// first chunk of each team member, and the chunk count
     chunk_split: Vec<usize>,
     /// scratch: per grain (h/m, h/I) of the current step's kicks
@@ -220,7 +222,8 @@ impl Simulation {
             team: None,
             scratch: Vec::new(),
             chunks: Vec::new(),
-            chunk_cost: Vec::new(),
+            chunk_state: Vec::new(),
+            chunk_state_known: false,
             chunk_split: Vec::new(),
             kick_factors: Vec::new(),
         }
@@ -306,6 +309,7 @@ impl Simulation {
         self.torque = s.torque;
         self.stats = s.stats;
         self.forces_current = s.forces_current;
+        self.chunk_state_known = false;
     }
 
     /// Advance `n` steps.
@@ -407,17 +411,7 @@ impl Simulation {
             self.history =
                 self.neighbors
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
-            // a pair whose spring survived the rebuild is marked active so that the contact
-            // pass clears the spring if the pair is found separated (inactive records must
-            // have zero history)
-            self.pair_forces = self
-                .history
-                .iter()
-                .map(|h| PairForce {
-                    active: *h != ContactHistory::default(),
-                    ..PairForce::default()
-                })
-                .collect();
+            self.pair_forces = vec![PairForce::default(); self.neighbors.pairs.len()];
         }
         // fields first (they may use the rayon pool themselves), by impulse multiple time
         // stepping: a field with refresh interval n acts as n times its force on every n-th
@@ -443,10 +437,14 @@ impl Simulation {
         }
         // split the chunks into contiguous runs of about equal cost, judged by the touching
         // pairs each chunk had last time (the split only decides who computes what)
-        if rebuild || self.chunk_cost.len() != self.chunks.len() {
-            self.chunk_cost.clear();
-            self.chunk_cost
-                .extend(self.chunks.iter().map(|&(s, e, _)| (e - s) as u32));
+        if rebuild || !self.chunk_state_known || self.chunk_state.len() != self.chunks.len() {
+            self.chunk_state.clear();
+            self.chunk_state.extend(
+                self.chunks
+                    .iter()
+                    .map(|&(s, e, _)| ChunkState::unknown(e - s)),
+            );
+            self.chunk_state_known = true;
         }
         let members = self.team.as_ref().map_or(1, Team::size);
         self.chunk_split.clear();
@@ -455,7 +453,7 @@ impl Simulation {
             // a candidate pair costs about a third of a touching one
             let cost = |c: usize| {
                 let (s, e, _) = self.chunks[c];
-                3 * self.chunk_cost[c] as usize + (e - s)
+                3 * self.chunk_state[c].touching as usize + (e - s)
             };
             let total: usize = (0..self.chunks.len()).map(cost).sum();
             let mut acc = 0;
@@ -478,7 +476,7 @@ impl Simulation {
         let (b, nb, chunks, scratch) =
             (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
         let runs = WorkRuns::new(&self.chunk_split);
-        let costs = Disjoint::new(&mut self.chunk_cost);
+        let states = Disjoint::new(&mut self.chunk_state);
         let p = &mut self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
         let (xs, vs, ws) = (
@@ -522,18 +520,16 @@ impl Simulation {
                 while let Some(c) = runs.claim(member.index) {
                     let (start, end, law) = chunks[c];
                     // SAFETY: each chunk is claimed once, and chunks are disjoint
-                    let (h, out, cost) = unsafe {
+                    let (h, out, state) = unsafe {
                         (
                             hs.part(start..end),
                             outs.part(start..end),
-                            costs.part(c..c + 1),
+                            &mut states.part(c..c + 1)[0],
                         )
                     };
                     let law = &table.laws[law as usize];
                     let pairs = &nb.pairs[start..end];
-                    let t = s.evaluate(law, pairs, h, out, &view, b, dt, start);
-                    cost[0] = t.contacts as u32;
-                    mine = mine.merge(t);
+                    mine = mine.merge(s.evaluate(law, pairs, h, out, state, &view, b, dt, start));
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
