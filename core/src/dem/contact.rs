@@ -333,7 +333,8 @@ pub trait NormalModel: Send + Sync + Debug {
         None
     }
 
-    /// Fill `elastic` and `stiffness` of every lane of a chunk.
+    /// Fill `elastic` and `stiffness` of every lane of a chunk (an override must write every
+    /// lane `0..c.len`).
     fn apply(&self, c: &mut ContactChunk) {
         for k in 0..c.len {
             let (f, s) = self.elastic(c.overlap[k], &c.work(k));
@@ -355,7 +356,7 @@ pub trait DampingModel: Send + Sync + Debug {
         Ok(())
     }
 
-    /// Fill `damping` of every lane of a chunk.
+    /// Fill `damping` of every lane of a chunk (an override must write every lane).
     fn apply(&self, c: &mut ContactChunk) {
         for k in 0..c.len {
             c.damping[k] = self.force(&c.work(k));
@@ -369,7 +370,7 @@ pub trait CohesionModel: Send + Sync + Debug {
     /// Attractive magnitude ≥ 0.
     fn force(&self, work: &ContactWork) -> f64;
 
-    /// Fill `cohesion` of every lane of a chunk.
+    /// Fill `cohesion` of every lane of a chunk (an override must write every lane).
     fn apply(&self, c: &mut ContactChunk) {
         for k in 0..c.len {
             c.cohesion[k] = self.force(&c.work(k));
@@ -383,7 +384,8 @@ pub trait TangentialModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.tangential`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
 
-    /// Update every lane of a chunk: `tangential` and the tangential spring.
+    /// Update every lane of a chunk: `tangential` and the tangential spring (an override must
+    /// write every lane).
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
         for k in 0..c.len {
             let (mut w, mut h) = (c.work(k), c.history(k));
@@ -400,7 +402,8 @@ pub trait RollingModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.rolling`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
 
-    /// Update every lane of a chunk: `rolling` and the rolling spring.
+    /// Update every lane of a chunk: `rolling` and the rolling spring (an override must write
+    /// every lane).
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
         for k in 0..c.len {
             let (mut w, mut h) = (c.work(k), c.history(k));
@@ -431,16 +434,18 @@ impl ContactLaw {
     /// damping, the clamp F_r = max(F_e + F_d, 0), cohesion, tangential, rolling.
     pub fn evaluate_chunk(&self, c: &mut ContactChunk, dt: f64) {
         let n = c.len;
-        for a in [
-            &mut c.elastic,
-            &mut c.stiffness,
-            &mut c.damping,
-            &mut c.cohesion,
-        ] {
-            a[..n].fill(0.0);
+        // every slot's `apply` fills its outputs in every lane; absent slots give zero
+        if self.damping.is_none() {
+            c.damping[..n].fill(0.0);
         }
-        for a in c.tangential.iter_mut().chain(c.rolling.iter_mut()) {
-            a[..n].fill(0.0);
+        if self.cohesion.is_none() {
+            c.cohesion[..n].fill(0.0);
+        }
+        if self.tangential.is_none() {
+            c.tangential.iter_mut().for_each(|a| a[..n].fill(0.0));
+        }
+        if self.rolling.is_none() {
+            c.rolling.iter_mut().for_each(|a| a[..n].fill(0.0));
         }
         self.normal.apply(c);
         if let Some(d) = &self.damping {

@@ -1,43 +1,12 @@
 //! Neighbour search: a hashed cell grid builds a Verlet list of candidate pairs within
 //! a_i + a_j + skin; the list is rebuilt when any grain has moved more than skin/2 since the
-//! last build. Contact history is carried over to the new list by pair identity.
+//! last build. Contact history is carried over to the new list by pair identity (a merge of
+//! the two sorted lists).
 
 use super::boundary::Boundary;
 use super::config::PairTable;
 use super::contact::ContactHistory;
 use super::particles::{Particles, Vec3};
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
-
-/// A fast multiplicative hasher for integer keys (cell indices, pair ids); SipHash's
-/// denial-of-service protection is not needed here.
-#[derive(Default, Clone, Copy)]
-pub struct IntHasher(u64);
-
-impl Hasher for IntHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_i64(&mut self, i: i64) {
-        self.write_u64(i as u64);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-}
-
-type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<IntHasher>>;
 
 /// The Verlet pair list, grouped by contact law.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -99,12 +68,8 @@ impl NeighborList {
         table: &PairTable,
         history: &[ContactHistory],
     ) -> Vec<ContactHistory> {
-        let mut kept: FastMap<(u32, u32), ContactHistory> = FastMap::default();
-        for (pair, h) in self.pairs.iter().zip(history) {
-            if *h != ContactHistory::default() {
-                kept.insert(*pair, *h);
-            }
-        }
+        let old_pairs = std::mem::take(&mut self.pairs);
+        let old_groups = std::mem::take(&mut self.groups);
         let n = p.len();
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
         let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); table.laws.len()];
@@ -128,8 +93,6 @@ impl NeighborList {
                 list.dedup();
             }
         }
-        self.pairs.clear();
-        self.groups.clear();
         for (law, list) in by_law.into_iter().enumerate() {
             let start = self.pairs.len();
             self.pairs.extend(list);
@@ -157,10 +120,28 @@ impl NeighborList {
         self.adjacency_start = count;
         self.reference = p.position.clone();
         self.builds += 1;
-        self.pairs
-            .iter()
-            .map(|pr| kept.get(pr).copied().unwrap_or_default())
-            .collect()
+        // carry the springs over: a pair keeps its law, and both lists are sorted by (i, j)
+        // within each law's group, so one merge pass per group finds the survivors
+        let mut carried = vec![ContactHistory::default(); self.pairs.len()];
+        if history.len() != old_pairs.len() {
+            return carried; // no history aligned with the old list: nothing to carry
+        }
+        for &(start, end, law) in &self.groups {
+            let Some(&(old_start, old_end, _)) = old_groups.iter().find(|g| g.2 == law) else {
+                continue;
+            };
+            let old = &old_pairs[old_start..old_end];
+            let mut o = 0;
+            for (k, pair) in self.pairs[start..end].iter().enumerate() {
+                while o < old.len() && old[o] < *pair {
+                    o += 1;
+                }
+                if o < old.len() && old[o] == *pair {
+                    carried[start + k] = history[old_start + o];
+                }
+            }
+        }
+        carried
     }
 }
 
