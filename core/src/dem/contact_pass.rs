@@ -9,6 +9,7 @@
 use super::boundary::Boundary;
 use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES, Lanes};
 use super::particles::{Particles, Vec3};
+use super::team::Disjoint;
 
 /// Read-only view of the grain state the contact geometry needs.
 #[derive(Clone, Copy)]
@@ -271,15 +272,29 @@ impl ChunkScratch {
         &mut self,
         law: &ContactLaw,
         pairs: &[(u32, u32)],
-        history: &mut [ContactHistory],
-        out: &mut [PairForce],
+        out: PairOutputs<'_>,
         state: &mut ChunkState,
         p: &GrainView<'_>,
         b: &Boundary,
         dt: f64,
         first: usize,
     ) -> ChunkTally {
-        assert!(pairs.len() <= LANES && history.len() == pairs.len() && out.len() == pairs.len());
+        let PairOutputs {
+            entries,
+            history,
+            normal_force: pair_normal_force,
+            active,
+            contributions,
+        } = out;
+        assert!(
+            pairs.len() <= LANES
+                && [
+                    entries.len(),
+                    history.len(),
+                    pair_normal_force.len(),
+                    active.len()
+                ] == [pairs.len(); 4]
+        );
         let g = &mut *self.inputs;
         // 1. which pairs touch: branch-free, the indices of the touching pairs are packed
         //    (whether a pair touches is close to a coin toss in a dense bed, so a branch here
@@ -304,7 +319,12 @@ impl ChunkScratch {
             let k = opened.trailing_zeros() as usize;
             opened &= opened - 1;
             history[k] = ContactHistory::default();
-            out[k] = PairForce::default();
+            pair_normal_force[k] = 0.0;
+            active[k] = false;
+            for e in entries[k] {
+                // SAFETY: a gather entry belongs to one pair, and this member owns the pair
+                unsafe { contributions.part(e as usize..e as usize + 1)[0] = [Vec3::zeros(); 2] };
+            }
         }
         state.touching_mask = now;
         state.touching = m as u32;
@@ -393,13 +413,15 @@ impl ChunkScratch {
                 tangential: v(&ch.spring),
                 rolling: v(&ch.rolling_spring),
             };
-            out[k] = PairForce {
-                active: true,
-                normal_force: normal_force[c],
-                force: v(force),
-                torque_i: v(torque_i),
-                torque_j: v(torque_j),
-            };
+            pair_normal_force[k] = normal_force[c];
+            active[k] = true;
+            let f = v(force);
+            let [ei, ej] = entries[k].map(|e| e as usize);
+            // SAFETY: a gather entry belongs to one pair, and this member owns the pair
+            unsafe {
+                contributions.part(ei..ei + 1)[0] = [f, v(torque_i)];
+                contributions.part(ej..ej + 1)[0] = [-f, v(torque_j)];
+            }
             // k increases, so a strict comparison keeps the lowest index on ties
             let ratio = overlap_ratio[c];
             if ratio > tally.worst.ratio {
@@ -411,6 +433,20 @@ impl ChunkScratch {
         }
         tally
     }
+}
+
+/// Where the contact pass writes the results of one chunk's pairs.
+pub(crate) struct PairOutputs<'a> {
+    /// The pairs' gather entries ([`super::neighbor::NeighborList::entries`]).
+    pub(crate) entries: &'a [[u32; 2]],
+    /// The pairs' springs.
+    pub(crate) history: &'a mut [ContactHistory],
+    /// The pairs' signed normal forces (0 out of contact).
+    pub(crate) normal_force: &'a mut [f64],
+    /// Whether each pair touches.
+    pub(crate) active: &'a mut [bool],
+    /// Per gather entry (all pairs): (force, torque) on that entry's grain.
+    pub(crate) contributions: &'a Disjoint<[Vec3; 2]>,
 }
 
 /// The net effect of one contact on its two grains.

@@ -4,7 +4,7 @@
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
-use super::contact_pass::{ChunkScratch, ChunkState, ChunkTally, Worst};
+use super::contact_pass::{ChunkScratch, ChunkState, ChunkTally, PairOutputs, Worst};
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::neighbor::NeighborList;
@@ -159,7 +159,13 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
-    pair_forces: Vec<PairForce>,
+    /// per gather entry ([`NeighborList::adjacency`]): (force, torque) on that grain from
+    /// that pair at the last evaluation
+    contributions: Vec<[Vec3; 2]>,
+    /// per pair: signed normal force at the last evaluation
+    normal_force: Vec<f64>,
+    /// per pair: whether it touched at the last evaluation
+    touching: Vec<bool>,
     history: Vec<ContactHistory>,
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
@@ -213,7 +219,9 @@ impl Simulation {
             watchdog: Watchdog::default(),
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
-            pair_forces: Vec::new(),
+            contributions: Vec::new(),
+            normal_force: Vec::new(),
+            touching: Vec::new(),
             history: Vec::new(),
             force: vec![Vec3::zeros(); n],
             torque: vec![Vec3::zeros(); n],
@@ -247,9 +255,10 @@ impl Simulation {
         self.neighbors
             .pairs
             .iter()
-            .zip(&self.pair_forces)
-            .filter(|(_, f)| f.active)
-            .map(|(&(i, j), f)| {
+            .enumerate()
+            .filter(|&(k, _)| self.touching[k])
+            .map(|(k, &(i, j))| {
+                let f = self.pair_force(k);
                 let mut w = ContactWork {
                     i,
                     j,
@@ -270,6 +279,21 @@ impl Simulation {
             .collect()
     }
 
+    /// The force record of pair `k` of the Verlet list at the last evaluation.
+    pub fn pair_force(&self, k: usize) -> PairForce {
+        if !self.touching[k] {
+            return PairForce::default();
+        }
+        let [ei, ej] = self.neighbors.entries[k].map(|e| e as usize);
+        PairForce {
+            active: true,
+            normal_force: self.normal_force[k],
+            force: self.contributions[ei][0],
+            torque_i: self.contributions[ei][1],
+            torque_j: self.contributions[ej][1],
+        }
+    }
+
     /// The contact histories, aligned with the candidate pairs of the Verlet list
     /// ([`NeighborList::pairs`]); zero for pairs not in contact.
     pub fn histories(&self) -> &[ContactHistory] {
@@ -287,7 +311,9 @@ impl Simulation {
             step: self.step,
             dt: self.dt,
             neighbors: self.neighbors.clone(),
-            pair_forces: self.pair_forces.clone(),
+            pair_forces: (0..self.neighbors.pairs.len())
+                .map(|k| self.pair_force(k))
+                .collect(),
             history: self.history.clone(),
             force: self.force.clone(),
             torque: self.torque.clone(),
@@ -303,7 +329,17 @@ impl Simulation {
         self.step = s.step;
         self.dt = s.dt;
         self.neighbors = s.neighbors;
-        self.pair_forces = s.pair_forces;
+        if self.neighbors.entries.len() != self.neighbors.pairs.len() {
+            self.neighbors.index_entries();
+        }
+        self.clear_pair_records();
+        for (k, f) in s.pair_forces.iter().enumerate() {
+            let [ei, ej] = self.neighbors.entries[k].map(|e| e as usize);
+            self.contributions[ei] = [f.force, f.torque_i];
+            self.contributions[ej] = [-f.force, f.torque_j];
+            self.normal_force[k] = f.normal_force;
+            self.touching[k] = f.active;
+        }
         self.history = s.history;
         self.force = s.force;
         self.torque = s.torque;
@@ -379,6 +415,17 @@ impl Simulation {
         self.evaluate(false, None)
     }
 
+    /// Zero force records sized to the current pair list.
+    fn clear_pair_records(&mut self) {
+        let np = self.neighbors.pairs.len();
+        self.contributions.clear();
+        self.contributions.resize(2 * np, [Vec3::zeros(); 2]);
+        self.normal_force.clear();
+        self.normal_force.resize(np, 0.0);
+        self.touching.clear();
+        self.touching.resize(np, false);
+    }
+
     /// Create (or resize) the thread team to the current rayon pool's size; systems too small
     /// to gain run on the calling thread alone.
     fn ensure_team(&mut self) {
@@ -407,11 +454,19 @@ impl Simulation {
             self.neighbors
                 .needs_rebuild(&self.particles, &self.boundary)
         });
+        let np = self.neighbors.pairs.len();
+        if !rebuild && (self.neighbors.entries.len() != np || self.contributions.len() != 2 * np) {
+            // a list set from outside: index it and start its records afresh
+            self.neighbors.index_entries();
+            self.clear_pair_records();
+            self.history.resize(np, ContactHistory::default());
+            self.chunk_state_known = false;
+        }
         if rebuild {
             self.history =
                 self.neighbors
                     .build(&self.particles, &self.boundary, &self.table, &self.history);
-            self.pair_forces = vec![PairForce::default(); self.neighbors.pairs.len()];
+            self.clear_pair_records();
         }
         // fields first (they may use the rayon pool themselves), by impulse multiple time
         // stepping: a field with refresh interval n acts as n times its force on every n-th
@@ -484,10 +539,12 @@ impl Simulation {
             Disjoint::new(&mut p.velocity),
             Disjoint::new(&mut p.spin),
         );
-        let (hs, outs) = (
+        let (hs, nfs, ts_on) = (
             Disjoint::new(&mut self.history),
-            Disjoint::new(&mut self.pair_forces),
+            Disjoint::new(&mut self.normal_force),
+            Disjoint::new(&mut self.touching),
         );
+        let contributions = Disjoint::new(&mut self.contributions);
         let (fs_all, ts_all) = (
             Disjoint::new(&mut self.force),
             Disjoint::new(&mut self.torque),
@@ -520,16 +577,21 @@ impl Simulation {
                 while let Some(c) = runs.claim(member.index) {
                     let (start, end, law) = chunks[c];
                     // SAFETY: each chunk is claimed once, and chunks are disjoint
-                    let (h, out, state) = unsafe {
+                    let (out, state) = unsafe {
                         (
-                            hs.part(start..end),
-                            outs.part(start..end),
+                            PairOutputs {
+                                entries: &nb.entries[start..end],
+                                history: hs.part(start..end),
+                                normal_force: nfs.part(start..end),
+                                active: ts_on.part(start..end),
+                                contributions: &contributions,
+                            },
                             &mut states.part(c..c + 1)[0],
                         )
                     };
                     let law = &table.laws[law as usize];
                     let pairs = &nb.pairs[start..end];
-                    mine = mine.merge(s.evaluate(law, pairs, h, out, state, &view, b, dt, start));
+                    mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
@@ -539,8 +601,8 @@ impl Simulation {
             //    any team size), then walls, then fields; the finiteness watchdog; and the
             //    closing half kick
             let part = member.share(n);
-            // SAFETY: pair forces are only read from here on; the grain shares are disjoint
-            let (pf, x) = unsafe { (outs.all(), xs.all()) };
+            // SAFETY: contributions are only read from here on; the grain shares are disjoint
+            let (contrib, x) = unsafe { (contributions.all(), xs.all()) };
             let (v, w, f, t) = unsafe {
                 (
                     vs.part(part.clone()),
@@ -552,15 +614,11 @@ impl Simulation {
             let mut mine = GrainTally::default();
             for (k, g) in part.enumerate() {
                 let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
-                for &e in &nb.adjacency
-                    [nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
+                for c in
+                    &contrib[nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
                 {
-                    // branch-free: whether g is the pair's i or j is a coin toss; x · (−1) and
-                    // a + (−x) are exact, so this sums the same numbers as a − x
-                    let c = &pf[(e >> 1) as usize];
-                    let as_j = e & 1 == 1;
-                    fg += c.force * if as_j { -1.0 } else { 1.0 };
-                    tg += *if as_j { &c.torque_j } else { &c.torque_i };
+                    fg += c[0];
+                    tg += c[1];
                 }
                 let mut worst = 0.0f64;
                 for wall in walls {
