@@ -7,6 +7,11 @@ use super::boundary::Boundary;
 use super::config::PairTable;
 use super::contact::ContactHistory;
 use super::particles::{Particles, Vec3};
+use super::team::{Member, Team};
+use std::sync::Mutex;
+
+/// Candidate pairs (i < j), one list per contact law.
+type PairsByLaw = Vec<Vec<(u32, u32)>>;
 
 /// The Verlet pair list, grouped by contact law.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -80,25 +85,71 @@ impl NeighborList {
         table: &PairTable,
         history: &[ContactHistory],
     ) -> Vec<ContactHistory> {
+        self.build_on(p, boundary, table, history, None)
+    }
+
+    /// [`NeighborList::build`] with the candidate search split over a thread team (runs of
+    /// cells holding about equal numbers of grains); the list is the same for any team.
+    pub fn build_on(
+        &mut self,
+        p: &Particles,
+        boundary: &Boundary,
+        table: &PairTable,
+        history: &[ContactHistory],
+        team: Option<&Team>,
+    ) -> Vec<ContactHistory> {
         let old_pairs = std::mem::take(&mut self.pairs);
         let old_groups = std::mem::take(&mut self.groups);
         let n = p.len();
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
-        let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); table.laws.len()];
         let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
-        grid.for_each_candidate(|i, j| {
-            let (iu, ju) = (i as usize, j as usize);
-            let reach = p.radius[iu] + p.radius[ju] + self.skin;
-            if boundary
-                .displacement(&p.position[iu], &p.position[ju])
-                .norm_squared()
-                < reach * reach
-            {
-                let (a, b) = if i < j { (i, j) } else { (j, i) };
-                let law = table.law_of(p.material[iu], p.material[ju]);
-                by_law[law as usize].push((a, b));
+        let laws = table.laws.len();
+        let size = team.map_or(1, Team::size);
+        let found: Vec<Mutex<PairsByLaw>> = (0..size).map(|_| Mutex::new(Vec::new())).collect();
+        let skin = self.skin;
+        let search = |member: Member<'_>| {
+            // cells [first, last) hold about n / size grains
+            let ncell = grid.start.len() - 1;
+            let cut = |k: usize| {
+                let target = n * k / member.size;
+                grid.start
+                    .partition_point(|&s| (s as usize) < target)
+                    .min(ncell)
+            };
+            let (first, last) = if member.index + 1 == member.size {
+                (cut(member.index), ncell)
+            } else {
+                (cut(member.index), cut(member.index + 1))
+            };
+            let mut by_law: PairsByLaw = vec![Vec::new(); laws];
+            grid.for_each_candidate(first..last, |i, j| {
+                let (iu, ju) = (i as usize, j as usize);
+                let reach = p.radius[iu] + p.radius[ju] + skin;
+                if boundary
+                    .displacement(&p.position[iu], &p.position[ju])
+                    .norm_squared()
+                    < reach * reach
+                {
+                    let (a, b) = if i < j { (i, j) } else { (j, i) };
+                    let law = table.law_of(p.material[iu], p.material[ju]);
+                    by_law[law as usize].push((a, b));
+                }
+            });
+            *found[member.index]
+                .lock()
+                .unwrap_or_else(|e| e.into_inner()) = by_law;
+        };
+        match team {
+            Some(t) => t.run(search),
+            None => search(Member::alone()),
+        }
+        let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); laws];
+        for part in found {
+            let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
+            for (law, list) in part.into_iter().enumerate() {
+                by_law[law].extend(list);
             }
-        });
+        }
         for list in &mut by_law {
             list.sort_unstable();
             if grid.needs_dedup {
@@ -228,10 +279,11 @@ impl CellGrid {
         }
     }
 
-    /// Call `f(i, j)` once for every pair of grains in the same or adjacent cells (a pair may
-    /// come twice when `needs_dedup`). Uses the half stencil: the own cell with j after i in
+    /// Call `f(i, j)` once for every pair of grains in the same or adjacent cells whose first
+    /// cell (in the half-stencil order) is in `cells` (a pair may come twice when
+    /// `needs_dedup`). Uses the half stencil: the own cell with j after i in
     /// cell order, and 13 of the 26 neighbour cells.
-    fn for_each_candidate(&self, mut f: impl FnMut(u32, u32)) {
+    fn for_each_candidate(&self, cells: std::ops::Range<usize>, mut f: impl FnMut(u32, u32)) {
         const HALF: [[i64; 3]; 13] = [
             [1, 0, 0],
             [-1, 1, 0],
@@ -248,45 +300,41 @@ impl CellGrid {
             [1, 1, 1],
         ];
         let d = self.dims;
-        for cz in 0..d[2] {
-            for cy in 0..d[1] {
-                for cx in 0..d[0] {
-                    let id = ((cz * d[1] + cy) * d[0] + cx) as usize;
-                    let own = &self.order[self.start[id] as usize..self.start[id + 1] as usize];
-                    if own.is_empty() {
-                        continue;
-                    }
-                    for (a, &i) in own.iter().enumerate() {
-                        for &j in &own[a + 1..] {
-                            f(i, j);
+        for id in cells {
+            let c = id as i64;
+            let (cx, cy, cz) = (c % d[0], (c / d[0]) % d[1], c / (d[0] * d[1]));
+            let own = &self.order[self.start[id] as usize..self.start[id + 1] as usize];
+            if own.is_empty() {
+                continue;
+            }
+            for (a, &i) in own.iter().enumerate() {
+                for &j in &own[a + 1..] {
+                    f(i, j);
+                }
+            }
+            for off in HALF {
+                let mut q = [cx + off[0], cy + off[1], cz + off[2]];
+                let mut inside = true;
+                for k in 0..3 {
+                    if q[k] < 0 || q[k] >= d[k] {
+                        if self.periodic[k] {
+                            q[k] = q[k].rem_euclid(d[k]);
+                        } else {
+                            inside = false;
                         }
                     }
-                    for off in HALF {
-                        let mut q = [cx + off[0], cy + off[1], cz + off[2]];
-                        let mut inside = true;
-                        for k in 0..3 {
-                            if q[k] < 0 || q[k] >= d[k] {
-                                if self.periodic[k] {
-                                    q[k] = q[k].rem_euclid(d[k]);
-                                } else {
-                                    inside = false;
-                                }
-                            }
-                        }
-                        if !inside {
-                            continue;
-                        }
-                        let nid = ((q[2] * d[1] + q[1]) * d[0] + q[0]) as usize;
-                        if nid == id {
-                            continue;
-                        }
-                        let other =
-                            &self.order[self.start[nid] as usize..self.start[nid + 1] as usize];
-                        for &i in own {
-                            for &j in other {
-                                f(i, j);
-                            }
-                        }
+                }
+                if !inside {
+                    continue;
+                }
+                let nid = ((q[2] * d[1] + q[1]) * d[0] + q[0]) as usize;
+                if nid == id {
+                    continue;
+                }
+                let other = &self.order[self.start[nid] as usize..self.start[nid + 1] as usize];
+                for &i in own {
+                    for &j in other {
+                        f(i, j);
                     }
                 }
             }

@@ -188,6 +188,21 @@ pub struct Simulation {
     kick_factors: Vec<(f64, f64)>,
 }
 
+/// The smallest g in 0..=n with `weight(g) >= target`, for a non-decreasing `weight`
+/// (n if none).
+fn first_reaching(n: usize, target: usize, weight: impl Fn(usize) -> usize) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if weight(mid) < target {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// Run `job` on every member of `team`, or on the calling thread alone.
 fn on_team(team: &Option<Team>, job: impl Fn(Member<'_>) + Sync) {
     match team {
@@ -463,9 +478,13 @@ impl Simulation {
             self.chunk_state_known = false;
         }
         if rebuild {
-            self.history =
-                self.neighbors
-                    .build(&self.particles, &self.boundary, &self.table, &self.history);
+            self.history = self.neighbors.build_on(
+                &self.particles,
+                &self.boundary,
+                &self.table,
+                &self.history,
+                self.team.as_ref(),
+            );
             self.clear_pair_records();
         }
         // fields first (they may use the rayon pool themselves), by impulse multiple time
@@ -531,6 +550,13 @@ impl Simulation {
         let (b, nb, chunks, scratch) =
             (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
         let runs = WorkRuns::new(&self.chunk_split);
+        // grain g's gather costs about its entries plus a few for walls, fields and the kick
+        let starts = &self.neighbors.adjacency_start;
+        let weight = |g: usize| starts.get(g).map_or(0, |&s| s as usize) + 4 * g;
+        let total = weight(n);
+        let grain_split: Vec<usize> = (0..=members)
+            .map(|k| first_reaching(n, total * k / members, weight))
+            .collect();
         let states = Disjoint::new(&mut self.chunk_state);
         let p = &mut self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
@@ -599,8 +625,9 @@ impl Simulation {
             member.barrier();
             // 2. per grain: contact forces gathered in a fixed order (identical results for
             //    any team size), then walls, then fields; the finiteness watchdog; and the
-            //    closing half kick
-            let part = member.share(n);
+            //    closing half kick; members take runs of grains with about equal numbers of
+            //    gather entries
+            let part = grain_split[member.index]..grain_split[member.index + 1];
             // SAFETY: contributions are only read from here on; the grain shares are disjoint
             let (contrib, x) = unsafe { (contributions.all(), xs.all()) };
             let (v, w, f, t) = unsafe {

@@ -311,9 +311,14 @@ impl<T> Disjoint<T> {
 /// the most left. Most items stay with their owner (locality), and nobody idles while work
 /// remains (balance). Who does an item never changes what the item computes.
 pub struct WorkRuns {
-    /// per member: next item (low 32 bits) and end (high 32 bits) of its run
-    runs: Vec<std::sync::atomic::AtomicU64>,
+    /// per member: next item (low 32 bits) and end (high 32 bits) of its run, each on its own
+    /// cache lines (members claim from their own run all the time)
+    runs: Vec<Padded>,
 }
+
+/// An atomic alone on a 128-byte block (two cache lines, against adjacent-line prefetch).
+#[repr(align(128))]
+struct Padded(AtomicU64);
 
 impl WorkRuns {
     /// Runs with the given bounds: member k owns `bounds[k]..bounds[k + 1]`.
@@ -322,7 +327,7 @@ impl WorkRuns {
             .windows(2)
             .map(|w| {
                 assert!(w[0] <= w[1] && w[1] <= u32::MAX as usize, "bad run bounds");
-                AtomicU64::new(w[0] as u64 | (w[1] as u64) << 32)
+                Padded(AtomicU64::new(w[0] as u64 | (w[1] as u64) << 32))
             })
             .collect();
         Self { runs }
@@ -348,7 +353,7 @@ impl WorkRuns {
                 }
             }
         };
-        if let Some(k) = take(&self.runs[member], true) {
+        if let Some(k) = take(&self.runs[member].0, true) {
             return Some(k);
         }
         loop {
@@ -360,12 +365,12 @@ impl WorkRuns {
                 .runs
                 .iter()
                 .enumerate()
-                .map(|(k, r)| (k, left(r)))
+                .map(|(k, r)| (k, left(&r.0)))
                 .max_by_key(|&(k, l)| (l, std::cmp::Reverse(k)))?;
             if most == 0 {
                 return None;
             }
-            if let Some(k) = take(&self.runs[victim], false) {
+            if let Some(k) = take(&self.runs[victim].0, false) {
                 return Some(k);
             }
         }
