@@ -616,3 +616,26 @@ fn lane_loops_match_the_per_contact_methods_bit_for_bit() {
         }
     }
 }
+
+/// `run(n)` fuses each step's closing kick with the next step's opening kick and drift; it
+/// must give bit for bit what n calls of `advance()` give (list rebuilds included).
+#[test]
+fn run_matches_repeated_advance_bit_for_bit() {
+    let mut fused = cloud_simulation(400);
+    let mut stepped = cloud_simulation(400);
+    fused.run(600).unwrap();
+    for _ in 0..600 {
+        stepped.advance().unwrap();
+    }
+    assert!(
+        fused.neighbors.builds > 1,
+        "the run should rebuild its list"
+    );
+    assert_eq!(fused.step, stepped.step);
+    assert!(
+        fused.particles.position == stepped.particles.position
+            && fused.particles.velocity == stepped.particles.velocity
+            && fused.particles.spin == stepped.particles.spin,
+        "run(n) and n x advance() differ"
+    );
+}

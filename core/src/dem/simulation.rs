@@ -363,10 +363,22 @@ impl Simulation {
         self.chunk_state_known = false;
     }
 
-    /// Advance `n` steps.
+    /// Advance `n` steps: the same arithmetic as `n` calls of [`Simulation::advance`], with
+    /// each step's closing kick and the next step's opening kick and drift done in one pass.
+    /// If a watchdog stops the run, the state is that of the failing step's force evaluation,
+    /// possibly already drifted by the next step.
     pub fn run(&mut self, n: u64) -> Result<(), EngineError> {
-        for _ in 0..n {
-            self.advance()?;
+        if n == 0 {
+            return Ok(());
+        }
+        if !self.forces_current {
+            self.evaluate(false, None, false)?;
+        }
+        let mut moved = self.drift();
+        for s in 0..n {
+            self.time += self.dt;
+            self.step += 1;
+            moved = self.evaluate(true, Some(moved), s + 1 < n)?;
         }
         Ok(())
     }
@@ -375,8 +387,16 @@ impl Simulation {
     /// share one pass over the grains; the closing half kick is applied in the force gather.
     pub fn advance(&mut self) -> Result<(), EngineError> {
         if !self.forces_current {
-            self.evaluate(false, None)?;
+            self.evaluate(false, None, false)?;
         }
+        let moved = self.drift();
+        self.time += self.dt;
+        self.step += 1;
+        self.evaluate(true, Some(moved), false).map(|_| ())
+    }
+
+    /// The opening half kick and the drift of a step; returns whether the Verlet list is stale.
+    fn drift(&mut self) -> bool {
         self.ensure_team();
         let (h, dt) = (0.5 * self.dt, self.dt);
         let n = self.particles.len();
@@ -420,14 +440,12 @@ impl Simulation {
                 moved.store(true, Ordering::Relaxed);
             }
         });
-        self.time += dt;
-        self.step += 1;
-        self.evaluate(true, Some(moved.into_inner()))
+        moved.into_inner()
     }
 
     /// Evaluate every force and torque at the current state.
     pub fn compute_forces(&mut self) -> Result<(), EngineError> {
-        self.evaluate(false, None)
+        self.evaluate(false, None, false).map(|_| ())
     }
 
     /// Zero force records sized to the current pair list.
@@ -462,7 +480,15 @@ impl Simulation {
     /// Evaluate every force and torque; with `kick`, also give velocities and spins the closing
     /// half kick of the step (factors h/m and h/I from the drift) in the same pass. `rebuild`:
     /// whether the Verlet list is known to be stale (`None`: check here).
-    fn evaluate(&mut self, kick: bool, rebuild: Option<bool>) -> Result<(), EngineError> {
+    ///
+    /// With `drift_next`, the same pass also gives the next step's opening kick and drift
+    /// (positions advance; the return value says whether the Verlet list went stale).
+    fn evaluate(
+        &mut self,
+        kick: bool,
+        rebuild: Option<bool>,
+        drift_next: bool,
+    ) -> Result<bool, EngineError> {
         self.ensure_team();
         let n = self.particles.len();
         let rebuild = rebuild.unwrap_or_else(|| {
@@ -576,6 +602,10 @@ impl Simulation {
             Disjoint::new(&mut self.torque),
         );
         let kick_factors = &self.kick_factors;
+        let reference = self.neighbors.reference();
+        let limit = self.neighbors.rebuild_distance2();
+        let stale = reference.len() != n;
+        let moved = AtomicBool::new(stale);
         let walls: Vec<WallNow> = b.walls.iter().map(|w| w.at(time)).collect();
         let walls = &walls;
         let contact_tally = Mutex::new(ChunkTally::default());
@@ -629,7 +659,7 @@ impl Simulation {
             //    gather entries
             let part = grain_split[member.index]..grain_split[member.index + 1];
             // SAFETY: contributions are only read from here on; the grain shares are disjoint
-            let (contrib, x) = unsafe { (contributions.all(), xs.all()) };
+            let (contrib, x) = unsafe { (contributions.all(), xs.part(part.clone())) };
             let (v, w, f, t) = unsafe {
                 (
                     vs.part(part.clone()),
@@ -639,7 +669,8 @@ impl Simulation {
                 )
             };
             let mut mine = GrainTally::default();
-            for (k, g) in part.enumerate() {
+            let mut far = false;
+            for (k, g) in part.clone().enumerate() {
                 let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
                 for c in
                     &contrib[nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
@@ -649,7 +680,7 @@ impl Simulation {
                 }
                 let mut worst = 0.0f64;
                 for wall in walls {
-                    let (ov, nrm) = wall.contact(&x[g], a[g]);
+                    let (ov, nrm) = wall.contact(&x[k], a[g]);
                     if ov <= 0.0 {
                         continue;
                     }
@@ -663,13 +694,24 @@ impl Simulation {
                 }
                 f[k] = fg;
                 t[k] = tg;
-                let finite = x[g].iter().all(|c| c.is_finite())
+                let finite = x[k].iter().all(|c| c.is_finite())
                     && v[k].iter().all(|c| c.is_finite())
                     && w[k].iter().all(|c| c.is_finite());
-                if kick {
+                if kick || drift_next {
                     let (kv, kw) = kick_factors[g];
-                    v[k] += fg * kv;
-                    w[k] += tg * kw;
+                    if kick {
+                        v[k] += fg * kv;
+                        w[k] += tg * kw;
+                    }
+                    if drift_next {
+                        // the next step's opening kick (same forces, same factors) and drift
+                        v[k] += fg * kv;
+                        w[k] += tg * kw;
+                        x[k] += v[k] * dt;
+                        b.wrap(&mut x[k]);
+                        far |=
+                            !stale && b.displacement(&reference[g], &x[k]).norm_squared() > limit;
+                    }
                 }
                 mine = mine.merge(GrainTally {
                     wall: Worst {
@@ -681,6 +723,9 @@ impl Simulation {
             }
             let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
             *total = total.merge(mine);
+            if far {
+                moved.store(true, Ordering::Relaxed);
+            }
         });
         let tally = contact_tally
             .into_inner()
@@ -695,7 +740,8 @@ impl Simulation {
             });
         }
         self.forces_current = true;
-        self.check(tally, grains.wall)
+        self.check(tally, grains.wall)?;
+        Ok(moved.into_inner())
     }
 
     fn check(&mut self, tally: ChunkTally, wall: Worst) -> Result<(), EngineError> {
