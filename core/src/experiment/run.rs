@@ -610,13 +610,30 @@ pub fn run_case(
                 break "maximum time reached".to_string();
             }
         }
-        let t_prev = sim.time;
-        sim.advance().map_err(|e| format!("case {case}: {e}"))?;
+        // run as many steps at once as can go before anything else is due: a sample, a spin
+        // increment, a progress report, a checkpoint by steps or the configured halt (the
+        // engine fuses consecutive steps; the result is the same step by step)
+        let (k, t_prev) = quiet_steps(
+            &sim,
+            tracker.next_sample,
+            &|a, b| proto.increment_between(a, b) > 0.0,
+            &|step| {
+                step.is_multiple_of(2000)
+                    || cfg
+                        .output
+                        .checkpoint_steps
+                        .is_some_and(|n| step.is_multiple_of(n))
+            },
+            cfg.output
+                .halt_after_steps
+                .map(|n| n.saturating_sub(steps_this_session)),
+        );
+        sim.run(k).map_err(|e| format!("case {case}: {e}"))?;
         let dw = proto.increment_between(t_prev, sim.time);
         if dw > 0.0 {
             apply_increment(&mut sim, dw);
         }
-        steps_this_session += 1;
+        steps_this_session += k;
         if sim.step.is_multiple_of(2000) {
             progress(Progress {
                 case,
@@ -803,4 +820,31 @@ fn write_displacements(
 /// Where the runs of an experiment go.
 pub fn run_dir(out: &Path, case: usize) -> PathBuf {
     out.join(format!("run_{case}"))
+}
+
+/// Most steps run between checks of the spin-up loop.
+const MAX_QUIET_STEPS: u64 = 1000;
+
+/// How many steps (1 to [`MAX_QUIET_STEPS`]) `sim` can take before the spin-up loop has to
+/// act: the time reaches `next_sample`, the last step brings a spin increment
+/// (`increment(t_prev, t)`), the step number is a reporting one (`report(step)`), or `left`
+/// steps are used up. Also returns the time before the last of those steps. Times are
+/// accumulated exactly as the engine does (t += dt), so the answer is exact.
+fn quiet_steps(
+    sim: &Simulation,
+    next_sample: f64,
+    increment: &dyn Fn(f64, f64) -> bool,
+    report: &dyn Fn(u64) -> bool,
+    left: Option<u64>,
+) -> (u64, f64) {
+    let limit = left.map_or(MAX_QUIET_STEPS, |l| l.clamp(1, MAX_QUIET_STEPS));
+    let (mut t, mut k) = (sim.time, 0u64);
+    loop {
+        let t_prev = t;
+        t += sim.dt;
+        k += 1;
+        if k >= limit || t >= next_sample || increment(t_prev, t) || report(sim.step + k) {
+            return (k, t_prev);
+        }
+    }
 }
