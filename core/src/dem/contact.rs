@@ -260,16 +260,6 @@ impl ContactChunk {
         w.tangential = lane3(&self.tangential, k);
         w.rolling = lane3(&self.rolling, k);
     }
-
-    /// The normal force bounding friction in lane `k`: |F_r − F_c| (`total`) or F_r.
-    #[inline(always)]
-    pub fn cap_force(&self, k: usize, total: bool) -> f64 {
-        if total {
-            (self.repulsive[k] - self.cohesion[k]).abs()
-        } else {
-            self.repulsive[k]
-        }
-    }
 }
 
 /// Per-contact memory that lives as long as the contact.

@@ -3,8 +3,8 @@
 //!
 //! The heavy arithmetic runs in loops over chunk lanes (struct-of-arrays) that the compiler
 //! vectorises; gathers from and scatters to the grain and pair arrays are separate scalar
-//! loops. Every lane computes exactly what the scalar [`contact_geometry`] and
-//! [`PairForce::of`] compute (the same IEEE operations in the same order).
+//! loops. Every lane computes exactly what the scalar [`contact_geometry`] computes (the same
+//! IEEE operations in the same order).
 
 use super::boundary::Boundary;
 use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES, Lanes};
@@ -381,9 +381,10 @@ impl ChunkScratch {
         let (force, torque_i, torque_j) = (&mut g.d, &mut g.spin_i, &mut g.spin_j);
         let (normal_force, overlap_ratio) = (&mut g.dist2, &mut g.mass_i);
         for c in 0..m {
+            normal_force[c] = ch.repulsive[c] - ch.cohesion[c];
             let f = lane_pair_force(
                 [ch.normal[0][c], ch.normal[1][c], ch.normal[2][c]],
-                ch.repulsive[c] - ch.cohesion[c],
+                normal_force[c],
                 [
                     ch.tangential[0][c],
                     ch.tangential[1][c],
@@ -392,7 +393,6 @@ impl ChunkScratch {
                 [ch.rolling[0][c], ch.rolling[1][c], ch.rolling[2][c]],
                 [ch.lever_i[c], ch.lever_j[c]],
             );
-            normal_force[c] = f.normal_force;
             // overlap / smaller radius, for the watchdog
             overlap_ratio[c] = ch.overlap[c] / ch.radius_i[c].min(ch.radius_j[c]);
             for a in 0..3 {
@@ -466,14 +466,13 @@ pub struct PairForce {
 
 /// A pair force on components.
 struct LanePairForce {
-    normal_force: f64,
     force: [f64; 3],
     torque_i: [f64; 3],
     torque_j: [f64; 3],
 }
 
-/// The force and torques of a contact from its normal n̂, signed normal force F_n, tangential
-/// force, rolling torque and lever arms (ℓ_i, ℓ_j); lane-friendly.
+/// The force on i and the torques of a contact from its normal n̂, signed normal force F_n,
+/// tangential force, rolling torque and lever arms (ℓ_i, ℓ_j); lane-friendly.
 #[inline(always)]
 fn lane_pair_force(
     n: [f64; 3],
@@ -488,33 +487,8 @@ fn lane_pair_force(
         n[0] * t[1] - n[1] * t[0],
     ];
     LanePairForce {
-        normal_force,
         force: [0, 1, 2].map(|k| -n[k] * normal_force + t[k]),
         torque_i: [0, 1, 2].map(|k| arm[k] * lever[0] + rolling[k]),
         torque_j: [0, 1, 2].map(|k| arm[k] * lever[1] - rolling[k]),
-    }
-}
-
-impl PairForce {
-    /// From an evaluated contact (zero if inactive).
-    #[inline]
-    pub fn of(w: &ContactWork) -> Self {
-        if !w.active {
-            return Self::default();
-        }
-        let f = lane_pair_force(
-            w.normal.into(),
-            w.normal_force(),
-            w.tangential.into(),
-            w.rolling.into(),
-            [w.lever_i, w.lever_j],
-        );
-        Self {
-            active: true,
-            normal_force: f.normal_force,
-            force: f.force.into(),
-            torque_i: f.torque_i.into(),
-            torque_j: f.torque_j.into(),
-        }
     }
 }

@@ -176,11 +176,12 @@ pub struct Simulation {
     team: Option<Team>,
     /// per team member: scratch of the contact pass
     scratch: Vec<Mutex<ChunkScratch>>,
-    /// scratch: (start, end, law) of each work chunk of the contact pass
+    /// (start, end, law) of each work chunk of the contact pass, for the current pair list
     chunks: Vec<(usize, usize, u16)>,
     /// per chunk: which pairs touched at the last evaluation
     chunk_state: Vec<ChunkState>,
-    /// whether `chunk_state` describes the current pair records (false after an import)
+    /// whether `chunks` and `chunk_state` describe the current pair list and records (false
+    /// after an import or a list set from outside)
     chunk_state_known: bool,
     /// first chunk of each team member, and the chunk count
     chunk_split: Vec<usize>,
@@ -201,6 +202,52 @@ fn first_reaching(n: usize, target: usize, weight: impl Fn(usize) -> usize) -> u
         }
     }
     lo
+}
+
+/// What a drift needs to tell whether the Verlet list went stale.
+struct DriftCheck<'a> {
+    /// Positions at the last build.
+    reference: &'a [Vec3],
+    /// (skin/2)².
+    limit: f64,
+    /// The list is stale whatever the grains do (it was built for another grain count).
+    stale: bool,
+}
+
+impl<'a> DriftCheck<'a> {
+    fn of(list: &'a NeighborList, n: usize) -> Self {
+        let reference = list.reference();
+        Self {
+            reference,
+            limit: list.rebuild_distance2(),
+            stale: reference.len() != n,
+        }
+    }
+
+    /// The reference position of grain `i` and the limit, or `None` when already stale.
+    #[inline(always)]
+    fn at(&self, i: usize) -> Option<(&'a Vec3, f64)> {
+        (!self.stale).then(|| (&self.reference[i], self.limit))
+    }
+}
+
+/// A half kick by (force, torque) with factors (h/m, h/I), then a drift over `dt` with the
+/// periodic wrap; returns whether the grain moved farther than the limit from its reference
+/// position (`check`; `None`: not checked).
+#[inline(always)]
+fn kick_and_drift(
+    (x, v, w): (&mut Vec3, &mut Vec3, &mut Vec3),
+    (f, t): (Vec3, Vec3),
+    (kv, kw): (f64, f64),
+    dt: f64,
+    b: &Boundary,
+    check: Option<(&Vec3, f64)>,
+) -> bool {
+    *v += f * kv;
+    *w += t * kw;
+    *x += *v * dt;
+    b.wrap(x);
+    check.is_some_and(|(r, limit)| b.displacement(r, x).norm_squared() > limit)
 }
 
 /// Run `job` on every member of `team`, or on the calling thread alone.
@@ -409,10 +456,8 @@ impl Simulation {
             Disjoint::new(&mut p.spin),
         );
         let (m, r) = (&p.mass, &p.radius);
-        let reference = self.neighbors.reference();
-        let limit = self.neighbors.rebuild_distance2();
-        let stale = reference.len() != n;
-        let moved = AtomicBool::new(stale);
+        let drift_check = DriftCheck::of(&self.neighbors, n);
+        let moved = AtomicBool::new(drift_check.stale);
         self.kick_factors.resize(n, (0.0, 0.0));
         let kf = Disjoint::new(&mut self.kick_factors);
         on_team(&self.team, |member| {
@@ -430,11 +475,8 @@ impl Simulation {
             for (k, i) in part.enumerate() {
                 // h/m and h/I, kept for the closing kick of this step
                 kf[k] = (h / m[i], h / (0.4 * m[i] * r[i] * r[i]));
-                v[k] += f[i] * kf[k].0;
-                w[k] += t[i] * kf[k].1;
-                x[k] += v[k] * dt;
-                b.wrap(&mut x[k]);
-                far |= !stale && b.displacement(&reference[i], &x[k]).norm_squared() > limit;
+                let grain = (&mut x[k], &mut v[k], &mut w[k]);
+                far |= kick_and_drift(grain, (f[i], t[i]), kf[k], dt, b, drift_check.at(i));
             }
             if far {
                 moved.store(true, Ordering::Relaxed);
@@ -526,18 +568,18 @@ impl Simulation {
                 due.push((k, every as f64));
             }
         }
-        // work chunks of the contact pass: CHUNK pairs of one law each
-        self.chunks.clear();
-        for &(start, end, law) in &self.neighbors.groups {
-            self.chunks.extend(
-                (start..end)
-                    .step_by(CHUNK)
-                    .map(|s| (s, (s + CHUNK).min(end), law)),
-            );
-        }
-        // split the chunks into contiguous runs of about equal cost, judged by the touching
-        // pairs each chunk had last time (the split only decides who computes what)
-        if rebuild || !self.chunk_state_known || self.chunk_state.len() != self.chunks.len() {
+        // work chunks of the contact pass (CHUNK pairs of one law each), laid out again only
+        // when the pair list changes
+        let laid_out = self.chunks.last().map_or(0, |c| c.1);
+        if rebuild || !self.chunk_state_known || laid_out != self.neighbors.pairs.len() {
+            self.chunks.clear();
+            for &(start, end, law) in &self.neighbors.groups {
+                self.chunks.extend(
+                    (start..end)
+                        .step_by(CHUNK)
+                        .map(|s| (s, (s + CHUNK).min(end), law)),
+                );
+            }
             self.chunk_state.clear();
             self.chunk_state.extend(
                 self.chunks
@@ -546,6 +588,8 @@ impl Simulation {
             );
             self.chunk_state_known = true;
         }
+        // split the chunks into contiguous runs of about equal cost, judged by the touching
+        // pairs each chunk had last time (the split only decides who computes what)
         let members = self.team.as_ref().map_or(1, Team::size);
         self.chunk_split.clear();
         self.chunk_split.push(0);
@@ -602,10 +646,8 @@ impl Simulation {
             Disjoint::new(&mut self.torque),
         );
         let kick_factors = &self.kick_factors;
-        let reference = self.neighbors.reference();
-        let limit = self.neighbors.rebuild_distance2();
-        let stale = reference.len() != n;
-        let moved = AtomicBool::new(stale);
+        let drift_check = DriftCheck::of(&self.neighbors, n);
+        let moved = AtomicBool::new(drift_check.stale);
         let walls: Vec<WallNow> = b.walls.iter().map(|w| w.at(time)).collect();
         let walls = &walls;
         let contact_tally = Mutex::new(ChunkTally::default());
@@ -705,12 +747,8 @@ impl Simulation {
                     }
                     if drift_next {
                         // the next step's opening kick (same forces, same factors) and drift
-                        v[k] += fg * kv;
-                        w[k] += tg * kw;
-                        x[k] += v[k] * dt;
-                        b.wrap(&mut x[k]);
-                        far |=
-                            !stale && b.displacement(&reference[g], &x[k]).norm_squared() > limit;
+                        let grain = (&mut x[k], &mut v[k], &mut w[k]);
+                        far |= kick_and_drift(grain, (fg, tg), (kv, kw), dt, b, drift_check.at(g));
                     }
                 }
                 mine = mine.merge(GrainTally {

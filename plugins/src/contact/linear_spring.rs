@@ -49,7 +49,6 @@ impl TangentialModel for LinearSpring {
 
     /// The same arithmetic as [`LinearSpring::update`], lane by lane and without branches.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
-        let total = self.cap == CapForce::Total;
         let (k, d) = (self.stiffness, self.damping);
         let n = c.len;
         let ContactChunk {
@@ -80,11 +79,7 @@ impl TangentialModel for LinearSpring {
                 -u[1] * k - vy[q] * d,
                 -u[2] * k - vz[q] * d,
             ];
-            let cap = if total {
-                (rep[q] - coh[q]).abs()
-            } else {
-                rep[q]
-            };
+            let cap = self.cap.value(rep[q], coh[q]);
             let limit = self.friction * cap;
             let mag2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
             let slide = mag2 > limit * limit;

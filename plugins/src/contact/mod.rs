@@ -28,9 +28,15 @@ impl CapForce {
     /// The normal force magnitude that bounds friction for a contact.
     #[inline]
     pub fn of(self, w: &talus_core::dem::contact::ContactWork) -> f64 {
+        self.value(w.repulsive, w.cohesion)
+    }
+
+    /// The same from the repulsive part F_r and the cohesion F_c.
+    #[inline(always)]
+    pub fn value(self, repulsive: f64, cohesion: f64) -> f64 {
         match self {
-            CapForce::Total => w.normal_force().abs(),
-            CapForce::Repulsive => w.repulsive,
+            CapForce::Total => (repulsive - cohesion).abs(),
+            CapForce::Repulsive => repulsive,
         }
     }
 }

@@ -58,7 +58,6 @@ impl RollingModel for SpringLimit {
 
     /// The same arithmetic as [`SpringLimit::update`], lane by lane and without branches.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
-        let total = self.cap == CapForce::Total;
         let mu = self.friction;
         let n = c.len;
         let ContactChunk {
@@ -105,11 +104,7 @@ impl RollingModel for SpringLimit {
                 proj[1] - rel[1] * step,
                 proj[2] - rel[2] * step,
             ];
-            let cap = if total {
-                (rep[q] - coh[q]).abs()
-            } else {
-                rep[q]
-            };
+            let cap = self.cap.value(rep[q], coh[q]);
             let limit = mu * r * cap;
             let mag2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
             let capped = mag2 >= limit * limit;
