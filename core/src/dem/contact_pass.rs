@@ -9,7 +9,6 @@
 use super::boundary::Boundary;
 use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES, Lanes};
 use super::particles::{Particles, Vec3};
-use super::team::Disjoint;
 
 /// Read-only view of the grain state the contact geometry needs.
 #[derive(Clone, Copy)]
@@ -280,16 +279,15 @@ impl ChunkScratch {
         first: usize,
     ) -> ChunkTally {
         let PairOutputs {
-            entries,
             history,
             normal_force: pair_normal_force,
             active,
-            contributions,
+            forces: pair_forces,
         } = out;
         assert!(
             pairs.len() <= LANES
                 && [
-                    entries.len(),
+                    pair_forces.len(),
                     history.len(),
                     pair_normal_force.len(),
                     active.len()
@@ -321,10 +319,7 @@ impl ChunkScratch {
             history[k] = ContactHistory::default();
             pair_normal_force[k] = 0.0;
             active[k] = false;
-            for e in entries[k] {
-                // SAFETY: a gather entry belongs to one pair, and this member owns the pair
-                unsafe { contributions.part(e as usize..e as usize + 1)[0] = [Vec3::zeros(); 2] };
-            }
+            pair_forces[k] = [Vec3::zeros(); 3];
         }
         state.touching_mask = now;
         state.touching = m as u32;
@@ -415,13 +410,7 @@ impl ChunkScratch {
             };
             pair_normal_force[k] = normal_force[c];
             active[k] = true;
-            let f = v(force);
-            let [ei, ej] = entries[k].map(|e| e as usize);
-            // SAFETY: a gather entry belongs to one pair, and this member owns the pair
-            unsafe {
-                contributions.part(ei..ei + 1)[0] = [f, v(torque_i)];
-                contributions.part(ej..ej + 1)[0] = [-f, v(torque_j)];
-            }
+            pair_forces[k] = [v(force), v(torque_i), v(torque_j)];
             // k increases, so a strict comparison keeps the lowest index on ties
             let ratio = overlap_ratio[c];
             if ratio > tally.worst.ratio {
@@ -437,16 +426,14 @@ impl ChunkScratch {
 
 /// Where the contact pass writes the results of one chunk's pairs.
 pub(crate) struct PairOutputs<'a> {
-    /// The pairs' gather entries ([`super::neighbor::NeighborList::entries`]).
-    pub(crate) entries: &'a [[u32; 2]],
     /// The pairs' springs.
     pub(crate) history: &'a mut [ContactHistory],
     /// The pairs' signed normal forces (0 out of contact).
     pub(crate) normal_force: &'a mut [f64],
     /// Whether each pair touches.
     pub(crate) active: &'a mut [bool],
-    /// Per gather entry (all pairs): (force, torque) on that entry's grain.
-    pub(crate) contributions: &'a Disjoint<[Vec3; 2]>,
+    /// The pairs' (force on i, torque on i, torque on j).
+    pub(crate) forces: &'a mut [[Vec3; 3]],
 }
 
 /// The net effect of one contact on its two grains.

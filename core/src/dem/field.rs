@@ -10,6 +10,13 @@ pub trait Field: Send + Sync + Debug {
     /// Write the acceleration of every grain into `acc` (overwrite, do not add).
     fn accelerations(&self, particles: &Particles, acc: &mut [Vec3]);
 
+    /// The acceleration, when it is the same for every grain at every time and in every state
+    /// (a uniform field). The engine then uses it directly and never calls
+    /// [`Field::accelerations`] in the time step; `None` (the default) for anything else.
+    fn same_everywhere(&self) -> Option<Vec3> {
+        None
+    }
+
     /// Evaluate the field only every n-th step and apply it there as an impulse n·dt·a
     /// (impulse multiple time stepping, Tuckerman, Berne & Martyna 1992; 1 = every step).
     /// This keeps the integrator symplectic and, for pairwise fields such as direct gravity,

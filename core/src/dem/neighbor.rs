@@ -26,9 +26,6 @@ pub struct NeighborList {
     pub adjacency_start: Vec<u32>,
     /// Pair indices touching each grain: `pair << 1 | 1` when the grain is the pair's `j`.
     pub adjacency: Vec<u32>,
-    /// Per pair: its positions in `adjacency` as seen from i and from j.
-    #[serde(default)]
-    pub entries: Vec<[u32; 2]>,
     /// Positions at the last build.
     reference: Vec<Vec3>,
     /// Number of builds so far.
@@ -52,15 +49,6 @@ impl NeighborList {
     /// Squared displacement since the last build beyond which the list is stale, (skin/2)².
     pub fn rebuild_distance2(&self) -> f64 {
         0.25 * self.skin * self.skin
-    }
-
-    /// Fill [`NeighborList::entries`] from the adjacency (after a build, or for a list read
-    /// from a checkpoint written before it existed).
-    pub fn index_entries(&mut self) {
-        self.entries = vec![[0, 0]; self.pairs.len()];
-        for (pos, &e) in self.adjacency.iter().enumerate() {
-            self.entries[(e >> 1) as usize][(e & 1) as usize] = pos as u32;
-        }
     }
 
     /// Whether the list must be rebuilt (a grain moved more than skin/2, or the grain count
@@ -181,7 +169,6 @@ impl NeighborList {
             fill[j as usize] += 1;
         }
         self.adjacency_start = count;
-        self.index_entries();
         self.reference = p.position.clone();
         self.builds += 1;
         // carry the springs over: a pair keeps its law, and both lists are sorted by (i, j)

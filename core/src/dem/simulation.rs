@@ -16,6 +16,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Contacts per work chunk (one [`ContactChunk`]).
 const CHUNK: usize = LANES;
 
+/// Grains per work block of the force gather.
+const GRAIN_BLOCK: usize = 64;
+
 /// Smallest system that is split over a thread team; smaller ones run on the calling thread.
 const TEAM_MIN_GRAINS: usize = 256;
 
@@ -159,9 +162,9 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
-    /// per gather entry ([`NeighborList::adjacency`]): (force, torque) on that grain from
-    /// that pair at the last evaluation
-    contributions: Vec<[Vec3; 2]>,
+    /// per pair: (force on i, torque on i, torque on j) at the last evaluation (the force on j
+    /// is the opposite)
+    pair_out: Vec<[Vec3; 3]>,
     /// per pair: signed normal force at the last evaluation
     normal_force: Vec<f64>,
     /// per pair: whether it touched at the last evaluation
@@ -281,7 +284,7 @@ impl Simulation {
             watchdog: Watchdog::default(),
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
-            contributions: Vec::new(),
+            pair_out: Vec::new(),
             normal_force: Vec::new(),
             touching: Vec::new(),
             history: Vec::new(),
@@ -346,13 +349,13 @@ impl Simulation {
         if !self.touching[k] {
             return PairForce::default();
         }
-        let [ei, ej] = self.neighbors.entries[k].map(|e| e as usize);
+        let [force, torque_i, torque_j] = self.pair_out[k];
         PairForce {
             active: true,
             normal_force: self.normal_force[k],
-            force: self.contributions[ei][0],
-            torque_i: self.contributions[ei][1],
-            torque_j: self.contributions[ej][1],
+            force,
+            torque_i,
+            torque_j,
         }
     }
 
@@ -391,14 +394,9 @@ impl Simulation {
         self.step = s.step;
         self.dt = s.dt;
         self.neighbors = s.neighbors;
-        if self.neighbors.entries.len() != self.neighbors.pairs.len() {
-            self.neighbors.index_entries();
-        }
         self.clear_pair_records();
         for (k, f) in s.pair_forces.iter().enumerate() {
-            let [ei, ej] = self.neighbors.entries[k].map(|e| e as usize);
-            self.contributions[ei] = [f.force, f.torque_i];
-            self.contributions[ej] = [-f.force, f.torque_j];
+            self.pair_out[k] = [f.force, f.torque_i, f.torque_j];
             self.normal_force[k] = f.normal_force;
             self.touching[k] = f.active;
         }
@@ -493,8 +491,8 @@ impl Simulation {
     /// Zero force records sized to the current pair list.
     fn clear_pair_records(&mut self) {
         let np = self.neighbors.pairs.len();
-        self.contributions.clear();
-        self.contributions.resize(2 * np, [Vec3::zeros(); 2]);
+        self.pair_out.clear();
+        self.pair_out.resize(np, [Vec3::zeros(); 3]);
         self.normal_force.clear();
         self.normal_force.resize(np, 0.0);
         self.touching.clear();
@@ -538,9 +536,8 @@ impl Simulation {
                 .needs_rebuild(&self.particles, &self.boundary)
         });
         let np = self.neighbors.pairs.len();
-        if !rebuild && (self.neighbors.entries.len() != np || self.contributions.len() != 2 * np) {
-            // a list set from outside: index it and start its records afresh
-            self.neighbors.index_entries();
+        if !rebuild && self.pair_out.len() != np {
+            // a list set from outside: start its records afresh
             self.clear_pair_records();
             self.history.resize(np, ContactHistory::default());
             self.chunk_state_known = false;
@@ -559,13 +556,17 @@ impl Simulation {
         // stepping: a field with refresh interval n acts as n times its force on every n-th
         // step and not in between (Tuckerman, Berne & Martyna 1992), so momenta stay exactly
         // conserved for pairwise fields
-        let mut due: Vec<(usize, f64)> = Vec::with_capacity(self.fields.len());
+        // (field, its acceleration if the same for every grain, impulse multiple)
+        let mut due: Vec<(usize, Option<Vec3>, f64)> = Vec::with_capacity(self.fields.len());
         for (k, field) in self.fields.iter().enumerate() {
             let every = field.refresh_interval().max(1);
             if self.step.is_multiple_of(every) {
-                self.field_acc[k].resize(n, Vec3::zeros());
-                field.accelerations(&self.particles, &mut self.field_acc[k]);
-                due.push((k, every as f64));
+                let same = field.same_everywhere();
+                if same.is_none() {
+                    self.field_acc[k].resize(n, Vec3::zeros());
+                    field.accelerations(&self.particles, &mut self.field_acc[k]);
+                }
+                due.push((k, same, every as f64));
             }
         }
         // work chunks of the contact pass (CHUNK pairs of one law each), laid out again only
@@ -624,9 +625,14 @@ impl Simulation {
         let starts = &self.neighbors.adjacency_start;
         let weight = |g: usize| starts.get(g).map_or(0, |&s| s as usize) + 4 * g;
         let total = weight(n);
-        let grain_split: Vec<usize> = (0..=members)
-            .map(|k| first_reaching(n, total * k / members, weight))
+        let blocks = n.div_ceil(GRAIN_BLOCK);
+        let block_split: Vec<usize> = (0..=members)
+            .map(|k| {
+                let g = first_reaching(n, total * k / members, weight);
+                g.div_ceil(GRAIN_BLOCK).min(blocks)
+            })
             .collect();
+        let grain_runs = WorkRuns::new(&block_split);
         let states = Disjoint::new(&mut self.chunk_state);
         let p = &mut self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
@@ -640,7 +646,7 @@ impl Simulation {
             Disjoint::new(&mut self.normal_force),
             Disjoint::new(&mut self.touching),
         );
-        let contributions = Disjoint::new(&mut self.contributions);
+        let pair_out = Disjoint::new(&mut self.pair_out);
         let (fs_all, ts_all) = (
             Disjoint::new(&mut self.force),
             Disjoint::new(&mut self.torque),
@@ -678,11 +684,10 @@ impl Simulation {
                     let (out, state) = unsafe {
                         (
                             PairOutputs {
-                                entries: &nb.entries[start..end],
                                 history: hs.part(start..end),
                                 normal_force: nfs.part(start..end),
                                 active: ts_on.part(start..end),
-                                contributions: &contributions,
+                                forces: pair_out.part(start..end),
                             },
                             &mut states.part(c..c + 1)[0],
                         )
@@ -697,67 +702,76 @@ impl Simulation {
             member.barrier();
             // 2. per grain: contact forces gathered in a fixed order (identical results for
             //    any team size), then walls, then fields; the finiteness watchdog; and the
-            //    closing half kick; members take runs of grains with about equal numbers of
-            //    gather entries
-            let part = grain_split[member.index]..grain_split[member.index + 1];
-            // SAFETY: contributions are only read from here on; the grain shares are disjoint
-            let (contrib, x) = unsafe { (contributions.all(), xs.part(part.clone())) };
-            let (v, w, f, t) = unsafe {
-                (
-                    vs.part(part.clone()),
-                    ws.part(part.clone()),
-                    fs_all.part(part.clone()),
-                    ts_all.part(part.clone()),
-                )
-            };
+            //    closing half kick; members take blocks of grains from runs with about equal
+            //    numbers of gather entries, then help with what is left of the others
+            // SAFETY: pair forces are only read from here on
+            let pair_forces = unsafe { pair_out.all() };
             let mut mine = GrainTally::default();
             let mut far = false;
-            for (k, g) in part.clone().enumerate() {
-                let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
-                for c in
-                    &contrib[nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize]
-                {
-                    fg += c[0];
-                    tg += c[1];
-                }
-                let mut worst = 0.0f64;
-                for wall in walls {
-                    let (ov, nrm) = wall.contact(&x[k], a[g]);
-                    if ov <= 0.0 {
-                        continue;
+            while let Some(block) = grain_runs.claim(member.index) {
+                let part = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
+                // SAFETY: each block is claimed once, and blocks are disjoint
+                let (x, v, w, f, t) = unsafe {
+                    (
+                        xs.part(part.clone()),
+                        vs.part(part.clone()),
+                        ws.part(part.clone()),
+                        fs_all.part(part.clone()),
+                        ts_all.part(part.clone()),
+                    )
+                };
+                for (k, g) in part.enumerate() {
+                    let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
+                    let entries =
+                        nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize;
+                    for &e in &nb.adjacency[entries] {
+                        // the pair's force on this grain: as stored for i, negated (exactly)
+                        // for j
+                        let side = (e & 1) as usize;
+                        let c = &pair_forces[(e >> 1) as usize];
+                        fg += c[0] * (1.0 - 2.0 * side as f64);
+                        tg += c[1 + side];
                     }
-                    let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
-                    let grain = (v[k], a[g], m[g]);
-                    fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
-                    worst = worst.max(ov / a[g]);
-                }
-                for &(q, scale) in &due {
-                    fg += field_acc[q][g] * (m[g] * scale);
-                }
-                f[k] = fg;
-                t[k] = tg;
-                let finite = x[k].iter().all(|c| c.is_finite())
-                    && v[k].iter().all(|c| c.is_finite())
-                    && w[k].iter().all(|c| c.is_finite());
-                if kick || drift_next {
-                    let (kv, kw) = kick_factors[g];
-                    if kick {
-                        v[k] += fg * kv;
-                        w[k] += tg * kw;
+                    let mut worst = 0.0f64;
+                    for wall in walls {
+                        let (ov, nrm) = wall.contact(&x[k], a[g]);
+                        if ov <= 0.0 {
+                            continue;
+                        }
+                        let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
+                        let grain = (v[k], a[g], m[g]);
+                        fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
+                        worst = worst.max(ov / a[g]);
                     }
-                    if drift_next {
-                        // the next step's opening kick (same forces, same factors) and drift
-                        let grain = (&mut x[k], &mut v[k], &mut w[k]);
-                        far |= kick_and_drift(grain, (fg, tg), (kv, kw), dt, b, drift_check.at(g));
+                    for &(q, same, scale) in &due {
+                        fg += same.unwrap_or_else(|| field_acc[q][g]) * (m[g] * scale);
                     }
+                    f[k] = fg;
+                    t[k] = tg;
+                    let finite = x[k].iter().all(|c| c.is_finite())
+                        && v[k].iter().all(|c| c.is_finite())
+                        && w[k].iter().all(|c| c.is_finite());
+                    if kick || drift_next {
+                        let (kv, kw) = kick_factors[g];
+                        if kick {
+                            v[k] += fg * kv;
+                            w[k] += tg * kw;
+                        }
+                        if drift_next {
+                            // the next step's opening kick (same forces, same factors) and drift
+                            let grain = (&mut x[k], &mut v[k], &mut w[k]);
+                            far |=
+                                kick_and_drift(grain, (fg, tg), (kv, kw), dt, b, drift_check.at(g));
+                        }
+                    }
+                    mine = mine.merge(GrainTally {
+                        wall: Worst {
+                            ratio: worst,
+                            index: g,
+                        },
+                        non_finite: if finite { usize::MAX } else { g },
+                    });
                 }
-                mine = mine.merge(GrainTally {
-                    wall: Worst {
-                        ratio: worst,
-                        index: g,
-                    },
-                    non_finite: if finite { usize::MAX } else { g },
-                });
             }
             let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
             *total = total.merge(mine);

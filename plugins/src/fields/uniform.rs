@@ -19,6 +19,10 @@ impl Field for Uniform {
         acc.fill(Vec3::from(self.acceleration));
     }
 
+    fn same_everywhere(&self) -> Option<Vec3> {
+        Some(Vec3::from(self.acceleration))
+    }
+
     fn potential_energy(&self, p: &Particles) -> Option<f64> {
         let g = Vec3::from(self.acceleration);
         Some(
