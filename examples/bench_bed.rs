@@ -26,10 +26,15 @@ fn main() {
             .unwrap_or(d)
     };
     let (nwarm, nsteps, threads) = (num(2, 500), num(3, 5000), num(4, 1) as usize);
-    let packing = read_lammps_data(std::path::Path::new(path)).unwrap_or_else(|e| {
+    let mut packing = read_lammps_data(std::path::Path::new(path)).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2)
     });
+    // grains renumbered along a space-filling curve, as the experiments do (LAMMPS sorts its
+    // atoms spatially too, every 1000 steps by default)
+    packing.particles = packing
+        .particles
+        .permuted(&packing.particles.spatial_order());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -56,9 +61,10 @@ fn main() {
             .flat_map(|v| v.iter())
             .fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3));
         eprintln!(
-            "talus: {n} grains, {} contacts of {} candidate pairs, {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s); state fingerprint {fingerprint:016x}",
+            "talus: {n} grains, {} contacts of {} candidate pairs ({} across grain blocks), {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s); state fingerprint {fingerprint:016x}",
             sim.stats.contacts,
             sim.neighbors.pairs.len(),
+            sim.neighbors.cross.len(),
             sim.neighbors.builds
         );
         println!(

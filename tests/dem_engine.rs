@@ -8,6 +8,7 @@ use talus::core::dem::contact::{
 };
 use talus::core::dem::field::Field;
 use talus::core::dem::io::{Packing, lammps_data_string, read_lammps_data};
+use talus::core::dem::neighbor::GRAIN_BLOCK;
 use talus::core::dem::particles::{Particles, Vec3};
 use talus::core::dem::probe::{CollisionSetup, collide, reference_head_on};
 use talus::core::dem::simulation::Simulation;
@@ -393,7 +394,7 @@ fn check_cloud_momenta(refresh: u64) {
 /// are unit vectors and normal forces match the normal part of the pair force.
 #[test]
 fn contact_list_matches_the_applied_forces() {
-    let mut sim = cloud_simulation(400);
+    let mut sim = cloud_simulation(GRAIN_BLOCK + 200);
     sim.fields.clear();
     sim.run(2000).unwrap();
     let contacts = sim.contacts();
@@ -422,24 +423,76 @@ fn contact_list_matches_the_applied_forces() {
     }
 }
 
+/// [`cloud_simulation`] collapsing five times faster (its grains collide within a few hundred
+/// steps whatever its size).
+fn fast_cloud(n: usize) -> Simulation {
+    let mut sim = cloud_simulation(n);
+    sim.particles.velocity.iter_mut().for_each(|v| *v *= 5.0);
+    sim
+}
+
+/// Teams of any size do the same arithmetic: a cloud of three grain blocks of the pair order
+/// (so forces from pairs across blocks are summed after the blocks' own), with gravity.
 #[test]
 fn one_and_two_threads_give_identical_results() {
+    let n = 2 * GRAIN_BLOCK + 300;
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut sim = cloud_simulation(400);
-            sim.run(800).unwrap();
+            let mut sim = fast_cloud(n);
+            // tree gravity (on the rayon pool) as an impulse every 5 steps
+            sim.fields = vec![Box::new(Tree {
+                refresh_every: 5,
+                ..Tree::new(1.0)
+            })];
+            let mut touched = 0;
+            for _ in 0..4 {
+                sim.run(150).unwrap();
+                touched = touched.max(sim.stats.contacts);
+            }
+            assert!(touched > 100, "{touched} contacts");
+            assert!(!sim.neighbors.cross.is_empty());
             (sim.particles.position.clone(), sim.particles.spin.clone())
         })
     };
     let (x1, w1) = run(1);
-    let (x2, w2) = run(2);
+    for threads in [2, 3] {
+        let (x, w) = run(threads);
+        assert!(
+            x1 == x && w1 == w,
+            "results differ between 1 and {threads} threads"
+        );
+    }
+}
+
+/// A checkpoint whose pair list comes in another order (an older layout, or a list set by
+/// hand) is put back in the engine's order with its springs and records: the run continues
+/// exactly as from the ordered checkpoint.
+#[test]
+fn a_reordered_pair_list_resumes_identically() {
+    let mut sim = fast_cloud(GRAIN_BLOCK + 200);
+    sim.run(600).unwrap();
+    let state = sim.export_state();
+    assert!(state.history.iter().any(|h| h.tangential != Vec3::zeros()));
+    let np = state.neighbors.pairs.len();
+    // reverse the list and lump it into one group
+    let mut shuffled = state.clone();
+    shuffled.neighbors.pairs.reverse();
+    shuffled.history.reverse();
+    shuffled.pair_forces.reverse();
+    shuffled.neighbors.groups = vec![(0, np, 0)];
+    let resume = |s: talus::core::dem::simulation::SimulationState| {
+        let mut r = fast_cloud(GRAIN_BLOCK + 200);
+        r.import_state(s);
+        r.run(300).unwrap();
+        (r.particles.position.clone(), r.particles.spin.clone())
+    };
     assert!(
-        x1 == x2 && w1 == w2,
-        "results differ between 1 and 2 threads"
+        resume(state) == resume(shuffled),
+        "the reordered list diverged"
     );
 }
 
@@ -637,5 +690,128 @@ fn run_matches_repeated_advance_bit_for_bit() {
             && fused.particles.velocity == stepped.particles.velocity
             && fused.particles.spin == stepped.particles.spin,
         "run(n) and n x advance() differ"
+    );
+}
+
+/// The pair list holds every pair within reach once, in the order (block of i, law, i, j),
+/// with groups of one block and one law, cross lists of exactly the pairs whose j lies in a
+/// later block, and springs that follow their pairs through a rebuild; for two materials with
+/// three laws (core, shell, interface).
+#[test]
+fn pair_list_order_cross_lists_and_carried_springs() {
+    use talus::core::dem::neighbor::{NeighborList, block_of};
+    let n = 2 * GRAIN_BLOCK + 400;
+    let cloud = random_cloud(n, 5);
+    let mut p = Particles::default();
+    // a dense random packing: positions spread over a box about 11 grain diameters wide
+    for k in 0..n {
+        p.push(cloud.position[k] * 0.35, 0.03, 1.0, (k % 3 == 0) as u16);
+    }
+    let hooke = || law("[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0\n");
+    let table = PairTable {
+        materials: vec!["shell".into(), "core".into()],
+        laws: vec![hooke(), hooke(), hooke()],
+        law_index: vec![0, 2, 2, 1],
+    };
+    let law_of = |(i, j): (u32, u32)| table.law_of(p.material[i as usize], p.material[j as usize]);
+    let skin = 0.004;
+    let b = Boundary::default();
+    let mut list = NeighborList::new(skin);
+    let history = list.build(&p, &b, &table, &[]);
+    // every pair within reach, once
+    let mut brute = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let reach = p.radius[i] + p.radius[j] + skin;
+            if (p.position[j] - p.position[i]).norm_squared() < reach * reach {
+                brute.push((i as u32, j as u32));
+            }
+        }
+    }
+    let mut listed = list.pairs.clone();
+    listed.sort_unstable();
+    assert_eq!(listed, brute);
+    assert!(
+        brute.len() > 2 * n,
+        "a dense packing: {} pairs",
+        brute.len()
+    );
+    // the order, the groups and the blocks' groups
+    let key = |q: (u32, u32)| (block_of(q.0), law_of(q), q.0, q.1);
+    assert!(list.pairs.windows(2).all(|w| key(w[0]) < key(w[1])));
+    let mut next = 0;
+    for (g, &(s, e, l)) in list.groups.iter().enumerate() {
+        assert!(s == next && s < e);
+        next = e;
+        let blk = block_of(list.pairs[s].0);
+        assert!(
+            list.pairs[s..e]
+                .iter()
+                .all(|&q| block_of(q.0) == blk && law_of(q) == l)
+        );
+        let bg = &list.block_groups;
+        assert!(bg[blk] as usize <= g && g < bg[blk + 1] as usize);
+    }
+    assert_eq!(next, list.pairs.len());
+    assert!(list.is_indexed(n));
+    // cross lists
+    let mut expected: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (k, &(i, j)) in list.pairs.iter().enumerate() {
+        if block_of(i) != block_of(j) {
+            expected[j as usize].push(k as u32);
+        }
+    }
+    assert!(expected.iter().any(|c| !c.is_empty()));
+    for (g, want) in expected.iter().enumerate() {
+        let got = &list.cross[list.cross_start[g] as usize..list.cross_start[g + 1] as usize];
+        assert_eq!(got, want.as_slice(), "cross list of grain {g}");
+    }
+    // springs tagged by their pair survive a rebuild after the grains moved a little
+    let tag = |(i, j): (u32, u32)| ContactHistory {
+        tangential: Vec3::new(i as f64, j as f64, 1.0),
+        rolling: Vec3::zeros(),
+    };
+    assert_eq!(history.len(), list.pairs.len());
+    let tagged: Vec<ContactHistory> = list.pairs.iter().map(|&q| tag(q)).collect();
+    let old: std::collections::HashSet<(u32, u32)> = list.pairs.iter().cloned().collect();
+    let mut moved = p.clone();
+    for (k, x) in moved.position.iter_mut().enumerate() {
+        x.x += 0.003 * ((k % 7) as f64 / 7.0 - 0.5);
+    }
+    let carried = list.build(&moved, &b, &table, &tagged);
+    let mut kept = 0;
+    for (k, &q) in list.pairs.iter().enumerate() {
+        if old.contains(&q) {
+            assert_eq!(carried[k], tag(q), "spring of pair {q:?}");
+            kept += 1;
+        } else {
+            assert_eq!(carried[k], ContactHistory::default());
+        }
+    }
+    assert!(kept > list.pairs.len() / 2 && kept < list.pairs.len() + old.len());
+}
+
+/// The space-filling order is a permutation that puts consecutive grains close together.
+#[test]
+fn spatial_order_is_a_local_permutation() {
+    let p = random_cloud(3000, 9);
+    let order = p.spatial_order();
+    let mut seen = order.clone();
+    seen.sort_unstable();
+    assert_eq!(seen, (0..3000).collect::<Vec<_>>());
+    let sorted = p.permuted(&order);
+    assert_eq!(sorted.position[10], p.position[order[10]]);
+    let mean_step = |q: &Particles| {
+        q.position
+            .windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .sum::<f64>()
+            / 2999.0
+    };
+    assert!(
+        mean_step(&sorted) < 0.25 * mean_step(&p),
+        "{} vs {}",
+        mean_step(&sorted),
+        mean_step(&p)
     );
 }

@@ -271,7 +271,7 @@ impl ChunkScratch {
         &mut self,
         law: &ContactLaw,
         pairs: &[(u32, u32)],
-        out: PairOutputs<'_>,
+        out: PairOutputs<'_, '_>,
         state: &mut ChunkState,
         p: &GrainView<'_>,
         b: &Boundary,
@@ -283,6 +283,7 @@ impl ChunkScratch {
             normal_force: pair_normal_force,
             active,
             forces: pair_forces,
+            sums,
         } = out;
         assert!(
             pairs.len() <= LANES
@@ -410,7 +411,18 @@ impl ChunkScratch {
             };
             pair_normal_force[k] = normal_force[c];
             active[k] = true;
-            pair_forces[k] = [v(force), v(torque_i), v(torque_j)];
+            let (f, ti, tj) = (v(force), v(torque_i), v(torque_j));
+            pair_forces[k] = [f, ti, tj];
+            // the block's own sums, in list order: i always lies in the block, j when it does
+            let (i, j) = pairs[k];
+            let li = (i - sums.first) as usize;
+            sums.force[li] += f;
+            sums.torque[li] += ti;
+            let lj = j.wrapping_sub(sums.first) as usize;
+            if lj < sums.force.len() {
+                sums.force[lj] -= f;
+                sums.torque[lj] += tj;
+            }
             // k increases, so a strict comparison keeps the lowest index on ties
             let ratio = overlap_ratio[c];
             if ratio > tally.worst.ratio {
@@ -425,7 +437,7 @@ impl ChunkScratch {
 }
 
 /// Where the contact pass writes the results of one chunk's pairs.
-pub(crate) struct PairOutputs<'a> {
+pub(crate) struct PairOutputs<'a, 's> {
     /// The pairs' springs.
     pub(crate) history: &'a mut [ContactHistory],
     /// The pairs' signed normal forces (0 out of contact).
@@ -434,6 +446,19 @@ pub(crate) struct PairOutputs<'a> {
     pub(crate) active: &'a mut [bool],
     /// The pairs' (force on i, torque on i, torque on j).
     pub(crate) forces: &'a mut [[Vec3; 3]],
+    /// The running force and torque sums of the pairs' grain block.
+    pub(crate) sums: &'a mut BlockSums<'s>,
+}
+
+/// Force and torque sums on the grains of one block ([`super::neighbor::GRAIN_BLOCK`]) from
+/// the block's own pairs, added in list order.
+pub(crate) struct BlockSums<'a> {
+    /// Index of the block's first grain.
+    pub(crate) first: u32,
+    /// Per grain of the block: the force sum.
+    pub(crate) force: &'a mut [Vec3],
+    /// Per grain of the block: the torque sum.
+    pub(crate) torque: &'a mut [Vec3],
 }
 
 /// The net effect of one contact on its two grains.

@@ -2,6 +2,12 @@
 //! a_i + a_j + skin; the list is rebuilt when any grain has moved more than skin/2 since the
 //! last build. Contact history is carried over to the new list by pair identity (a merge of
 //! the two sorted lists).
+//!
+//! **Order.** Grains fall in blocks of [`GRAIN_BLOCK`] consecutive indices. Pairs are ordered
+//! by (block of i, contact law, i, j): the engine hands out whole blocks, sums the forces of a
+//! block's own pairs on the spot, and only the pairs whose j lies in a later block (the
+//! [`NeighborList::cross`] lists) are summed afterwards. Numbering the grains along a
+//! space-filling curve ([`Particles::spatial_order`]) keeps those few.
 
 use super::boundary::Boundary;
 use super::config::PairTable;
@@ -10,26 +16,45 @@ use super::particles::{Particles, Vec3};
 use super::team::{Member, Team};
 use std::sync::Mutex;
 
-/// Candidate pairs (i < j), one list per contact law.
-type PairsByLaw = Vec<Vec<(u32, u32)>>;
+/// Grains per block of the pair list's order (see the module notes).
+pub const GRAIN_BLOCK: usize = 256;
 
-/// The Verlet pair list, grouped by contact law.
+/// The block of grain `i`.
+#[inline(always)]
+pub fn block_of(i: u32) -> usize {
+    i as usize / GRAIN_BLOCK
+}
+
+/// The Verlet pair list in its canonical order (see the module notes).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NeighborList {
     /// Verlet skin (length).
     pub skin: f64,
-    /// Candidate pairs (i < j), grouped by law, each group sorted by (i, j).
+    /// Candidate pairs (i < j), ordered by (block of i, law, i, j).
     pub pairs: Vec<(u32, u32)>,
-    /// (start, end, law index) of each group of `pairs`.
+    /// (start, end, law index) of each run of `pairs` with one block of i and one law, in
+    /// list order.
     pub groups: Vec<(usize, usize, u16)>,
-    /// CSR offsets into `adjacency` per grain.
-    pub adjacency_start: Vec<u32>,
-    /// Pair indices touching each grain: `pair << 1 | 1` when the grain is the pair's `j`.
-    pub adjacency: Vec<u32>,
+    /// CSR offsets into `groups` per grain block: the groups of block b are
+    /// `groups[block_groups[b]..block_groups[b + 1]]`.
+    #[serde(default)]
+    pub block_groups: Vec<u32>,
+    /// CSR offsets into `cross` per grain.
+    #[serde(default)]
+    pub cross_start: Vec<u32>,
+    /// Per grain j: the pairs (i, j) whose i lies in an earlier block, in list order.
+    #[serde(default)]
+    pub cross: Vec<u32>,
     /// Positions at the last build.
     reference: Vec<Vec3>,
     /// Number of builds so far.
     pub builds: u64,
+}
+
+/// Sort key of a pair in the canonical order.
+#[inline(always)]
+fn key(law: u16, (i, j): (u32, u32)) -> (usize, u16, u32, u32) {
+    (block_of(i), law, i, j)
 }
 
 impl NeighborList {
@@ -64,6 +89,69 @@ impl NeighborList {
             .any(|(x, r)| boundary.displacement(r, x).norm_squared() > limit)
     }
 
+    /// Put the pairs (any order, any grouping; `i < j` within a pair) into the canonical order
+    /// and rebuild the groups and cross lists for `n` grains; returns the permutation applied
+    /// (new pair k was old pair `order[k]`), for the caller's per-pair records. A list already
+    /// in order gets the identity.
+    pub fn canonicalize(&mut self, p: &Particles, table: &PairTable) -> Vec<usize> {
+        let n = p.len();
+        let law = |(i, j): (u32, u32)| table.law_of(p.material[i as usize], p.material[j as usize]);
+        let mut order: Vec<usize> = (0..self.pairs.len()).collect();
+        order.sort_by_key(|&k| key(law(self.pairs[k]), self.pairs[k]));
+        let pairs: Vec<(u32, u32)> = order.iter().map(|&k| self.pairs[k]).collect();
+        let laws: Vec<u16> = pairs.iter().map(|&q| law(q)).collect();
+        self.set_ordered(pairs, &laws, n);
+        order
+    }
+
+    /// Install `pairs`, already in canonical order with their laws: groups, block groups and
+    /// cross lists.
+    fn set_ordered(&mut self, pairs: Vec<(u32, u32)>, laws: &[u16], n: usize) {
+        self.pairs = pairs;
+        self.groups.clear();
+        let blocks = n.div_ceil(GRAIN_BLOCK);
+        self.block_groups = vec![0; blocks + 1];
+        let mut k = 0;
+        while k < self.pairs.len() {
+            let (b, l) = (block_of(self.pairs[k].0), laws[k]);
+            let start = k;
+            while k < self.pairs.len() && block_of(self.pairs[k].0) == b && laws[k] == l {
+                k += 1;
+            }
+            self.groups.push((start, k, l));
+            self.block_groups[b + 1] += 1;
+        }
+        for b in 0..blocks {
+            self.block_groups[b + 1] += self.block_groups[b];
+        }
+        let mut count = vec![0u32; n + 1];
+        for &(i, j) in &self.pairs {
+            if block_of(i) != block_of(j) {
+                count[j as usize + 1] += 1;
+            }
+        }
+        for g in 0..n {
+            count[g + 1] += count[g];
+        }
+        let mut fill = count.clone();
+        self.cross = vec![0; count[n] as usize];
+        for (k, &(i, j)) in self.pairs.iter().enumerate() {
+            if block_of(i) != block_of(j) {
+                self.cross[fill[j as usize] as usize] = k as u32;
+                fill[j as usize] += 1;
+            }
+        }
+        self.cross_start = count;
+    }
+
+    /// Whether the groups and cross lists fit `n` grains (false for a list read from a
+    /// checkpoint of an older layout, or set by hand).
+    pub fn is_indexed(&self, n: usize) -> bool {
+        self.block_groups.len() == n.div_ceil(GRAIN_BLOCK) + 1
+            && self.cross_start.len() == n + 1
+            && self.groups.last().map_or(0, |g| g.1) == self.pairs.len()
+    }
+
     /// Rebuild the list; returns the history of the new pairs, carried over from `history`
     /// (indexed like the old `pairs`).
     pub fn build(
@@ -87,13 +175,13 @@ impl NeighborList {
         team: Option<&Team>,
     ) -> Vec<ContactHistory> {
         let old_pairs = std::mem::take(&mut self.pairs);
-        let old_groups = std::mem::take(&mut self.groups);
+        let old_laws = self.laws_of(&old_pairs);
         let n = p.len();
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
-        let laws = table.laws.len();
         let size = team.map_or(1, Team::size);
-        let found: Vec<Mutex<PairsByLaw>> = (0..size).map(|_| Mutex::new(Vec::new())).collect();
+        let found: Vec<Mutex<Vec<(u32, u32)>>> =
+            (0..size).map(|_| Mutex::new(Vec::new())).collect();
         let skin = self.skin;
         let search = |member: Member<'_>| {
             // cells [first, last) hold about n / size grains
@@ -109,90 +197,94 @@ impl NeighborList {
             } else {
                 (cut(member.index), cut(member.index + 1))
             };
-            let mut by_law: PairsByLaw = vec![Vec::new(); laws];
-            grid.for_each_candidate(first..last, |i, j| {
-                let (iu, ju) = (i as usize, j as usize);
-                let reach = p.radius[iu] + p.radius[ju] + skin;
-                if boundary
-                    .displacement(&p.position[iu], &p.position[ju])
-                    .norm_squared()
-                    < reach * reach
-                {
-                    let (a, b) = if i < j { (i, j) } else { (j, i) };
-                    let law = table.law_of(p.material[iu], p.material[ju]);
-                    by_law[law as usize].push((a, b));
-                }
-            });
+            let mut mine = Vec::new();
+            grid.pairs_within(first..last, skin, boundary, &mut mine);
             *found[member.index]
                 .lock()
-                .unwrap_or_else(|e| e.into_inner()) = by_law;
+                .unwrap_or_else(|e| e.into_inner()) = mine;
         };
         match team {
             Some(t) => t.run(search),
             None => search(Member::alone()),
         }
-        let mut by_law: Vec<Vec<(u32, u32)>> = vec![Vec::new(); laws];
-        for part in found {
-            let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
-            for (law, list) in part.into_iter().enumerate() {
-                by_law[law].extend(list);
-            }
+        // bucket the pairs by i (a counting sort), each bucket sorted by j
+        let found: Vec<Vec<(u32, u32)>> = found
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect();
+        let mut start = vec![0u32; n + 1];
+        for &(i, _) in found.iter().flatten() {
+            start[i as usize + 1] += 1;
         }
-        for list in &mut by_law {
-            list.sort_unstable();
-            if grid.needs_dedup {
-                list.dedup();
-            }
+        for g in 0..n {
+            start[g + 1] += start[g];
         }
-        for (law, list) in by_law.into_iter().enumerate() {
-            let start = self.pairs.len();
-            self.pairs.extend(list);
-            if self.pairs.len() > start {
-                self.groups.push((start, self.pairs.len(), law as u16));
-            }
-        }
-        // adjacency (CSR), pairs in increasing index for a fixed summation order
-        let mut count = vec![0u32; n + 1];
-        for &(i, j) in &self.pairs {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        let mut fill = count.clone();
-        self.adjacency = vec![0; self.pairs.len() * 2];
-        for (k, &(i, j)) in self.pairs.iter().enumerate() {
-            self.adjacency[fill[i as usize] as usize] = (k as u32) << 1;
+        let mut fill = start.clone();
+        let mut partner = vec![0u32; start[n] as usize];
+        for &(i, j) in found.iter().flatten() {
+            partner[fill[i as usize] as usize] = j;
             fill[i as usize] += 1;
-            self.adjacency[fill[j as usize] as usize] = ((k as u32) << 1) | 1;
-            fill[j as usize] += 1;
         }
-        self.adjacency_start = count;
+        let laws_n = table.laws.len();
+        let mut pairs = Vec::with_capacity(partner.len());
+        let mut laws = Vec::with_capacity(partner.len());
+        for b in 0..n.div_ceil(GRAIN_BLOCK) {
+            let grains = b * GRAIN_BLOCK..((b + 1) * GRAIN_BLOCK).min(n);
+            for g in grains.clone() {
+                let list = &mut partner[start[g] as usize..start[g + 1] as usize];
+                list.sort_unstable();
+            }
+            for law in 0..laws_n as u16 {
+                for g in grains.clone() {
+                    let list = &partner[start[g] as usize..start[g + 1] as usize];
+                    let mut last = u32::MAX;
+                    for &j in list {
+                        // a periodic axis of fewer than 3 cells can list a pair twice
+                        if j == last && grid.needs_dedup {
+                            continue;
+                        }
+                        last = j;
+                        let l = table.law_of(p.material[g], p.material[j as usize]);
+                        if laws_n == 1 || l == law {
+                            pairs.push((g as u32, j));
+                            laws.push(law);
+                        }
+                    }
+                }
+            }
+        }
+        self.set_ordered(pairs, &laws, n);
         self.reference = p.position.clone();
         self.builds += 1;
-        // carry the springs over: a pair keeps its law, and both lists are sorted by (i, j)
-        // within each law's group, so one merge pass per group finds the survivors
+        // carry the springs over: both lists are in the canonical order, so one merge pass
+        // finds the survivors (a pair keeps its law)
         let mut carried = vec![ContactHistory::default(); self.pairs.len()];
         if history.len() != old_pairs.len() {
             return carried; // no history aligned with the old list: nothing to carry
         }
-        for &(start, end, law) in &self.groups {
-            let Some(&(old_start, old_end, _)) = old_groups.iter().find(|g| g.2 == law) else {
-                continue;
-            };
-            let old = &old_pairs[old_start..old_end];
-            let mut o = 0;
-            for (k, pair) in self.pairs[start..end].iter().enumerate() {
-                while o < old.len() && old[o] < *pair {
-                    o += 1;
-                }
-                if o < old.len() && old[o] == *pair {
-                    carried[start + k] = history[old_start + o];
-                }
+        let mut o = 0;
+        for (k, &pair) in self.pairs.iter().enumerate() {
+            let now = key(laws[k], pair);
+            while o < old_pairs.len() && key(old_laws[o], old_pairs[o]) < now {
+                o += 1;
+            }
+            if o < old_pairs.len() && key(old_laws[o], old_pairs[o]) == now {
+                carried[k] = history[o];
             }
         }
         carried
+    }
+
+    /// The law of every pair of `pairs` (the list's previous pairs), from the groups.
+    fn laws_of(&self, pairs: &[(u32, u32)]) -> Vec<u16> {
+        if self.groups.last().map_or(0, |g| g.1) != pairs.len() {
+            return vec![0; pairs.len()];
+        }
+        let mut law = vec![0; pairs.len()];
+        for &(s, e, l) in &self.groups {
+            law[s..e].fill(l);
+        }
+        law
     }
 }
 
@@ -204,6 +296,8 @@ struct CellGrid {
     periodic: [bool; 3],
     start: Vec<u32>,
     order: Vec<u32>,
+    /// (x, y, z, radius) of the grains in cell order
+    packed: Vec<[f64; 4]>,
     /// a periodic axis with fewer than 3 cells makes the stencil visit a cell twice
     needs_dedup: bool,
 }
@@ -257,20 +351,91 @@ impl CellGrid {
             order[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        let packed = order
+            .iter()
+            .map(|&i| {
+                let x = &p.position[i as usize];
+                [x[0], x[1], x[2], p.radius[i as usize]]
+            })
+            .collect();
         Self {
             dims,
             periodic,
             start,
             order,
+            packed,
             needs_dedup,
         }
     }
 
-    /// Call `f(i, j)` once for every pair of grains in the same or adjacent cells whose first
-    /// cell (in the half-stencil order) is in `cells` (a pair may come twice when
-    /// `needs_dedup`). Uses the half stencil: the own cell with j after i in
-    /// cell order, and 13 of the 26 neighbour cells.
-    fn for_each_candidate(&self, cells: std::ops::Range<usize>, mut f: impl FnMut(u32, u32)) {
+    /// Push every pair (i < j) of grains within a_i + a_j + skin (minimum image, exactly as
+    /// [`Boundary::displacement`] computes it) whose first cell is in `cells` (see
+    /// [`CellGrid::for_each_cell_pair`]).
+    fn pairs_within(
+        &self,
+        cells: std::ops::Range<usize>,
+        skin: f64,
+        boundary: &Boundary,
+        out: &mut Vec<(u32, u32)>,
+    ) {
+        // per axis: the period and half of it (infinite on open axes: never wraps)
+        let len = [0, 1, 2].map(|k| boundary.periodic[k].map_or(f64::INFINITY, |[l, h]| h - l));
+        let half = len.map(|l| 0.5 * l);
+        let (packed, order) = (&self.packed[..], &self.order[..]);
+        // grain `u` (cell-order position a) against those of `others`
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn against(
+            a: usize,
+            others: std::ops::Range<usize>,
+            packed: &[[f64; 4]],
+            order: &[u32],
+            half: &[f64; 3],
+            len: &[f64; 3],
+            skin: f64,
+            out: &mut Vec<(u32, u32)>,
+        ) {
+            let u = packed[a];
+            for (w, &j) in packed[others.clone()].iter().zip(&order[others]) {
+                let mut d2 = 0.0;
+                for k in 0..3 {
+                    let mut d = w[k] - u[k];
+                    if d > half[k] {
+                        d -= len[k];
+                    } else if d < -half[k] {
+                        d += len[k];
+                    }
+                    d2 += d * d;
+                }
+                let reach = u[3] + w[3] + skin;
+                if d2 < reach * reach {
+                    let i = order[a];
+                    out.push(if i < j { (i, j) } else { (j, i) });
+                }
+            }
+        }
+        self.for_each_cell_pair(cells, |own, other| {
+            for a in own.clone() {
+                let others = if own == other {
+                    a + 1..own.end
+                } else {
+                    other.clone()
+                };
+                against(a, others, packed, order, &half, &len, skin, out);
+            }
+        });
+    }
+
+    /// Call `f(own, other)` for every non-empty cell in `cells` with itself and with each of
+    /// its neighbours in the half stencil (13 of the 26; a neighbour may come twice when
+    /// `needs_dedup`); the ranges are positions in the cell order (`order`, `packed`). Every
+    /// pair of grains in the same or adjacent cells is then in exactly one call (the own
+    /// cell's pairs: b after a).
+    fn for_each_cell_pair(
+        &self,
+        cells: std::ops::Range<usize>,
+        mut f: impl FnMut(std::ops::Range<usize>, std::ops::Range<usize>),
+    ) {
         const HALF: [[i64; 3]; 13] = [
             [1, 0, 0],
             [-1, 1, 0],
@@ -290,15 +455,11 @@ impl CellGrid {
         for id in cells {
             let c = id as i64;
             let (cx, cy, cz) = (c % d[0], (c / d[0]) % d[1], c / (d[0] * d[1]));
-            let own = &self.order[self.start[id] as usize..self.start[id + 1] as usize];
+            let own = self.start[id] as usize..self.start[id + 1] as usize;
             if own.is_empty() {
                 continue;
             }
-            for (a, &i) in own.iter().enumerate() {
-                for &j in &own[a + 1..] {
-                    f(i, j);
-                }
-            }
+            f(own.clone(), own.clone());
             for off in HALF {
                 let mut q = [cx + off[0], cy + off[1], cz + off[2]];
                 let mut inside = true;
@@ -318,11 +479,9 @@ impl CellGrid {
                 if nid == id {
                     continue;
                 }
-                let other = &self.order[self.start[nid] as usize..self.start[nid + 1] as usize];
-                for &i in own {
-                    for &j in other {
-                        f(i, j);
-                    }
+                let other = self.start[nid] as usize..self.start[nid + 1] as usize;
+                if !other.is_empty() {
+                    f(own.clone(), other);
                 }
             }
         }

@@ -96,6 +96,58 @@ impl Particles {
         )
     }
 
+    /// The grains renumbered: grain k of the result is grain `order[k]` of `self` (`order` is
+    /// a permutation of 0..len).
+    pub fn permuted(&self, order: &[usize]) -> Self {
+        assert_eq!(order.len(), self.len(), "a permutation of every grain");
+        Self {
+            position: order.iter().map(|&i| self.position[i]).collect(),
+            velocity: order.iter().map(|&i| self.velocity[i]).collect(),
+            spin: order.iter().map(|&i| self.spin[i]).collect(),
+            radius: order.iter().map(|&i| self.radius[i]).collect(),
+            mass: order.iter().map(|&i| self.mass[i]).collect(),
+            material: order.iter().map(|&i| self.material[i]).collect(),
+        }
+    }
+
+    /// A space-filling order of the grains: sorted along a Morton (Z-order) curve through
+    /// cells of one mean grain diameter. Consecutive grains of this order are neighbours in
+    /// space, which keeps a contact's two grains close in memory and most of the contacts of
+    /// a run of grains inside that run (LAMMPS sorts its atoms spatially for the same reason).
+    /// Ties (one cell) keep the original order; the order is a pure function of the positions.
+    pub fn spatial_order(&self) -> Vec<usize> {
+        let n = self.len();
+        if n == 0 {
+            return Vec::new();
+        }
+        let (lo, hi) = self.bounding_box();
+        let mean = self.radius.iter().sum::<f64>() / n as f64;
+        let span = (hi - lo).max();
+        // cells of a grain diameter, at most 2^21 per axis (63-bit keys)
+        let cell = (2.0 * mean)
+            .max(span / f64::from(1u32 << 21))
+            .max(f64::MIN_POSITIVE);
+        let key = |x: &Vec3| -> u64 {
+            let c = [0, 1, 2].map(|k| {
+                let q = ((x[k] - lo[k]) / cell).floor();
+                if q.is_finite() {
+                    q.clamp(0.0, f64::from((1u32 << 21) - 1)) as u64
+                } else {
+                    0
+                }
+            });
+            (0..21).fold(0u64, |acc, b| {
+                acc | ((c[0] >> b & 1) << (3 * b))
+                    | ((c[1] >> b & 1) << (3 * b + 1))
+                    | ((c[2] >> b & 1) << (3 * b + 2))
+            })
+        };
+        let keys: Vec<u64> = self.position.iter().map(key).collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| keys[i]);
+        order
+    }
+
     /// Centre of mass.
     pub fn centre_of_mass(&self) -> Vec3 {
         let m = self.total_mass();

@@ -4,10 +4,10 @@
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
-use super::contact_pass::{ChunkScratch, ChunkState, ChunkTally, PairOutputs, Worst};
+use super::contact_pass::{BlockSums, ChunkScratch, ChunkState, ChunkTally, PairOutputs, Worst};
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
-use super::neighbor::NeighborList;
+use super::neighbor::{GRAIN_BLOCK, NeighborList};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
@@ -15,9 +15,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Contacts per work chunk (one [`ContactChunk`]).
 const CHUNK: usize = LANES;
-
-/// Grains per work block of the force gather.
-const GRAIN_BLOCK: usize = 64;
 
 /// Smallest system that is split over a thread team; smaller ones run on the calling thread.
 const TEAM_MIN_GRAINS: usize = 256;
@@ -186,25 +183,12 @@ pub struct Simulation {
     /// whether `chunks` and `chunk_state` describe the current pair list and records (false
     /// after an import or a list set from outside)
     chunk_state_known: bool,
-    /// first chunk of each team member, and the chunk count
-    chunk_split: Vec<usize>,
+    /// CSR: the chunks of grain block b are `chunks[block_chunks[b]..block_chunks[b + 1]]`
+    block_chunks: Vec<usize>,
+    /// first grain block of each team member, and the block count
+    block_split: Vec<usize>,
     /// scratch: per grain (h/m, h/I) of the current step's kicks
     kick_factors: Vec<(f64, f64)>,
-}
-
-/// The smallest g in 0..=n with `weight(g) >= target`, for a non-decreasing `weight`
-/// (n if none).
-fn first_reaching(n: usize, target: usize, weight: impl Fn(usize) -> usize) -> usize {
-    let (mut lo, mut hi) = (0, n);
-    while lo < hi {
-        let mid = lo + (hi - lo) / 2;
-        if weight(mid) < target {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
 }
 
 /// What a drift needs to tell whether the Verlet list went stale.
@@ -297,7 +281,8 @@ impl Simulation {
             chunks: Vec::new(),
             chunk_state: Vec::new(),
             chunk_state_known: false,
-            chunk_split: Vec::new(),
+            block_chunks: Vec::new(),
+            block_split: Vec::new(),
             kick_factors: Vec::new(),
         }
     }
@@ -394,13 +379,26 @@ impl Simulation {
         self.step = s.step;
         self.dt = s.dt;
         self.neighbors = s.neighbors;
+        // a list in order (any list this version wrote) comes back unchanged
+        let order = self.neighbors.canonicalize(&self.particles, &self.table);
+        let aligned = |len: usize| len == order.len();
+        let history = if aligned(s.history.len()) {
+            order.iter().map(|&k| s.history[k]).collect()
+        } else {
+            vec![ContactHistory::default(); order.len()]
+        };
+        let records: Vec<PairForce> = if aligned(s.pair_forces.len()) {
+            order.iter().map(|&k| s.pair_forces[k]).collect()
+        } else {
+            vec![PairForce::default(); order.len()]
+        };
         self.clear_pair_records();
-        for (k, f) in s.pair_forces.iter().enumerate() {
+        for (k, f) in records.iter().enumerate() {
             self.pair_out[k] = [f.force, f.torque_i, f.torque_j];
             self.normal_force[k] = f.normal_force;
             self.touching[k] = f.active;
         }
-        self.history = s.history;
+        self.history = history;
         self.force = s.force;
         self.torque = s.torque;
         self.stats = s.stats;
@@ -536,10 +534,15 @@ impl Simulation {
                 .needs_rebuild(&self.particles, &self.boundary)
         });
         let np = self.neighbors.pairs.len();
-        if !rebuild && self.pair_out.len() != np {
-            // a list set from outside: start its records afresh
+        if !rebuild && (self.pair_out.len() != np || !self.neighbors.is_indexed(n)) {
+            // a list set from outside: put it in order and start its records afresh
+            let order = self.neighbors.canonicalize(&self.particles, &self.table);
+            self.history = if self.history.len() == np {
+                order.iter().map(|&k| self.history[k]).collect()
+            } else {
+                vec![ContactHistory::default(); np]
+            };
             self.clear_pair_records();
-            self.history.resize(np, ContactHistory::default());
             self.chunk_state_known = false;
         }
         if rebuild {
@@ -574,12 +577,19 @@ impl Simulation {
         let laid_out = self.chunks.last().map_or(0, |c| c.1);
         if rebuild || !self.chunk_state_known || laid_out != self.neighbors.pairs.len() {
             self.chunks.clear();
-            for &(start, end, law) in &self.neighbors.groups {
-                self.chunks.extend(
-                    (start..end)
-                        .step_by(CHUNK)
-                        .map(|s| (s, (s + CHUNK).min(end), law)),
-                );
+            self.block_chunks.clear();
+            self.block_chunks.push(0);
+            let bg = &self.neighbors.block_groups;
+            for b in 0..bg.len().saturating_sub(1) {
+                for &(start, end, law) in &self.neighbors.groups[bg[b] as usize..bg[b + 1] as usize]
+                {
+                    self.chunks.extend(
+                        (start..end)
+                            .step_by(CHUNK)
+                            .map(|s| (s, (s + CHUNK).min(end), law)),
+                    );
+                }
+                self.block_chunks.push(self.chunks.len());
             }
             self.chunk_state.clear();
             self.chunk_state.extend(
@@ -589,50 +599,48 @@ impl Simulation {
             );
             self.chunk_state_known = true;
         }
-        // split the chunks into contiguous runs of about equal cost, judged by the touching
-        // pairs each chunk had last time (the split only decides who computes what)
+        // split the grain blocks into contiguous runs of about equal cost, judged by the
+        // touching pairs each chunk had last time (the split only decides who computes what)
         let members = self.team.as_ref().map_or(1, Team::size);
-        self.chunk_split.clear();
-        self.chunk_split.push(0);
+        let blocks = self.block_chunks.len() - 1;
+        self.block_split.clear();
+        self.block_split.push(0);
         if members > 1 {
             // a candidate pair costs about a third of a touching one
             let cost = |c: usize| {
                 let (s, e, _) = self.chunks[c];
                 3 * self.chunk_state[c].touching as usize + (e - s)
             };
+            let block_cost = |b: usize| {
+                (self.block_chunks[b]..self.block_chunks[b + 1])
+                    .map(cost)
+                    .sum::<usize>()
+            };
             let total: usize = (0..self.chunks.len()).map(cost).sum();
             let mut acc = 0;
-            for c in 0..self.chunks.len() {
-                if acc * members >= total * self.chunk_split.len() {
-                    self.chunk_split.push(c);
-                    if self.chunk_split.len() == members {
+            for b in 0..blocks {
+                if acc * members >= total * self.block_split.len() {
+                    self.block_split.push(b);
+                    if self.block_split.len() == members {
                         break;
                     }
                 }
-                acc += cost(c);
+                acc += block_cost(b);
             }
         }
-        self.chunk_split.resize(members, self.chunks.len());
-        self.chunk_split.push(self.chunks.len());
+        self.block_split.resize(members, blocks);
+        self.block_split.push(blocks);
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
         let dt = self.dt;
         let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
         let (b, nb, chunks, scratch) =
             (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
-        let runs = WorkRuns::new(&self.chunk_split);
-        // grain g's gather costs about its entries plus a few for walls, fields and the kick
-        let starts = &self.neighbors.adjacency_start;
-        let weight = |g: usize| starts.get(g).map_or(0, |&s| s as usize) + 4 * g;
-        let total = weight(n);
-        let blocks = n.div_ceil(GRAIN_BLOCK);
-        let block_split: Vec<usize> = (0..=members)
-            .map(|k| {
-                let g = first_reaching(n, total * k / members, weight);
-                g.div_ceil(GRAIN_BLOCK).min(blocks)
-            })
-            .collect();
-        let grain_runs = WorkRuns::new(&block_split);
+        let block_chunks = &self.block_chunks;
+        let runs = WorkRuns::new(&self.block_split);
+        // the gather takes the blocks in the same runs, so that a member mostly finds the
+        // grains it summed in the contact pass in its own cache
+        let grain_runs = WorkRuns::new(&self.block_split);
         let states = Disjoint::new(&mut self.chunk_state);
         let p = &mut self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
@@ -659,10 +667,11 @@ impl Simulation {
         let contact_tally = Mutex::new(ChunkTally::default());
         let grain_tally = Mutex::new(GrainTally::default());
         on_team(&self.team, |member| {
-            // 1. contacts: each member works through a contiguous run of chunks of about equal
-            //    cost (the pairs of nearby grain indices stay on one core for the gather), then
-            //    helps with what is left of the others; each pair's force and history are
-            //    written by the one member that claimed its chunk
+            // 1. contacts: each member works through a contiguous run of grain blocks of about
+            //    equal cost, then helps with what is left of the others; a block's pairs (those
+            //    whose i lies in it) are evaluated in list order by the member that claimed it,
+            //    which also sums their forces on the block's grains on the spot; each pair's
+            //    force and history are written by that one member
             {
                 // SAFETY: nobody writes the grain state in this phase
                 let view = unsafe {
@@ -678,32 +687,47 @@ impl Simulation {
                     .lock()
                     .unwrap_or_else(|e| e.into_inner());
                 let mut mine = ChunkTally::default();
-                while let Some(c) = runs.claim(member.index) {
-                    let (start, end, law) = chunks[c];
-                    // SAFETY: each chunk is claimed once, and chunks are disjoint
-                    let (out, state) = unsafe {
-                        (
+                while let Some(block) = runs.claim(member.index) {
+                    let grains = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
+                    // SAFETY: each block is claimed once, and blocks are disjoint
+                    let mut sums = unsafe {
+                        BlockSums {
+                            first: grains.start as u32,
+                            force: fs_all.part(grains.clone()),
+                            torque: ts_all.part(grains),
+                        }
+                    };
+                    sums.force.fill(Vec3::zeros());
+                    sums.torque.fill(Vec3::zeros());
+                    let mine_chunks = block_chunks[block]..block_chunks[block + 1];
+                    // SAFETY: a chunk belongs to one block
+                    let block_states = unsafe { states.part(mine_chunks.clone()) };
+                    for (&(start, end, law), state) in chunks[mine_chunks].iter().zip(block_states)
+                    {
+                        // SAFETY: as for the block's chunk states
+                        let out = unsafe {
                             PairOutputs {
                                 history: hs.part(start..end),
                                 normal_force: nfs.part(start..end),
                                 active: ts_on.part(start..end),
                                 forces: pair_out.part(start..end),
-                            },
-                            &mut states.part(c..c + 1)[0],
-                        )
-                    };
-                    let law = &table.laws[law as usize];
-                    let pairs = &nb.pairs[start..end];
-                    mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
+                                sums: &mut sums,
+                            }
+                        };
+                        let law = &table.laws[law as usize];
+                        let pairs = &nb.pairs[start..end];
+                        mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
+                    }
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
             }
             member.barrier();
-            // 2. per grain: contact forces gathered in a fixed order (identical results for
-            //    any team size), then walls, then fields; the finiteness watchdog; and the
-            //    closing half kick; members take blocks of grains from runs with about equal
-            //    numbers of gather entries, then help with what is left of the others
+            // 2. per grain: the block's own sum, then the forces of the pairs from earlier
+            //    blocks in list order (a fixed order: identical results for any team size),
+            //    then walls, then fields; the finiteness watchdog; and the closing half kick;
+            //    members take blocks of grains from runs with about equal numbers of cross
+            //    entries, then help with what is left of the others
             // SAFETY: pair forces are only read from here on
             let pair_forces = unsafe { pair_out.all() };
             let mut mine = GrainTally::default();
@@ -721,16 +745,13 @@ impl Simulation {
                     )
                 };
                 for (k, g) in part.enumerate() {
-                    let (mut fg, mut tg) = (Vec3::zeros(), Vec3::zeros());
-                    let entries =
-                        nb.adjacency_start[g] as usize..nb.adjacency_start[g + 1] as usize;
-                    for &e in &nb.adjacency[entries] {
-                        // the pair's force on this grain: as stored for i, negated (exactly)
-                        // for j
-                        let side = (e & 1) as usize;
-                        let c = &pair_forces[(e >> 1) as usize];
-                        fg += c[0] * (1.0 - 2.0 * side as f64);
-                        tg += c[1 + side];
+                    let (mut fg, mut tg) = (f[k], t[k]);
+                    let cross = nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize;
+                    for &q in &nb.cross[cross] {
+                        // this grain is the pair's j
+                        let c = &pair_forces[q as usize];
+                        fg -= c[0];
+                        tg += c[2];
                     }
                     let mut worst = 0.0f64;
                     for wall in walls {

@@ -101,6 +101,9 @@ pub fn prepare_aggregate(
         }
         None => build_aggregate(&cfg.aggregate, &derived, cfg.make_gravity(), progress)?,
     };
+    // grains numbered along a space-filling curve: most contacts then join grains of one
+    // block of the engine's pair order (see `dem::neighbor`)
+    let packing = packing.permuted(&packing.spatial_order());
     write_atomic(&csv, csv_string(&packing).as_bytes()).map_err(|e| io_err(&csv, e))?;
     let prep = Prepared {
         derived,
