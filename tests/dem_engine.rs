@@ -715,22 +715,41 @@ fn pair_list_order_cross_lists_and_carried_springs() {
     };
     let law_of = |(i, j): (u32, u32)| table.law_of(p.material[i as usize], p.material[j as usize]);
     let skin = 0.004;
+    // every pair within reach, once: in open space, and in a box periodic in x and y
+    let periodic = Boundary {
+        periodic: [Some([-0.3, 0.3]), Some([-0.3, 0.3]), None],
+        walls: Vec::new(),
+    };
+    let mut wrapped = p.clone();
+    wrapped.position.iter_mut().for_each(|x| periodic.wrap(x));
+    for (b, q) in [(&periodic, &wrapped), (&Boundary::default(), &p)] {
+        let mut list = NeighborList::new(skin);
+        list.build(q, b, &table, &[]);
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let reach = q.radius[i] + q.radius[j] + skin;
+                if b.displacement(&q.position[i], &q.position[j])
+                    .norm_squared()
+                    < reach * reach
+                {
+                    brute.push((i as u32, j as u32));
+                }
+            }
+        }
+        let mut listed = list.pairs.clone();
+        listed.sort_unstable();
+        assert_eq!(listed, brute);
+        assert!(
+            brute.len() > 2 * n,
+            "a dense packing: {} pairs",
+            brute.len()
+        );
+    }
     let b = Boundary::default();
     let mut list = NeighborList::new(skin);
     let history = list.build(&p, &b, &table, &[]);
-    // every pair within reach, once
-    let mut brute = Vec::new();
-    for i in 0..n {
-        for j in i + 1..n {
-            let reach = p.radius[i] + p.radius[j] + skin;
-            if (p.position[j] - p.position[i]).norm_squared() < reach * reach {
-                brute.push((i as u32, j as u32));
-            }
-        }
-    }
-    let mut listed = list.pairs.clone();
-    listed.sort_unstable();
-    assert_eq!(listed, brute);
+    let brute = list.pairs.clone();
     assert!(
         brute.len() > 2 * n,
         "a dense packing: {} pairs",

@@ -414,16 +414,91 @@ impl CellGrid {
                 }
             }
         }
-        self.for_each_cell_pair(cells, |own, other| {
-            for a in own.clone() {
-                let others = if own == other {
-                    a + 1..own.end
-                } else {
-                    other.clone()
-                };
-                against(a, others, packed, order, &half, &len, skin, out);
+        if self.needs_dedup {
+            self.for_each_cell_pair(cells, |own, other| {
+                for a in own.clone() {
+                    let others = if own == other {
+                        a + 1..own.end
+                    } else {
+                        other.clone()
+                    };
+                    against(a, others, packed, order, &half, &len, skin, out);
+                }
+            });
+            return;
+        }
+        // rows of cells along x are contiguous in the cell order: the half stencil is the own
+        // cell (after a) with the next cell in x, and four rows of three cells
+        let d = self.dims;
+        let span = |first: i64, last: i64| {
+            self.start[first as usize] as usize..self.start[last as usize + 1] as usize
+        };
+        for id in cells {
+            let own = self.start[id] as usize..self.start[id + 1] as usize;
+            if own.is_empty() {
+                continue;
             }
-        });
+            let c = id as i64;
+            let (cx, cy, cz) = (c % d[0], (c / d[0]) % d[1], c / (d[0] * d[1]));
+            // the own cell and the next in x (wrapped: not contiguous)
+            let next = if cx + 1 < d[0] {
+                Some(c + 1)
+            } else if self.periodic[0] {
+                Some(c + 1 - d[0])
+            } else {
+                None
+            };
+            for a in own.clone() {
+                match next {
+                    Some(q) if q == c + 1 => against(
+                        a,
+                        a + 1..span(q, q).end,
+                        packed,
+                        order,
+                        &half,
+                        &len,
+                        skin,
+                        out,
+                    ),
+                    Some(q) => {
+                        against(a, a + 1..own.end, packed, order, &half, &len, skin, out);
+                        against(a, span(q, q), packed, order, &half, &len, skin, out);
+                    }
+                    None => against(a, a + 1..own.end, packed, order, &half, &len, skin, out),
+                }
+            }
+            for (dy, dz) in [(1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let wrap = |q: i64, k: usize| {
+                    if (0..d[k]).contains(&q) {
+                        Some(q)
+                    } else if self.periodic[k] {
+                        Some(q.rem_euclid(d[k]))
+                    } else {
+                        None
+                    }
+                };
+                let (Some(y), Some(z)) = (wrap(cy + dy, 1), wrap(cz + dz, 2)) else {
+                    continue;
+                };
+                let row = (z * d[1] + y) * d[0];
+                // x from cx - 1 to cx + 1: one contiguous run inside, a wrapped cell apart
+                let (lo, hi) = ((cx - 1).max(0), (cx + 1).min(d[0] - 1));
+                let mut runs = [Some(span(row + lo, row + hi)), None];
+                if self.periodic[0] && cx == 0 {
+                    runs[1] = Some(span(row + d[0] - 1, row + d[0] - 1));
+                } else if self.periodic[0] && cx == d[0] - 1 {
+                    runs[1] = Some(span(row, row));
+                }
+                for run in runs.into_iter().flatten() {
+                    if run.is_empty() {
+                        continue;
+                    }
+                    for a in own.clone() {
+                        against(a, run.clone(), packed, order, &half, &len, skin, out);
+                    }
+                }
+            }
+        }
     }
 
     /// Call `f(own, other)` for every non-empty cell in `cells` with itself and with each of
