@@ -7,11 +7,11 @@ use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
 use super::contact_pass::{BlockSums, ChunkScratch, ChunkState, ChunkTally, PairOutputs, Worst};
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
-use super::neighbor::{GRAIN_BLOCK, NeighborList};
+use super::neighbor::{GRAIN_BLOCK, NeighborList, block_of};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Contacts per work chunk (one [`ContactChunk`]).
 const CHUNK: usize = LANES;
@@ -187,6 +187,16 @@ pub struct Simulation {
     block_chunks: Vec<usize>,
     /// first grain block of each team member, and the block count
     block_split: Vec<usize>,
+    /// per grain block B: the first block whose contact pass reads grains of B (the pass of
+    /// every block from there to B must be done before B's grains move)
+    block_deps: Vec<usize>,
+    /// per grain block: the evaluation (`evaluations`) whose contact pass it last finished
+    block_done: Vec<AtomicU64>,
+    /// force evaluations so far (stamps `block_done`)
+    evaluations: u64,
+    /// scratch: the grains' next positions, velocities and spins, written by the gather
+    /// while the contact pass may still read the current ones
+    next_state: [Vec<Vec3>; 3],
     /// scratch: per grain (h/m, h/I) of the current step's kicks
     kick_factors: Vec<(f64, f64)>,
 }
@@ -283,6 +293,10 @@ impl Simulation {
             chunk_state_known: false,
             block_chunks: Vec::new(),
             block_split: Vec::new(),
+            block_deps: Vec::new(),
+            block_done: Vec::new(),
+            evaluations: 0,
+            next_state: [Vec::new(), Vec::new(), Vec::new()],
             kick_factors: Vec::new(),
         }
     }
@@ -591,6 +605,29 @@ impl Simulation {
                 }
                 self.block_chunks.push(self.chunks.len());
             }
+            // the last block each block's pairs reach, then per block the first that reaches it
+            let blocks = self.block_chunks.len() - 1;
+            let pairs = &self.neighbors.pairs;
+            let reach: Vec<usize> = (0..blocks)
+                .map(|b| {
+                    let (first, last) = (self.block_chunks[b], self.block_chunks[b + 1]);
+                    self.chunks[first..last]
+                        .iter()
+                        .flat_map(|&(s, e, _)| &pairs[s..e])
+                        .map(|&(_, j)| block_of(j))
+                        .fold(b, usize::max)
+                })
+                .collect();
+            self.block_deps.clear();
+            self.block_deps.extend(0..blocks);
+            for (b, &r) in reach.iter().enumerate().rev() {
+                for dep in &mut self.block_deps[b..=r] {
+                    *dep = (*dep).min(b);
+                }
+            }
+            if self.block_done.len() != blocks {
+                self.block_done = (0..blocks).map(|_| AtomicU64::new(0)).collect();
+            }
             self.chunk_state.clear();
             self.chunk_state.extend(
                 self.chunks
@@ -642,13 +679,16 @@ impl Simulation {
         // grains it summed in the contact pass in its own cache
         let grain_runs = WorkRuns::new(&self.block_split);
         let states = Disjoint::new(&mut self.chunk_state);
-        let p = &mut self.particles;
+        self.evaluations += 1;
+        let (epoch, done, deps) = (self.evaluations, &self.block_done, &self.block_deps);
+        for next in &mut self.next_state {
+            next.resize(n, Vec3::zeros());
+        }
+        let [xn, vn, wn] = &mut self.next_state;
+        let (xs, vs, ws) = (Disjoint::new(xn), Disjoint::new(vn), Disjoint::new(wn));
+        let p = &self.particles;
         let (a, m, mat) = (&p.radius, &p.mass, &p.material);
-        let (xs, vs, ws) = (
-            Disjoint::new(&mut p.position),
-            Disjoint::new(&mut p.velocity),
-            Disjoint::new(&mut p.spin),
-        );
+        let (x_now, v_now, w_now) = (&p.position, &p.velocity, &p.spin);
         let (hs, nfs, ts_on) = (
             Disjoint::new(&mut self.history),
             Disjoint::new(&mut self.normal_force),
@@ -673,21 +713,13 @@ impl Simulation {
             //    which also sums their forces on the block's grains on the spot; each pair's
             //    force and history are written by that one member
             {
-                // SAFETY: nobody writes the grain state in this phase
-                let view = unsafe {
-                    GrainView {
-                        position: xs.all(),
-                        velocity: vs.all(),
-                        spin: ws.all(),
-                        radius: a,
-                        mass: m,
-                    }
-                };
+                // the current state is only read during the step (the gather writes the next)
+                let view = GrainView::of(p);
                 let mut s = scratch[member.index]
                     .lock()
                     .unwrap_or_else(|e| e.into_inner());
                 let mut mine = ChunkTally::default();
-                while let Some(block) = runs.claim(member.index) {
+                while let Some(block) = runs.claim_from_back(member.index) {
                     let grains = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
                     // SAFETY: each block is claimed once, and blocks are disjoint
                     let mut sums = unsafe {
@@ -718,23 +750,28 @@ impl Simulation {
                         let pairs = &nb.pairs[start..end];
                         mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
                     }
+                    done[block].store(epoch, Ordering::Release);
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
             }
-            member.barrier();
             // 2. per grain: the block's own sum, then the forces of the pairs from earlier
             //    blocks in list order (a fixed order: identical results for any team size),
-            //    then walls, then fields; the finiteness watchdog; and the closing half kick;
-            //    members take blocks of grains from runs with about equal numbers of cross
-            //    entries, then help with what is left of the others
-            // SAFETY: pair forces are only read from here on
-            let pair_forces = unsafe { pair_out.all() };
+            //    then walls, then fields; the finiteness watchdog; and the closing half kick
+            //    into the next state. A block goes once the contact pass is done for it and for
+            //    every block whose pairs reach it (no barrier: members process their runs of
+            //    the contact pass from the back, so the blocks others wait for come first)
             let mut mine = GrainTally::default();
             let mut far = false;
             while let Some(block) = grain_runs.claim(member.index) {
+                member.wait_until(|| {
+                    done[deps[block]..=block]
+                        .iter()
+                        .all(|d| d.load(Ordering::Acquire) == epoch)
+                });
                 let part = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
-                // SAFETY: each block is claimed once, and blocks are disjoint
+                // SAFETY: each block is claimed once, and blocks are disjoint; the contact
+                // pass is done with this block's sums
                 let (x, v, w, f, t) = unsafe {
                     (
                         xs.part(part.clone()),
@@ -748,11 +785,14 @@ impl Simulation {
                     let (mut fg, mut tg) = (f[k], t[k]);
                     let cross = nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize;
                     for &q in &nb.cross[cross] {
-                        // this grain is the pair's j
-                        let c = &pair_forces[q as usize];
+                        // this grain is the pair's j; the pair's block is done
+                        // SAFETY: nobody writes a done block's pair records
+                        let c = unsafe { pair_out.read(q as usize) };
                         fg -= c[0];
                         tg += c[2];
                     }
+                    // the next state starts from the current one
+                    (x[k], v[k], w[k]) = (x_now[g], v_now[g], w_now[g]);
                     let mut worst = 0.0f64;
                     for wall in walls {
                         let (ov, nrm) = wall.contact(&x[k], a[g]);
@@ -800,6 +840,10 @@ impl Simulation {
                 moved.store(true, Ordering::Relaxed);
             }
         });
+        let p = &mut self.particles;
+        std::mem::swap(&mut p.position, &mut self.next_state[0]);
+        std::mem::swap(&mut p.velocity, &mut self.next_state[1]);
+        std::mem::swap(&mut p.spin, &mut self.next_state[2]);
         let tally = contact_tally
             .into_inner()
             .unwrap_or_else(|e| e.into_inner());

@@ -112,6 +112,16 @@ impl Member<'_> {
         }
     }
 
+    /// Spin (then yield) until `ready()` holds, e.g. until other members have finished the
+    /// work this member needs; a member that panicked is reported instead of waited for. A
+    /// member working alone must find `ready()` true already.
+    pub fn wait_until(&self, mut ready: impl FnMut() -> bool) {
+        match self.shared {
+            Some(s) => spin_until(ready, s),
+            None => assert!(ready(), "a lone member waits for nobody"),
+        }
+    }
+
     /// The part `[start, end)` of `0..n` this member takes when `n` items are split into
     /// contiguous, nearly equal parts (the first `n % size` parts one longer).
     pub fn share(&self, n: usize) -> std::ops::Range<usize> {
@@ -296,6 +306,19 @@ impl<T> Disjoint<T> {
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
 
+    /// Copy element `k` out without forming a reference to the rest.
+    ///
+    /// # Safety
+    /// Nobody writes element `k` at the same time.
+    pub unsafe fn read(&self, k: usize) -> T
+    where
+        T: Copy,
+    {
+        assert!(k < self.len, "read out of range");
+        // SAFETY: in bounds; no concurrent writer, the caller's promise
+        unsafe { self.ptr.add(k).read() }
+    }
+
     /// All elements, for reading.
     ///
     /// # Safety
@@ -335,6 +358,17 @@ impl WorkRuns {
 
     /// The next item for `member`, or `None` when every run is empty.
     pub fn claim(&self, member: usize) -> Option<usize> {
+        self.claim_at(member, true)
+    }
+
+    /// [`WorkRuns::claim`] with the member's own run taken from its end and the others'
+    /// (when helping) from their start.
+    pub fn claim_from_back(&self, member: usize) -> Option<usize> {
+        self.claim_at(member, false)
+    }
+
+    /// Own run from the front (`own_front`) or the back; others' from the other end.
+    fn claim_at(&self, member: usize, own_front: bool) -> Option<usize> {
         let take = |r: &AtomicU64, front: bool| -> Option<usize> {
             let mut cur = r.load(Ordering::Acquire);
             loop {
@@ -353,7 +387,7 @@ impl WorkRuns {
                 }
             }
         };
-        if let Some(k) = take(&self.runs[member].0, true) {
+        if let Some(k) = take(&self.runs[member].0, own_front) {
             return Some(k);
         }
         loop {
@@ -370,7 +404,7 @@ impl WorkRuns {
             if most == 0 {
                 return None;
             }
-            if let Some(k) = take(&self.runs[victim].0, false) {
+            if let Some(k) = take(&self.runs[victim].0, !own_front) {
                 return Some(k);
             }
         }
