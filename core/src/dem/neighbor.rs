@@ -13,7 +13,7 @@ use super::boundary::Boundary;
 use super::config::PairTable;
 use super::contact::ContactHistory;
 use super::particles::{Particles, Vec3};
-use super::team::{Member, Team};
+use super::team::{Disjoint, Member, Team};
 use std::sync::Mutex;
 
 /// Grains per block of the pair list's order (see the module notes).
@@ -49,6 +49,14 @@ pub struct NeighborList {
     reference: Vec<Vec3>,
     /// Number of builds so far.
     pub builds: u64,
+}
+
+/// One grain block's pairs in order, their laws and their carried springs.
+#[derive(Default)]
+struct BlockPairs {
+    pairs: Vec<(u32, u32)>,
+    laws: Vec<u16>,
+    carried: Vec<ContactHistory>,
 }
 
 /// Sort key of a pair in the canonical order.
@@ -225,54 +233,106 @@ impl NeighborList {
             partner[fill[i as usize] as usize] = j;
             fill[i as usize] += 1;
         }
+        // per grain block, in parallel: sort each grain's partners, lay the block's pairs out
+        // by law, and carry the springs over from the old list's pairs of the same block (both
+        // lists are in the canonical order, so a merge per block finds the survivors; a pair
+        // keeps its law)
+        let blocks = n.div_ceil(GRAIN_BLOCK);
+        let old_ranges = self.old_block_ranges(old_pairs.len(), history.len(), n);
         let laws_n = table.laws.len();
-        let mut pairs = Vec::with_capacity(partner.len());
-        let mut laws = Vec::with_capacity(partner.len());
-        for b in 0..n.div_ceil(GRAIN_BLOCK) {
-            let grains = b * GRAIN_BLOCK..((b + 1) * GRAIN_BLOCK).min(n);
-            for g in grains.clone() {
-                let list = &mut partner[start[g] as usize..start[g + 1] as usize];
-                list.sort_unstable();
-            }
-            for law in 0..laws_n as u16 {
+        let partners = Disjoint::new(&mut partner);
+        let laid: Vec<Mutex<BlockPairs>> = (0..blocks)
+            .map(|_| Mutex::new(BlockPairs::default()))
+            .collect();
+        let lay_out = |member: Member<'_>| {
+            for b in member.share(blocks) {
+                let grains = b * GRAIN_BLOCK..((b + 1) * GRAIN_BLOCK).min(n);
+                let span = start[grains.start] as usize..start[grains.end] as usize;
+                // SAFETY: the blocks' partner ranges are disjoint
+                let list = unsafe { partners.part(span.clone()) };
+                let mut out = BlockPairs::default();
                 for g in grains.clone() {
-                    let list = &partner[start[g] as usize..start[g + 1] as usize];
-                    let mut last = u32::MAX;
-                    for &j in list {
-                        // a periodic axis of fewer than 3 cells can list a pair twice
-                        if j == last && grid.needs_dedup {
-                            continue;
-                        }
-                        last = j;
-                        let l = table.law_of(p.material[g], p.material[j as usize]);
-                        if laws_n == 1 || l == law {
-                            pairs.push((g as u32, j));
-                            laws.push(law);
+                    let own = start[g] as usize - span.start..start[g + 1] as usize - span.start;
+                    list[own].sort_unstable();
+                }
+                for law in 0..laws_n as u16 {
+                    for g in grains.clone() {
+                        let own =
+                            start[g] as usize - span.start..start[g + 1] as usize - span.start;
+                        let mut last = u32::MAX;
+                        for &j in &list[own] {
+                            // a periodic axis of fewer than 3 cells can list a pair twice
+                            if j == last && grid.needs_dedup {
+                                continue;
+                            }
+                            last = j;
+                            let l = table.law_of(p.material[g], p.material[j as usize]);
+                            if laws_n == 1 || l == law {
+                                out.pairs.push((g as u32, j));
+                                out.laws.push(law);
+                            }
                         }
                     }
                 }
+                out.carried = vec![ContactHistory::default(); out.pairs.len()];
+                if let Some(old) = old_ranges.as_ref().map(|r| r[b].clone()) {
+                    let mut o = old.start;
+                    for (k, &pair) in out.pairs.iter().enumerate() {
+                        let now = key(out.laws[k], pair);
+                        while o < old.end && key(old_laws[o], old_pairs[o]) < now {
+                            o += 1;
+                        }
+                        if o < old.end && key(old_laws[o], old_pairs[o]) == now {
+                            out.carried[k] = history[o];
+                        }
+                    }
+                }
+                *laid[b].lock().unwrap_or_else(|e| e.into_inner()) = out;
             }
+        };
+        match team {
+            Some(t) => t.run(lay_out),
+            None => lay_out(Member::alone()),
+        }
+        let mut pairs = Vec::with_capacity(partner.len());
+        let mut laws = Vec::with_capacity(partner.len());
+        let mut carried = Vec::with_capacity(partner.len());
+        for block in laid {
+            let block = block.into_inner().unwrap_or_else(|e| e.into_inner());
+            pairs.extend(block.pairs);
+            laws.extend(block.laws);
+            carried.extend(block.carried);
         }
         self.set_ordered(pairs, &laws, n);
         self.reference = p.position.clone();
         self.builds += 1;
-        // carry the springs over: both lists are in the canonical order, so one merge pass
-        // finds the survivors (a pair keeps its law)
-        let mut carried = vec![ContactHistory::default(); self.pairs.len()];
-        if history.len() != old_pairs.len() {
-            return carried; // no history aligned with the old list: nothing to carry
-        }
-        let mut o = 0;
-        for (k, &pair) in self.pairs.iter().enumerate() {
-            let now = key(laws[k], pair);
-            while o < old_pairs.len() && key(old_laws[o], old_pairs[o]) < now {
-                o += 1;
-            }
-            if o < old_pairs.len() && key(old_laws[o], old_pairs[o]) == now {
-                carried[k] = history[o];
-            }
-        }
         carried
+    }
+
+    /// Per grain block, the range of the current (old) pairs whose i lies in it, when the list
+    /// is in order for `n` grains and a history of `history` entries is aligned with its
+    /// `pairs` pairs; `None` otherwise (nothing to carry over).
+    fn old_block_ranges(
+        &self,
+        pairs: usize,
+        history: usize,
+        n: usize,
+    ) -> Option<Vec<std::ops::Range<usize>>> {
+        let indexed = self.block_groups.len() == n.div_ceil(GRAIN_BLOCK) + 1
+            && self.groups.last().map_or(0, |g| g.1) == pairs;
+        (indexed && history == pairs).then(|| {
+            self.block_groups
+                .windows(2)
+                .map(|w| {
+                    let (first, last) = (w[0] as usize, w[1] as usize);
+                    if first == last {
+                        0..0
+                    } else {
+                        self.groups[first].0..self.groups[last - 1].1
+                    }
+                })
+                .collect()
+        })
     }
 
     /// The law of every pair of `pairs` (the list's previous pairs), from the groups.

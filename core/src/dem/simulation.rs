@@ -548,8 +548,10 @@ impl Simulation {
                 .needs_rebuild(&self.particles, &self.boundary)
         });
         let np = self.neighbors.pairs.len();
-        if !rebuild && (self.pair_out.len() != np || !self.neighbors.is_indexed(n)) {
-            // a list set from outside: put it in order and start its records afresh
+        let foreign = self.pair_out.len() != np || !self.neighbors.is_indexed(n);
+        if foreign && self.neighbors.reference().len() == n {
+            // a list set from outside (for these grains): put it in order with its springs, and
+            // start its records afresh
             let order = self.neighbors.canonicalize(&self.particles, &self.table);
             self.history = if self.history.len() == np {
                 order.iter().map(|&k| self.history[k]).collect()

@@ -446,15 +446,24 @@ mod tests {
             vec![0, 0, 0, 0],
             vec![0, 100, 101, 300],
         ] {
-            let runs = WorkRuns::new(&bounds);
-            let n = *bounds.last().unwrap();
-            let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
-            team.run(|m| {
-                while let Some(k) = runs.claim(m.index) {
-                    seen[k].fetch_add(1, Ordering::Relaxed);
-                }
-            });
-            assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+            for from_back in [false, true] {
+                let runs = WorkRuns::new(&bounds);
+                let n = *bounds.last().unwrap();
+                let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                team.run(|m| {
+                    let claim = || {
+                        if from_back {
+                            runs.claim_from_back(m.index)
+                        } else {
+                            runs.claim(m.index)
+                        }
+                    };
+                    while let Some(k) = claim() {
+                        seen[k].fetch_add(1, Ordering::Relaxed);
+                    }
+                });
+                assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+            }
         }
     }
 
