@@ -103,11 +103,15 @@ impl NeighborList {
     /// in order gets the identity.
     pub fn canonicalize(&mut self, p: &Particles, table: &PairTable) -> Vec<usize> {
         let n = p.len();
-        let law = |(i, j): (u32, u32)| table.law_of(p.material[i as usize], p.material[j as usize]);
+        let law_of: Vec<u16> = self
+            .pairs
+            .iter()
+            .map(|&(i, j)| table.law_of(p.material[i as usize], p.material[j as usize]))
+            .collect();
         let mut order: Vec<usize> = (0..self.pairs.len()).collect();
-        order.sort_by_key(|&k| key(law(self.pairs[k]), self.pairs[k]));
+        order.sort_by_key(|&k| key(law_of[k], self.pairs[k]));
         let pairs: Vec<(u32, u32)> = order.iter().map(|&k| self.pairs[k]).collect();
-        let laws: Vec<u16> = pairs.iter().map(|&q| law(q)).collect();
+        let laws: Vec<u16> = order.iter().map(|&k| law_of[k]).collect();
         self.set_ordered(pairs, &laws, n);
         order
     }
@@ -182,9 +186,15 @@ impl NeighborList {
         history: &[ContactHistory],
         team: Option<&Team>,
     ) -> Vec<ContactHistory> {
-        let old_pairs = std::mem::take(&mut self.pairs);
-        let old_laws = self.laws_of(&old_pairs);
         let n = p.len();
+        // springs carry over from a list in order for these grains with a history aligned to it
+        let carry = self.is_indexed(n) && history.len() == self.pairs.len();
+        let (old_ranges, old_laws) = if carry {
+            (Some(self.block_ranges()), self.pair_laws())
+        } else {
+            (None, Vec::new())
+        };
+        let old_pairs = std::mem::take(&mut self.pairs);
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
         let size = team.map_or(1, Team::size);
@@ -238,7 +248,6 @@ impl NeighborList {
         // lists are in the canonical order, so a merge per block finds the survivors; a pair
         // keeps its law)
         let blocks = n.div_ceil(GRAIN_BLOCK);
-        let old_ranges = self.old_block_ranges(old_pairs.len(), history.len(), n);
         let laws_n = table.laws.len();
         let partners = Disjoint::new(&mut partner);
         let laid: Vec<Mutex<BlockPairs>> = (0..blocks)
@@ -309,38 +318,24 @@ impl NeighborList {
         carried
     }
 
-    /// Per grain block, the range of the current (old) pairs whose i lies in it, when the list
-    /// is in order for `n` grains and a history of `history` entries is aligned with its
-    /// `pairs` pairs; `None` otherwise (nothing to carry over).
-    fn old_block_ranges(
-        &self,
-        pairs: usize,
-        history: usize,
-        n: usize,
-    ) -> Option<Vec<std::ops::Range<usize>>> {
-        let indexed = self.block_groups.len() == n.div_ceil(GRAIN_BLOCK) + 1
-            && self.groups.last().map_or(0, |g| g.1) == pairs;
-        (indexed && history == pairs).then(|| {
-            self.block_groups
-                .windows(2)
-                .map(|w| {
-                    let (first, last) = (w[0] as usize, w[1] as usize);
-                    if first == last {
-                        0..0
-                    } else {
-                        self.groups[first].0..self.groups[last - 1].1
-                    }
-                })
-                .collect()
-        })
+    /// Per grain block, the range of the pairs whose i lies in it (a list in order).
+    fn block_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        self.block_groups
+            .windows(2)
+            .map(|w| {
+                let (first, last) = (w[0] as usize, w[1] as usize);
+                if first == last {
+                    0..0
+                } else {
+                    self.groups[first].0..self.groups[last - 1].1
+                }
+            })
+            .collect()
     }
 
-    /// The law of every pair of `pairs` (the list's previous pairs), from the groups.
-    fn laws_of(&self, pairs: &[(u32, u32)]) -> Vec<u16> {
-        if self.groups.last().map_or(0, |g| g.1) != pairs.len() {
-            return vec![0; pairs.len()];
-        }
-        let mut law = vec![0; pairs.len()];
+    /// The law of every pair, from the groups.
+    fn pair_laws(&self) -> Vec<u16> {
+        let mut law = vec![0; self.pairs.len()];
         for &(s, e, l) in &self.groups {
             law[s..e].fill(l);
         }

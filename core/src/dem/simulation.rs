@@ -247,6 +247,16 @@ fn kick_and_drift(
     check.is_some_and(|(r, limit)| b.displacement(r, x).norm_squared() > limit)
 }
 
+/// Per-pair values `v` put in a new pair order (new k was old `order[k]`); defaults when `v`
+/// is not aligned with the old list.
+fn reordered<T: Copy + Default>(v: &[T], order: &[usize]) -> Vec<T> {
+    if v.len() == order.len() {
+        order.iter().map(|&k| v[k]).collect()
+    } else {
+        vec![T::default(); order.len()]
+    }
+}
+
 /// Run `job` on every member of `team`, or on the calling thread alone.
 fn on_team(team: &Option<Team>, job: impl Fn(Member<'_>) + Sync) {
     match team {
@@ -395,17 +405,8 @@ impl Simulation {
         self.neighbors = s.neighbors;
         // a list in order (any list this version wrote) comes back unchanged
         let order = self.neighbors.canonicalize(&self.particles, &self.table);
-        let aligned = |len: usize| len == order.len();
-        let history = if aligned(s.history.len()) {
-            order.iter().map(|&k| s.history[k]).collect()
-        } else {
-            vec![ContactHistory::default(); order.len()]
-        };
-        let records: Vec<PairForce> = if aligned(s.pair_forces.len()) {
-            order.iter().map(|&k| s.pair_forces[k]).collect()
-        } else {
-            vec![PairForce::default(); order.len()]
-        };
+        let history = reordered(&s.history, &order);
+        let records = reordered(&s.pair_forces, &order);
         self.clear_pair_records();
         for (k, f) in records.iter().enumerate() {
             self.pair_out[k] = [f.force, f.torque_i, f.torque_j];
@@ -553,11 +554,7 @@ impl Simulation {
             // a list set from outside (for these grains): put it in order with its springs, and
             // start its records afresh
             let order = self.neighbors.canonicalize(&self.particles, &self.table);
-            self.history = if self.history.len() == np {
-                order.iter().map(|&k| self.history[k]).collect()
-            } else {
-                vec![ContactHistory::default(); np]
-            };
+            self.history = reordered(&self.history, &order);
             self.clear_pair_records();
             self.chunk_state_known = false;
         }
