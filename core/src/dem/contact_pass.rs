@@ -9,6 +9,7 @@
 use super::boundary::Boundary;
 use super::contact::{ContactChunk, ContactHistory, ContactLaw, ContactWork, LANES, Lanes};
 use super::particles::{Particles, Vec3};
+use super::team::Disjoint;
 
 /// Read-only view of the grain state the contact geometry needs.
 #[derive(Clone, Copy)]
@@ -280,19 +281,18 @@ impl ChunkScratch {
     ) -> ChunkTally {
         let PairOutputs {
             history,
-            normal_force: pair_normal_force,
-            active,
-            forces: pair_forces,
+            mut records,
+            cross_slot,
+            cross_out,
             sums,
         } = out;
         assert!(
             pairs.len() <= LANES
-                && [
-                    pair_forces.len(),
-                    history.len(),
-                    pair_normal_force.len(),
-                    active.len()
-                ] == [pairs.len(); 4]
+                && history.len() == pairs.len()
+                && cross_slot.len() == pairs.len()
+                && records.as_ref().is_none_or(|r| {
+                    [r.normal_force.len(), r.active.len(), r.forces.len()] == [pairs.len(); 3]
+                })
         );
         let g = &mut *self.inputs;
         // 1. which pairs touch: branch-free, the indices of the touching pairs are packed
@@ -311,16 +311,23 @@ impl ChunkScratch {
             m += usize::from(on);
             now |= u64::from(on) << k;
         }
-        // 2. pairs that separated since the last evaluation: no force, and their springs are
-        //    forgotten (the others out of contact are zero already, and are not touched)
+        if let Some(r) = records.as_mut() {
+            for (k, a) in r.active.iter_mut().enumerate() {
+                *a = now >> k & 1 == 1;
+            }
+        }
+        // 2. pairs that separated since the last evaluation: their springs are forgotten and
+        //    they leave their cross slots (the others out of contact are zero already, and are
+        //    not touched)
         let mut opened = state.touching_mask & !now;
         while opened != 0 {
             let k = opened.trailing_zeros() as usize;
             opened &= opened - 1;
             history[k] = ContactHistory::default();
-            pair_normal_force[k] = 0.0;
-            active[k] = false;
-            pair_forces[k] = [Vec3::zeros(); 3];
+            if cross_slot[k] != u32::MAX {
+                // SAFETY: a cross slot belongs to one pair, evaluated by one member
+                unsafe { cross_out.write(cross_slot[k] as usize, [Vec3::zeros(); 2]) };
+            }
         }
         state.touching_mask = now;
         state.touching = m as u32;
@@ -409,11 +416,13 @@ impl ChunkScratch {
                 tangential: v(&ch.spring),
                 rolling: v(&ch.rolling_spring),
             };
-            pair_normal_force[k] = normal_force[c];
-            active[k] = true;
             let (f, ti, tj) = (v(force), v(torque_i), v(torque_j));
-            pair_forces[k] = [f, ti, tj];
-            // the block's own sums, in list order: i always lies in the block, j when it does
+            if let Some(r) = records.as_mut() {
+                r.normal_force[k] = normal_force[c];
+                r.forces[k] = [f, ti, tj];
+            }
+            // the block's own sums, in list order: i always lies in the block, j when it does;
+            // what the pair does to a j in a later block waits in its cross slot
             let (i, j) = pairs[k];
             let li = (i - sums.first) as usize;
             sums.force[li] += f;
@@ -422,6 +431,9 @@ impl ChunkScratch {
             if lj < sums.force.len() {
                 sums.force[lj] -= f;
                 sums.torque[lj] += tj;
+            } else {
+                // SAFETY: a cross slot belongs to one pair, evaluated by one member
+                unsafe { cross_out.write(cross_slot[k] as usize, [f, tj]) };
             }
             // k increases, so a strict comparison keeps the lowest index on ties
             let ratio = overlap_ratio[c];
@@ -440,14 +452,25 @@ impl ChunkScratch {
 pub(crate) struct PairOutputs<'a, 's> {
     /// The pairs' springs.
     pub(crate) history: &'a mut [ContactHistory],
-    /// The pairs' signed normal forces (0 out of contact).
-    pub(crate) normal_force: &'a mut [f64],
-    /// Whether each pair touches.
-    pub(crate) active: &'a mut [bool],
-    /// The pairs' (force on i, torque on i, torque on j).
-    pub(crate) forces: &'a mut [[Vec3; 3]],
+    /// The pairs' force records, when this evaluation keeps them.
+    pub(crate) records: Option<PairRecords<'a>>,
+    /// The pairs' slots in the cross lists ([`super::neighbor::NeighborList::cross_slot`]).
+    pub(crate) cross_slot: &'a [u32],
+    /// Per cross slot: (force on i, torque on j) of the pair, zero out of contact.
+    pub(crate) cross_out: Disjoint<[Vec3; 2]>,
     /// The running force and torque sums of the pairs' grain block.
     pub(crate) sums: &'a mut BlockSums<'s>,
+}
+
+/// The force records of a chunk's pairs, for measurements and checkpoints (the integration
+/// does not read them). `normal_force` and `forces` are only written where `active` is set.
+pub(crate) struct PairRecords<'a> {
+    /// Whether each pair touches.
+    pub(crate) active: &'a mut [bool],
+    /// The pairs' signed normal forces (positive = repulsive).
+    pub(crate) normal_force: &'a mut [f64],
+    /// The pairs' (force on i, torque on i, torque on j).
+    pub(crate) forces: &'a mut [[Vec3; 3]],
 }
 
 /// Force and torque sums on the grains of one block ([`super::neighbor::GRAIN_BLOCK`]) from

@@ -45,6 +45,10 @@ pub struct NeighborList {
     /// Per grain j: the pairs (i, j) whose i lies in an earlier block, in list order.
     #[serde(default)]
     pub cross: Vec<u32>,
+    /// Per pair: its position in `cross` (`u32::MAX` for a pair within one block), where the
+    /// contact pass leaves what the pair does to its j for the gather to read in grain order.
+    #[serde(default)]
+    pub cross_slot: Vec<u32>,
     /// Positions at the last build.
     reference: Vec<Vec3>,
     /// Number of builds so far.
@@ -147,9 +151,11 @@ impl NeighborList {
         }
         let mut fill = count.clone();
         self.cross = vec![0; count[n] as usize];
+        self.cross_slot = vec![u32::MAX; self.pairs.len()];
         for (k, &(i, j)) in self.pairs.iter().enumerate() {
             if block_of(i) != block_of(j) {
                 self.cross[fill[j as usize] as usize] = k as u32;
+                self.cross_slot[k] = fill[j as usize];
                 fill[j as usize] += 1;
             }
         }
@@ -161,6 +167,7 @@ impl NeighborList {
     pub fn is_indexed(&self, n: usize) -> bool {
         self.block_groups.len() == n.div_ceil(GRAIN_BLOCK) + 1
             && self.cross_start.len() == n + 1
+            && self.cross_slot.len() == self.pairs.len()
             && self.groups.last().map_or(0, |g| g.1) == self.pairs.len()
     }
 

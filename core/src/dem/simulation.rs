@@ -4,7 +4,9 @@
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
-use super::contact_pass::{BlockSums, ChunkScratch, ChunkState, ChunkTally, PairOutputs, Worst};
+use super::contact_pass::{
+    BlockSums, ChunkScratch, ChunkState, ChunkTally, PairOutputs, PairRecords, Worst,
+};
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::neighbor::{GRAIN_BLOCK, NeighborList, block_of};
@@ -159,12 +161,17 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
-    /// per pair: (force on i, torque on i, torque on j) at the last evaluation (the force on j
-    /// is the opposite)
+    /// per pair: (force on i, torque on i, torque on j) at the last evaluation of the last
+    /// `run`/`advance`/`compute_forces` call (the force on j is the opposite); the evaluations
+    /// in between leave it alone (nothing reads it there), valid where `touching` is set
     pair_out: Vec<[Vec3; 3]>,
-    /// per pair: signed normal force at the last evaluation
+    /// per slot of the cross lists: (force on i, torque on j) of the pair at the last
+    /// evaluation, zero out of contact; read by the gather in grain order
+    cross_out: Vec<[Vec3; 2]>,
+    /// per pair: signed normal force at the last evaluation of the last call, valid where
+    /// `touching` is set
     normal_force: Vec<f64>,
-    /// per pair: whether it touched at the last evaluation
+    /// per pair: whether it touched at the last evaluation of the last call
     touching: Vec<bool>,
     history: Vec<ContactHistory>,
     force: Vec<Vec3>,
@@ -289,6 +296,7 @@ impl Simulation {
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
             pair_out: Vec::new(),
+            cross_out: Vec::new(),
             normal_force: Vec::new(),
             touching: Vec::new(),
             history: Vec::new(),
@@ -506,6 +514,9 @@ impl Simulation {
         let np = self.neighbors.pairs.len();
         self.pair_out.clear();
         self.pair_out.resize(np, [Vec3::zeros(); 3]);
+        self.cross_out.clear();
+        self.cross_out
+            .resize(self.neighbors.cross.len(), [Vec3::zeros(); 2]);
         self.normal_force.clear();
         self.normal_force.resize(np, 0.0);
         self.touching.clear();
@@ -549,7 +560,9 @@ impl Simulation {
                 .needs_rebuild(&self.particles, &self.boundary)
         });
         let np = self.neighbors.pairs.len();
-        let foreign = self.pair_out.len() != np || !self.neighbors.is_indexed(n);
+        let foreign = self.pair_out.len() != np
+            || self.cross_out.len() != self.neighbors.cross.len()
+            || !self.neighbors.is_indexed(n);
         if foreign && self.neighbors.reference().len() == n {
             // a list set from outside (for these grains): put it in order with its springs, and
             // start its records afresh
@@ -693,7 +706,11 @@ impl Simulation {
             Disjoint::new(&mut self.normal_force),
             Disjoint::new(&mut self.touching),
         );
+        // the per-pair records are kept on the last evaluation of a call (the one the caller
+        // can look at), not on those the same call fuses with the next step's drift
+        let record = !drift_next;
         let pair_out = Disjoint::new(&mut self.pair_out);
+        let cross_out = Disjoint::new(&mut self.cross_out);
         let (fs_all, ts_all) = (
             Disjoint::new(&mut self.force),
             Disjoint::new(&mut self.torque),
@@ -739,9 +756,13 @@ impl Simulation {
                         let out = unsafe {
                             PairOutputs {
                                 history: hs.part(start..end),
-                                normal_force: nfs.part(start..end),
-                                active: ts_on.part(start..end),
-                                forces: pair_out.part(start..end),
+                                records: record.then(|| PairRecords {
+                                    active: ts_on.part(start..end),
+                                    normal_force: nfs.part(start..end),
+                                    forces: pair_out.part(start..end),
+                                }),
+                                cross_slot: &nb.cross_slot[start..end],
+                                cross_out,
                                 sums: &mut sums,
                             }
                         };
@@ -782,13 +803,12 @@ impl Simulation {
                 };
                 for (k, g) in part.enumerate() {
                     let (mut fg, mut tg) = (f[k], t[k]);
-                    let cross = nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize;
-                    for &q in &nb.cross[cross] {
-                        // this grain is the pair's j; the pair's block is done
-                        // SAFETY: nobody writes a done block's pair records
-                        let c = unsafe { pair_out.read(q as usize) };
-                        fg -= c[0];
-                        tg += c[2];
+                    // this grain is j of these pairs, in list order; their blocks are done
+                    for q in nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize {
+                        // SAFETY: nobody writes a done block's cross slots
+                        let [fq, tq] = unsafe { cross_out.read(q) };
+                        fg -= fq;
+                        tg += tq;
                     }
                     // the next state starts from the current one
                     (x[k], v[k], w[k]) = (x_now[g], v_now[g], w_now[g]);

@@ -319,6 +319,16 @@ impl<T> Disjoint<T> {
         unsafe { self.ptr.add(k).read() }
     }
 
+    /// Store `v` as element `k` without forming a reference to the rest.
+    ///
+    /// # Safety
+    /// Nobody reads or writes element `k` at the same time.
+    pub unsafe fn write(&self, k: usize, v: T) {
+        assert!(k < self.len, "write out of range");
+        // SAFETY: in bounds; exclusive access to element k, the caller's promise
+        unsafe { self.ptr.add(k).write(v) }
+    }
+
     /// All elements, for reading.
     ///
     /// # Safety
