@@ -810,16 +810,17 @@ impl Simulation {
                         fg -= fq;
                         tg += tq;
                     }
-                    // the next state starts from the current one
-                    (x[k], v[k], w[k]) = (x_now[g], v_now[g], w_now[g]);
+                    // the next state starts from the current one (kept in registers, stored
+                    // once at the end)
+                    let (mut xg, mut vg, mut wg) = (x_now[g], v_now[g], w_now[g]);
                     let mut worst = 0.0f64;
                     for wall in walls {
-                        let (ov, nrm) = wall.contact(&x[k], a[g]);
+                        let (ov, nrm) = wall.contact(&xg, a[g]);
                         if ov <= 0.0 {
                             continue;
                         }
                         let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
-                        let grain = (v[k], a[g], m[g]);
+                        let grain = (vg, a[g], m[g]);
                         fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
                         worst = worst.max(ov / a[g]);
                     }
@@ -828,29 +829,34 @@ impl Simulation {
                     }
                     f[k] = fg;
                     t[k] = tg;
-                    let finite = x[k].iter().all(|c| c.is_finite())
-                        && v[k].iter().all(|c| c.is_finite())
-                        && w[k].iter().all(|c| c.is_finite());
+                    let finite = xg.iter().all(|c| c.is_finite())
+                        && vg.iter().all(|c| c.is_finite())
+                        && wg.iter().all(|c| c.is_finite());
                     if kick || drift_next {
                         let (kv, kw) = kick_factors[g];
                         if kick {
-                            v[k] += fg * kv;
-                            w[k] += tg * kw;
+                            vg += fg * kv;
+                            wg += tg * kw;
                         }
                         if drift_next {
                             // the next step's opening kick (same forces, same factors) and drift
-                            let grain = (&mut x[k], &mut v[k], &mut w[k]);
+                            let grain = (&mut xg, &mut vg, &mut wg);
                             far |=
                                 kick_and_drift(grain, (fg, tg), (kv, kw), dt, b, drift_check.at(g));
                         }
                     }
-                    mine = mine.merge(GrainTally {
-                        wall: Worst {
+                    (x[k], v[k], w[k]) = (xg, vg, wg);
+                    // grains come in increasing order within a block; ties between blocks and
+                    // members go to the lower index (Worst::merge)
+                    if worst > 0.0 {
+                        mine.wall = mine.wall.merge(Worst {
                             ratio: worst,
                             index: g,
-                        },
-                        non_finite: if finite { usize::MAX } else { g },
-                    });
+                        });
+                    }
+                    if !finite {
+                        mine.non_finite = mine.non_finite.min(g);
+                    }
                 }
             }
             let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
