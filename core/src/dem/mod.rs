@@ -7,7 +7,8 @@
 //! - [`neighbor`]: cell-grid Verlet pair list with a skin; contact history survives rebuilds.
 //! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
-//! - [`simulation`]: the kick-drift-kick integrator with watchdogs.
+//! - [`simulation`]: the kick-drift-kick integrator with watchdogs (its per-grain end of a
+//!   step runs as lane loops, `lanes_update`).
 //! - [`team`]: the persistent thread team that runs each step's parallel phases.
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe.
@@ -21,6 +22,7 @@ pub mod contact;
 pub mod contact_pass;
 pub mod field;
 pub mod io;
+mod lanes_update;
 pub mod neighbor;
 pub mod particles;
 pub mod probe;

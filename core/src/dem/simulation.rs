@@ -9,6 +9,7 @@ use super::contact_pass::{
 };
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
+use super::lanes_update::{self, Axes, Drive, Next, Now, flat, flat_mut};
 use super::neighbor::{GRAIN_BLOCK, NeighborList, block_of};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
@@ -204,8 +205,9 @@ pub struct Simulation {
     /// scratch: the grains' next positions, velocities and spins, written by the gather
     /// while the contact pass may still read the current ones
     next_state: [Vec<Vec3>; 3],
-    /// scratch: per grain (h/m, h/I) of the current step's kicks
-    kick_factors: Vec<(f64, f64)>,
+    /// scratch: h/m and h/I of the current step's kicks, per component (each grain's value
+    /// three times, for the lane loops)
+    kick_factors: [Vec<f64>; 2],
 }
 
 /// What a drift needs to tell whether the Verlet list went stale.
@@ -226,6 +228,12 @@ impl<'a> DriftCheck<'a> {
             limit: list.rebuild_distance2(),
             stale: reference.len() != n,
         }
+    }
+
+    /// The flat reference positions of a run of grains and the limit, or `None` when already
+    /// stale.
+    fn of_run(&self, r: std::ops::Range<usize>) -> Option<(&'a [f64], f64)> {
+        (!self.stale).then(|| (flat(&self.reference[r]), self.limit))
     }
 
     /// The reference position of grain `i` and the limit, or `None` when already stale.
@@ -315,7 +323,7 @@ impl Simulation {
             block_done: Vec::new(),
             evaluations: 0,
             next_state: [Vec::new(), Vec::new(), Vec::new()],
-            kick_factors: Vec::new(),
+            kick_factors: [Vec::new(), Vec::new()],
         }
     }
 
@@ -477,25 +485,30 @@ impl Simulation {
         let (m, r) = (&p.mass, &p.radius);
         let drift_check = DriftCheck::of(&self.neighbors, n);
         let moved = AtomicBool::new(drift_check.stale);
-        self.kick_factors.resize(n, (0.0, 0.0));
-        let kf = Disjoint::new(&mut self.kick_factors);
+        let [kv, kw] = &mut self.kick_factors;
+        kv.resize(3 * n, 0.0);
+        kw.resize(3 * n, 0.0);
+        let (kvs, kws) = (Disjoint::new(kv), Disjoint::new(kw));
         on_team(&self.team, |member| {
             let part = member.share(n);
             // SAFETY: the members' shares are disjoint and nothing else touches these arrays
-            let (x, v, w, kf) = unsafe {
+            let (x, v, w, kv, kw) = unsafe {
                 (
                     xs.part(part.clone()),
                     vs.part(part.clone()),
                     ws.part(part.clone()),
-                    kf.part(part.clone()),
+                    kvs.part(3 * part.start..3 * part.end),
+                    kws.part(3 * part.start..3 * part.end),
                 )
             };
             let mut far = false;
             for (k, i) in part.enumerate() {
                 // h/m and h/I, kept for the closing kick of this step
-                kf[k] = (h / m[i], h / (0.4 * m[i] * r[i] * r[i]));
+                let factors = (h / m[i], h / (0.4 * m[i] * r[i] * r[i]));
+                kv[3 * k..3 * k + 3].fill(factors.0);
+                kw[3 * k..3 * k + 3].fill(factors.1);
                 let grain = (&mut x[k], &mut v[k], &mut w[k]);
-                far |= kick_and_drift(grain, (f[i], t[i]), kf[k], dt, b, drift_check.at(i));
+                far |= kick_and_drift(grain, (f[i], t[i]), factors, dt, b, drift_check.at(i));
             }
             if far {
                 moved.store(true, Ordering::Relaxed);
@@ -715,11 +728,16 @@ impl Simulation {
             Disjoint::new(&mut self.force),
             Disjoint::new(&mut self.torque),
         );
+        // (set by the drift; only sized here for an evaluation without kicks, which reads none)
+        for k in &mut self.kick_factors {
+            k.resize(3 * n, 0.0);
+        }
         let kick_factors = &self.kick_factors;
         let drift_check = DriftCheck::of(&self.neighbors, n);
         let moved = AtomicBool::new(drift_check.stale);
         let walls: Vec<WallNow> = b.walls.iter().map(|w| w.at(time)).collect();
         let walls = &walls;
+        let axes = Axes::of(b);
         let contact_tally = Mutex::new(ChunkTally::default());
         let grain_tally = Mutex::new(GrainTally::default());
         on_team(&self.team, |member| {
@@ -801,7 +819,7 @@ impl Simulation {
                         ts_all.part(part.clone()),
                     )
                 };
-                for (k, g) in part.enumerate() {
+                for (k, g) in part.clone().enumerate() {
                     let (mut fg, mut tg) = (f[k], t[k]);
                     // this grain is j of these pairs, in list order; their blocks are done
                     for q in nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize {
@@ -810,17 +828,14 @@ impl Simulation {
                         fg -= fq;
                         tg += tq;
                     }
-                    // the next state starts from the current one (kept in registers, stored
-                    // once at the end)
-                    let (mut xg, mut vg, mut wg) = (x_now[g], v_now[g], w_now[g]);
                     let mut worst = 0.0f64;
                     for wall in walls {
-                        let (ov, nrm) = wall.contact(&xg, a[g]);
+                        let (ov, nrm) = wall.contact(&x_now[g], a[g]);
                         if ov <= 0.0 {
                             continue;
                         }
                         let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
-                        let grain = (vg, a[g], m[g]);
+                        let grain = (v_now[g], a[g], m[g]);
                         fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
                         worst = worst.max(ov / a[g]);
                     }
@@ -829,23 +844,6 @@ impl Simulation {
                     }
                     f[k] = fg;
                     t[k] = tg;
-                    let finite = xg.iter().all(|c| c.is_finite())
-                        && vg.iter().all(|c| c.is_finite())
-                        && wg.iter().all(|c| c.is_finite());
-                    if kick || drift_next {
-                        let (kv, kw) = kick_factors[g];
-                        if kick {
-                            vg += fg * kv;
-                            wg += tg * kw;
-                        }
-                        if drift_next {
-                            // the next step's opening kick (same forces, same factors) and drift
-                            let grain = (&mut xg, &mut vg, &mut wg);
-                            far |=
-                                kick_and_drift(grain, (fg, tg), (kv, kw), dt, b, drift_check.at(g));
-                        }
-                    }
-                    (x[k], v[k], w[k]) = (xg, vg, wg);
                     // grains come in increasing order within a block; ties between blocks and
                     // members go to the lower index (Worst::merge)
                     if worst > 0.0 {
@@ -854,9 +852,35 @@ impl Simulation {
                             index: g,
                         });
                     }
-                    if !finite {
-                        mine.non_finite = mine.non_finite.min(g);
-                    }
+                }
+                // the kicks, the drift and the list check of the block's grains, as lane loops
+                // over their components
+                let comps = 3 * part.start..3 * part.end;
+                let found = lanes_update::update(
+                    Now {
+                        x: flat(&x_now[part.clone()]),
+                        v: flat(&v_now[part.clone()]),
+                        w: flat(&w_now[part.clone()]),
+                    },
+                    Next {
+                        x: flat_mut(x),
+                        v: flat_mut(v),
+                        w: flat_mut(w),
+                    },
+                    &Drive {
+                        f: flat(f),
+                        t: flat(t),
+                        kv: &kick_factors[0][comps.clone()],
+                        kw: &kick_factors[1][comps],
+                        dt,
+                    },
+                    (kick, drift_next),
+                    &axes,
+                    drift_check.of_run(part.clone()),
+                );
+                far |= found.far;
+                if let Some(k) = found.non_finite {
+                    mine.non_finite = mine.non_finite.min(part.start + k);
                 }
             }
             let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
