@@ -27,6 +27,20 @@ pub struct GrainView<'a> {
 }
 
 impl<'a> GrainView<'a> {
+    /// The same view with every array cut to the grain count, so that one check of an index
+    /// against that count covers every array (the compiler then drops the others).
+    #[inline]
+    fn trimmed(&self) -> Self {
+        let n = self.position.len();
+        Self {
+            position: &self.position[..n],
+            velocity: &self.velocity[..n],
+            spin: &self.spin[..n],
+            radius: &self.radius[..n],
+            mass: &self.mass[..n],
+        }
+    }
+
     /// The view of a whole particle set.
     pub fn of(p: &'a Particles) -> Self {
         Self {
@@ -294,6 +308,10 @@ impl ChunkScratch {
                     [r.normal_force.len(), r.active.len(), r.forces.len()] == [pairs.len(); 3]
                 })
         );
+        let p = &p.trimmed();
+        let n = p.position.len();
+        let sums_len = sums.force.len();
+        let sums_torque = &mut sums.torque[..sums_len];
         let g = &mut *self.inputs;
         // 1. which pairs touch: branch-free, the indices of the touching pairs are packed
         //    (whether a pair touches is close to a coin toss in a dense bed, so a branch here
@@ -301,6 +319,10 @@ impl ChunkScratch {
         let mut m = 0;
         let mut now = 0u64;
         for (k, &(i, j)) in pairs.iter().enumerate() {
+            assert!(
+                (i as usize) < n && (j as usize) < n,
+                "pair ({i}, {j}) out of range"
+            );
             let (d, dist2) = separation(i, j, p, b);
             let on = touching(i, j, dist2, p);
             self.slot[m] = k as u32;
@@ -338,6 +360,7 @@ impl ChunkScratch {
             let k = self.slot[c] as usize;
             let (i, j) = pairs[k];
             let (iu, ju) = (i as usize, j as usize);
+            assert!(iu < n && ju < n);
             ch.i[c] = i;
             ch.j[c] = j;
             ch.radius_i[c] = p.radius[iu];
@@ -426,11 +449,11 @@ impl ChunkScratch {
             let (i, j) = pairs[k];
             let li = (i - sums.first) as usize;
             sums.force[li] += f;
-            sums.torque[li] += ti;
+            sums_torque[li] += ti;
             let lj = j.wrapping_sub(sums.first) as usize;
-            if lj < sums.force.len() {
+            if lj < sums_len {
                 sums.force[lj] -= f;
-                sums.torque[lj] += tj;
+                sums_torque[lj] += tj;
             } else {
                 // SAFETY: a cross slot belongs to one pair, evaluated by one member
                 unsafe { cross_out.write(cross_slot[k] as usize, [f, tj]) };
