@@ -280,19 +280,23 @@ mod tests {
             .collect();
         let v: Vec<Vec3> = (0..n).map(|k| v3(&mut rnd, 4.0 * (k % 4) as f64)).collect();
         let w: Vec<Vec3> = (0..n).map(|_| v3(&mut rnd, 2.0)).collect();
-        let f: Vec<Vec3> = (0..n).map(|_| v3(&mut rnd, 3.0)).collect();
+        // every fourth grain is at rest and unforced: it stays within the list's limit
+        let f: Vec<Vec3> = (0..n)
+            .map(|k| v3(&mut rnd, if k % 4 == 0 { 0.0 } else { 3.0 }))
+            .collect();
         let t: Vec<Vec3> = (0..n).map(|_| v3(&mut rnd, 3.0)).collect();
         let k: Vec<(f64, f64)> = (0..n).map(|_| (rnd() + 1.0, rnd() + 1.0)).collect();
         let reference: Vec<Vec3> = x.iter().map(|p| p + v3(&mut rnd, 0.2)).collect();
         let (kv, kw): (Vec<f64>, Vec<f64>) = k.iter().flat_map(|&(a, b)| [(a, b); 3]).unzip();
         let dt = 0.7;
         let limit = 0.3f64.powi(2);
-        for (kick, drift) in [(true, true), (true, false), (false, true), (false, false)] {
+        // the lane update of grains with velocities `vel`: the next state and what it found
+        let lanes = |vel: &[Vec3], flags: (bool, bool), reference: Option<(&[f64], f64)>| {
             let (mut xo, mut vo, mut wo) = (x.clone(), v.clone(), w.clone());
             let found = update(
                 Now {
                     x: flat(&x),
-                    v: flat(&v),
+                    v: flat(vel),
                     w: flat(&w),
                 },
                 Next {
@@ -307,11 +311,15 @@ mod tests {
                     kw: &kw,
                     dt,
                 },
-                (kick, drift),
+                flags,
                 &axes,
-                Some((flat(&reference), limit)),
+                reference,
             );
-            let mut far = false;
+            (xo, vo, wo, found)
+        };
+        for (kick, drift) in [(true, true), (true, false), (false, true), (false, false)] {
+            let (xo, vo, wo, found) = lanes(&v, (kick, drift), Some((flat(&reference), limit)));
+            let mut far_grains = 0;
             for g in 0..n {
                 let (mut xg, mut vg, mut wg) = (x[g], v[g], w[g]);
                 let (a, c) = k[g];
@@ -324,7 +332,8 @@ mod tests {
                     wg += t[g] * c;
                     xg += vg * dt;
                     b.wrap(&mut xg);
-                    far |= b.displacement(&reference[g], &xg).norm_squared() > limit;
+                    far_grains +=
+                        usize::from(b.displacement(&reference[g], &xg).norm_squared() > limit);
                 }
                 for (got, want) in [(xo[g], xg), (vo[g], vg), (wo[g], wg)] {
                     for c in 0..3 {
@@ -332,36 +341,19 @@ mod tests {
                     }
                 }
             }
-            assert_eq!(found.far, far && drift);
+            // the drift check sees both kinds of grain here
+            assert!(
+                !drift || (0 < far_grains && far_grains < n),
+                "{far_grains} of {n}"
+            );
+            assert_eq!(found.far, far_grains > 0);
             assert_eq!(found.non_finite, None);
         }
         // a non-finite grain is found, the first one of the run
         let mut bad = v.clone();
         bad[20].y = f64::NAN;
         bad[26].x = f64::INFINITY;
-        let (mut xo, mut vo, mut wo) = (x.clone(), v.clone(), w.clone());
-        let found = update(
-            Now {
-                x: flat(&x),
-                v: flat(&bad),
-                w: flat(&w),
-            },
-            Next {
-                x: flat_mut(&mut xo),
-                v: flat_mut(&mut vo),
-                w: flat_mut(&mut wo),
-            },
-            &Drive {
-                f: flat(&f),
-                t: flat(&t),
-                kv: &kv,
-                kw: &kw,
-                dt,
-            },
-            (true, true),
-            &axes,
-            None,
-        );
+        let (_, _, _, found) = lanes(&bad, (true, true), None);
         assert_eq!(found.non_finite, Some(20));
         assert!(!found.far);
     }
