@@ -100,7 +100,7 @@ pub enum ProbeCommand {
     /// Two equal spheres collide with closing speed V; prints restitution, contact time and
     /// largest overlap (and tangential results for oblique impacts).
     Collision {
-        /// TOML file with a [contact] table of slot tables ([contact.normal], ...).
+        /// TOML file with a `[contact]` table of slot tables (`[contact.normal]`, ...).
         #[arg(long)]
         contact: PathBuf,
         /// Sphere radius (length).

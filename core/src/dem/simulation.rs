@@ -16,7 +16,7 @@ use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-/// Contacts per work chunk (one [`ContactChunk`]).
+/// Contacts per work chunk (one [`ContactChunk`](super::contact::ContactChunk)).
 const CHUNK: usize = LANES;
 
 /// Smallest system that is split over a thread team; smaller ones run on the calling thread.

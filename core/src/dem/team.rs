@@ -4,7 +4,7 @@
 //! A DEM step is a few short parallel phases (a drift, the contacts, the force gather) of a
 //! few hundred microseconds in all. Waking pool threads for every phase costs a noticeable share
 //! of that; a team whose members are already spinning when the leader publishes the next job
-//! starts in well under a microsecond, and a [`Team::barrier`] separates phases inside one job.
+//! starts in well under a microsecond, and a [`Member::barrier`] separates phases inside one job.
 //!
 //! Every member runs the same job with its own index; the job decides how to split the work.
 //! Results stay independent of the team size when each output is written by exactly one member
