@@ -1,11 +1,11 @@
-//! The per-grain end of a step, as lane loops: the closing half kick, the next step's opening
-//! half kick and drift, the periodic wrap and the Verlet-list drift check, over the flat
+//! The per-grain kicks and drifts of the integrator, as lane loops (the force gather's end of a
+//! step, and the opening drift of a run): the closing half kick, the next step's opening half
+//! kick and drift, the periodic wrap and the Verlet-list drift check, over the flat
 //! components (x0, y0, z0, x1, …) of a run of grains, eight grains (24 components) at a time
 //! so that the compiler vectorises them.
 //!
-//! Every component gets exactly the IEEE operations of the per-grain code
-//! ([`super::simulation`]'s `kick_and_drift` with [`Boundary::wrap`] and
-//! [`Boundary::displacement`]): v += f·(h/m), ω += τ·(h/I), x += v·dt, the wrap by
+//! Every component gets exactly the IEEE operations of the per-grain arithmetic with
+//! [`Boundary::wrap`] and [`Boundary::displacement`] (tested bit for bit): v += f·(h/m), ω += τ·(h/I), x += v·dt, the wrap by
 //! `lo + (x − lo) mod L` for a component that left the box (rare: done afterwards, one
 //! component at a time), and |d|² = (d_x² + d_y²) + d_z² for the drift check.
 

@@ -7,8 +7,8 @@
 //! - [`neighbor`]: cell-grid Verlet pair list with a skin; contact history survives rebuilds.
 //! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
-//! - [`simulation`]: the kick-drift-kick integrator with watchdogs (its per-grain end of a
-//!   step runs as lane loops, `lanes_update`).
+//! - [`simulation`]: the kick-drift-kick integrator with watchdogs (its per-grain kicks and
+//!   drifts run as lane loops, `lanes_update`).
 //! - [`team`]: the persistent thread team that runs each step's parallel phases.
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe.

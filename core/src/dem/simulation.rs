@@ -235,31 +235,6 @@ impl<'a> DriftCheck<'a> {
     fn of_run(&self, r: std::ops::Range<usize>) -> Option<(&'a [f64], f64)> {
         (!self.stale).then(|| (flat(&self.reference[r]), self.limit))
     }
-
-    /// The reference position of grain `i` and the limit, or `None` when already stale.
-    #[inline(always)]
-    fn at(&self, i: usize) -> Option<(&'a Vec3, f64)> {
-        (!self.stale).then(|| (&self.reference[i], self.limit))
-    }
-}
-
-/// A half kick by (force, torque) with factors (h/m, h/I), then a drift over `dt` with the
-/// periodic wrap; returns whether the grain moved farther than the limit from its reference
-/// position (`check`; `None`: not checked).
-#[inline(always)]
-fn kick_and_drift(
-    (x, v, w): (&mut Vec3, &mut Vec3, &mut Vec3),
-    (f, t): (Vec3, Vec3),
-    (kv, kw): (f64, f64),
-    dt: f64,
-    b: &Boundary,
-    check: Option<(&Vec3, f64)>,
-) -> bool {
-    *v += f * kv;
-    *w += t * kw;
-    *x += *v * dt;
-    b.wrap(x);
-    check.is_some_and(|(r, limit)| b.displacement(r, x).norm_squared() > limit)
 }
 
 /// Per-pair values `v` put in a new pair order (new k was old `order[k]`); defaults when `v`
@@ -474,14 +449,9 @@ impl Simulation {
         self.ensure_team();
         let (h, dt) = (0.5 * self.dt, self.dt);
         let n = self.particles.len();
-        let b = &self.boundary;
+        let axes = Axes::of(&self.boundary);
         let (f, t) = (&self.force, &self.torque);
-        let p = &mut self.particles;
-        let (xs, vs, ws) = (
-            Disjoint::new(&mut p.position),
-            Disjoint::new(&mut p.velocity),
-            Disjoint::new(&mut p.spin),
-        );
+        let p = &self.particles;
         let (m, r) = (&p.mass, &p.radius);
         let drift_check = DriftCheck::of(&self.neighbors, n);
         let moved = AtomicBool::new(drift_check.stale);
@@ -489,31 +459,60 @@ impl Simulation {
         kv.resize(3 * n, 0.0);
         kw.resize(3 * n, 0.0);
         let (kvs, kws) = (Disjoint::new(kv), Disjoint::new(kw));
+        // the drifted state goes into the next-state buffers, swapped in afterwards
+        for next in &mut self.next_state {
+            next.resize(n, Vec3::zeros());
+        }
+        let [xn, vn, wn] = &mut self.next_state;
+        let (xs, vs, ws) = (Disjoint::new(xn), Disjoint::new(vn), Disjoint::new(wn));
         on_team(&self.team, |member| {
             let part = member.share(n);
+            let comps = 3 * part.start..3 * part.end;
             // SAFETY: the members' shares are disjoint and nothing else touches these arrays
             let (x, v, w, kv, kw) = unsafe {
                 (
                     xs.part(part.clone()),
                     vs.part(part.clone()),
                     ws.part(part.clone()),
-                    kvs.part(3 * part.start..3 * part.end),
-                    kws.part(3 * part.start..3 * part.end),
+                    kvs.part(comps.clone()),
+                    kws.part(comps),
                 )
             };
-            let mut far = false;
-            for (k, i) in part.enumerate() {
+            for (k, i) in part.clone().enumerate() {
                 // h/m and h/I, kept for the closing kick of this step
-                let factors = (h / m[i], h / (0.4 * m[i] * r[i] * r[i]));
-                kv[3 * k..3 * k + 3].fill(factors.0);
-                kw[3 * k..3 * k + 3].fill(factors.1);
-                let grain = (&mut x[k], &mut v[k], &mut w[k]);
-                far |= kick_and_drift(grain, (f[i], t[i]), factors, dt, b, drift_check.at(i));
+                kv[3 * k..3 * k + 3].fill(h / m[i]);
+                kw[3 * k..3 * k + 3].fill(h / (0.4 * m[i] * r[i] * r[i]));
             }
-            if far {
+            let found = lanes_update::update(
+                Now {
+                    x: flat(&p.position[part.clone()]),
+                    v: flat(&p.velocity[part.clone()]),
+                    w: flat(&p.spin[part.clone()]),
+                },
+                Next {
+                    x: flat_mut(x),
+                    v: flat_mut(v),
+                    w: flat_mut(w),
+                },
+                &Drive {
+                    f: flat(&f[part.clone()]),
+                    t: flat(&t[part.clone()]),
+                    kv,
+                    kw,
+                    dt,
+                },
+                (false, true),
+                &axes,
+                drift_check.of_run(part),
+            );
+            if found.far {
                 moved.store(true, Ordering::Relaxed);
             }
         });
+        let p = &mut self.particles;
+        std::mem::swap(&mut p.position, &mut self.next_state[0]);
+        std::mem::swap(&mut p.velocity, &mut self.next_state[1]);
+        std::mem::swap(&mut p.spin, &mut self.next_state[2]);
         moved.into_inner()
     }
 
