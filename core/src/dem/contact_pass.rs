@@ -360,6 +360,7 @@ impl ChunkScratch {
             let k = self.slot[c] as usize;
             let (i, j) = pairs[k];
             let (iu, ju) = (i as usize, j as usize);
+            // true since step 1; said again here so that the compiler drops the per-array checks
             assert!(iu < n && ju < n);
             ch.i[c] = i;
             ch.j[c] = j;
