@@ -9,13 +9,15 @@
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
 //! - [`simulation`]: the kick-drift-kick integrator with watchdogs (its per-grain kicks and
 //!   drifts run as lane loops, `lanes_update`).
-//! - [`team`]: the persistent thread team that runs each step's parallel phases.
+//! - [`team`]: the persistent thread team that runs each step's parallel phases (which member
+//!   does which grain block: `block_schedule`).
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe.
 //!
 //! Units are whatever the user's config uses consistently (SI or normalised); the engine never
 //! assumes one. Forces on particle i from a contact with j use n̂ = (x_j − x_i)/|x_j − x_i|.
 
+mod block_schedule;
 pub mod boundary;
 pub mod config;
 pub mod contact;

@@ -1,6 +1,7 @@
 //! The integrator: kick-drift-kick leapfrog (velocity Verlet) for positions, velocities and
 //! grain spins, with contact forces, walls and fields; watchdogs on overlaps and NaNs.
 
+use super::block_schedule::{BlockSchedule, GatherClaim};
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
@@ -10,11 +11,11 @@ use super::contact_pass::{
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::lanes_update::{self, Axes, Drive, Next, Now, flat, flat_mut};
-use super::neighbor::{GRAIN_BLOCK, NeighborList, block_of};
+use super::neighbor::{GRAIN_BLOCK, NeighborList};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Contacts per work chunk (one [`ContactChunk`](super::contact::ContactChunk)).
 const CHUNK: usize = LANES;
@@ -191,16 +192,9 @@ pub struct Simulation {
     /// whether `chunks` and `chunk_state` describe the current pair list and records (false
     /// after an import or a list set from outside)
     chunk_state_known: bool,
-    /// CSR: the chunks of grain block b are `chunks[block_chunks[b]..block_chunks[b + 1]]`
-    block_chunks: Vec<usize>,
-    /// first grain block of each team member, and the block count
-    block_split: Vec<usize>,
-    /// per grain block B: the first block whose contact pass reads grains of B (the pass of
-    /// every block from there to B must be done before B's grains move)
-    block_deps: Vec<usize>,
-    /// per grain block: the evaluation (`evaluations`) whose contact pass it last finished
-    block_done: Vec<AtomicU64>,
-    /// force evaluations so far (stamps `block_done`)
+    /// the chunks of each grain block, which blocks wait for which, and who does what
+    schedule: BlockSchedule,
+    /// force evaluations so far (stamps the blocks done in the schedule)
     evaluations: u64,
     /// scratch: the grains' next positions, velocities and spins, written by the gather
     /// while the contact pass may still read the current ones
@@ -292,10 +286,7 @@ impl Simulation {
             chunks: Vec::new(),
             chunk_state: Vec::new(),
             chunk_state_known: false,
-            block_chunks: Vec::new(),
-            block_split: Vec::new(),
-            block_deps: Vec::new(),
-            block_done: Vec::new(),
+            schedule: BlockSchedule::default(),
             evaluations: 0,
             next_state: [Vec::new(), Vec::new(), Vec::new()],
             kick_factors: [Vec::new(), Vec::new()],
@@ -615,8 +606,9 @@ impl Simulation {
         let laid_out = self.chunks.last().map_or(0, |c| c.1);
         if rebuild || !self.chunk_state_known || laid_out != self.neighbors.pairs.len() {
             self.chunks.clear();
-            self.block_chunks.clear();
-            self.block_chunks.push(0);
+            let block_chunks = &mut self.schedule.block_chunks;
+            block_chunks.clear();
+            block_chunks.push(0);
             let bg = &self.neighbors.block_groups;
             for b in 0..bg.len().saturating_sub(1) {
                 for &(start, end, law) in &self.neighbors.groups[bg[b] as usize..bg[b + 1] as usize]
@@ -627,31 +619,9 @@ impl Simulation {
                             .map(|s| (s, (s + CHUNK).min(end), law)),
                     );
                 }
-                self.block_chunks.push(self.chunks.len());
+                block_chunks.push(self.chunks.len());
             }
-            // the last block each block's pairs reach, then per block the first that reaches it
-            let blocks = self.block_chunks.len() - 1;
-            let pairs = &self.neighbors.pairs;
-            let reach: Vec<usize> = (0..blocks)
-                .map(|b| {
-                    let (first, last) = (self.block_chunks[b], self.block_chunks[b + 1]);
-                    self.chunks[first..last]
-                        .iter()
-                        .flat_map(|&(s, e, _)| &pairs[s..e])
-                        .map(|&(_, j)| block_of(j))
-                        .fold(b, usize::max)
-                })
-                .collect();
-            self.block_deps.clear();
-            self.block_deps.extend(0..blocks);
-            for (b, &r) in reach.iter().enumerate().rev() {
-                for dep in &mut self.block_deps[b..=r] {
-                    *dep = (*dep).min(b);
-                }
-            }
-            if self.block_done.len() != blocks {
-                self.block_done = (0..blocks).map(|_| AtomicU64::new(0)).collect();
-            }
+            self.schedule.lay_out(&self.chunks, &self.neighbors.pairs);
             self.chunk_state.clear();
             self.chunk_state.extend(
                 self.chunks
@@ -663,48 +633,28 @@ impl Simulation {
         // split the grain blocks into contiguous runs of about equal cost, judged by the
         // touching pairs each chunk had last time (the split only decides who computes what)
         let members = self.team.as_ref().map_or(1, Team::size);
-        let blocks = self.block_chunks.len() - 1;
-        self.block_split.clear();
-        self.block_split.push(0);
-        if members > 1 {
-            // a candidate pair costs about a third of a touching one
-            let cost = |c: usize| {
-                let (s, e, _) = self.chunks[c];
-                3 * self.chunk_state[c].touching as usize + (e - s)
-            };
-            let block_cost = |b: usize| {
-                (self.block_chunks[b]..self.block_chunks[b + 1])
-                    .map(cost)
-                    .sum::<usize>()
-            };
-            let total: usize = (0..self.chunks.len()).map(cost).sum();
-            let mut acc = 0;
-            for b in 0..blocks {
-                if acc * members >= total * self.block_split.len() {
-                    self.block_split.push(b);
-                    if self.block_split.len() == members {
-                        break;
-                    }
-                }
-                acc += block_cost(b);
-            }
-        }
-        self.block_split.resize(members, blocks);
-        self.block_split.push(blocks);
+        let (chunks, states) = (&self.chunks, &self.chunk_state);
+        // a candidate pair costs about a third of a touching one, a grain's gather about two
+        // candidates
+        self.schedule.plan(members, |b, block_chunks| {
+            let grains = (n - (b * GRAIN_BLOCK).min(n)).min(GRAIN_BLOCK);
+            let pairs: usize = block_chunks
+                .map(|c| 3 * states[c].touching as usize + (chunks[c].1 - chunks[c].0))
+                .sum();
+            pairs + 2 * grains
+        });
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
         let dt = self.dt;
         let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
         let (b, nb, chunks, scratch) =
             (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
-        let block_chunks = &self.block_chunks;
-        let runs = WorkRuns::new(&self.block_split);
-        // the gather takes the blocks in the same runs, so that a member mostly finds the
-        // grains it summed in the contact pass in its own cache
-        let grain_runs = WorkRuns::new(&self.block_split);
+        let schedule = &self.schedule;
+        let block_chunks = &schedule.block_chunks;
+        let runs = WorkRuns::new(schedule.split());
         let states = Disjoint::new(&mut self.chunk_state);
         self.evaluations += 1;
-        let (epoch, done, deps) = (self.evaluations, &self.block_done, &self.block_deps);
+        let epoch = self.evaluations;
         for next in &mut self.next_state {
             next.resize(n, Vec3::zeros());
         }
@@ -741,10 +691,11 @@ impl Simulation {
         let grain_tally = Mutex::new(GrainTally::default());
         on_team(&self.team, |member| {
             // 1. contacts: each member works through a contiguous run of grain blocks of about
-            //    equal cost, then helps with what is left of the others; a block's pairs (those
-            //    whose i lies in it) are evaluated in list order by the member that claimed it,
-            //    which also sums their forces on the block's grains on the spot; each pair's
-            //    force and history are written by that one member
+            //    equal cost (those others wait for first), then helps with what is left of the
+            //    others; a block's pairs (those whose i lies in it) are evaluated in list order
+            //    by the member that claimed it, which also sums their forces on the block's
+            //    grains on the spot; each pair's force and history are written by that one
+            //    member
             {
                 // the current state is only read during the step (the gather writes the next)
                 let view = GrainView::of(p);
@@ -752,7 +703,8 @@ impl Simulation {
                     .lock()
                     .unwrap_or_else(|e| e.into_inner());
                 let mut mine = ChunkTally::default();
-                while let Some(block) = runs.claim_from_back(member.index) {
+                while let Some(k) = runs.claim(member.index) {
+                    let block = schedule.block_at(k);
                     let grains = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
                     // SAFETY: each block is claimed once, and blocks are disjoint
                     let mut sums = unsafe {
@@ -787,7 +739,7 @@ impl Simulation {
                         let pairs = &nb.pairs[start..end];
                         mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
                     }
-                    done[block].store(epoch, Ordering::Release);
+                    schedule.finish(block, epoch, member.index);
                 }
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
@@ -796,16 +748,19 @@ impl Simulation {
             //    blocks in list order (a fixed order: identical results for any team size),
             //    then walls, then fields; the finiteness watchdog; and the closing half kick
             //    into the next state. A block goes once the contact pass is done for it and for
-            //    every block whose pairs reach it (no barrier: members process their runs of
-            //    the contact pass from the back, so the blocks others wait for come first)
+            //    every block whose pairs reach it (no barrier), preferably to the member that
+            //    did its contact pass (the module notes of `block_schedule`)
             let mut mine = GrainTally::default();
             let mut far = false;
-            while let Some(block) = grain_runs.claim(member.index) {
-                member.wait_until(|| {
-                    done[deps[block]..=block]
-                        .iter()
-                        .all(|d| d.load(Ordering::Acquire) == epoch)
-                });
+            loop {
+                let block = match schedule.claim_gather(member.index, epoch) {
+                    GatherClaim::Block(b) => b,
+                    GatherClaim::Wait => {
+                        member.wait_until(|| schedule.gather_may_proceed(epoch));
+                        continue;
+                    }
+                    GatherClaim::Done => break,
+                };
                 let part = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
                 // SAFETY: each block is claimed once, and blocks are disjoint; the contact
                 // pass is done with this block's sums

@@ -18,8 +18,11 @@ use std::thread::JoinHandle;
 
 /// Spin iterations before a waiting member starts yielding.
 const SPINS: u32 = 1 << 12;
-/// Yields before a waiting helper goes to sleep.
-const YIELDS: u32 = 64;
+/// How long an idle helper keeps polling (spinning, then yielding) before it sleeps. The
+/// leader's serial work between jobs (a Verlet-list rebuild, a watchdog check, output) is
+/// usually well under this, and waking a sleeper costs 10 µs to 1 ms on a virtual machine,
+/// several time steps' worth. (Intel's OpenMP runtime polls for 200 ms by default.)
+const POLL_BEFORE_SLEEP: std::time::Duration = std::time::Duration::from_millis(20);
 
 type Job = dyn Fn(usize) + Sync;
 
@@ -222,6 +225,7 @@ fn helper_loop(s: &Shared, index: usize) {
     loop {
         // wait for a new epoch: spin, yield, then sleep
         let mut k = 0u32;
+        let mut since: Option<std::time::Instant> = None;
         loop {
             let e = s.epoch.load(Ordering::Acquire);
             if e != seen {
@@ -230,7 +234,9 @@ fn helper_loop(s: &Shared, index: usize) {
             }
             if k < SPINS {
                 std::hint::spin_loop();
-            } else if k < SPINS + YIELDS {
+            } else if !k.is_multiple_of(64)
+                || since.get_or_insert_with(std::time::Instant::now).elapsed() < POLL_BEFORE_SLEEP
+            {
                 std::thread::yield_now();
             } else {
                 let mut g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
@@ -241,7 +247,7 @@ fn helper_loop(s: &Shared, index: usize) {
                 s.sleepers.fetch_sub(1, Ordering::SeqCst);
                 continue;
             }
-            k += 1;
+            k = k.wrapping_add(1);
         }
         if s.quit.load(Ordering::Acquire) {
             return;

@@ -1,0 +1,350 @@
+//! Who does which grain block in a force evaluation, and in what order.
+//!
+//! The contact pass of a block (its pairs, those whose i lies in it) writes the block's own
+//! force sums and the cross slots of the later blocks its pairs reach; the gather of a block
+//! (kicks and drift of its grains) may start once the contact pass is done for the block and
+//! for every earlier block whose pairs reach it, its *dependencies*.
+//!
+//! Each step the blocks are split into one contiguous run per team member, of about equal
+//! estimated cost. A member's contact pass takes first the blocks of its run that a later
+//! member's blocks depend on (so that nobody waits for them at the end), then the rest, then
+//! helps with what is left of the others' runs. In the gather a member takes the blocks it did
+//! in the contact pass (their sums are still in its cache), lowest ready one first; once none
+//! of its own is left it takes ready ones of the others, from the highest down (a block's
+//! contact pass lasts tens of microseconds, so whoever finishes it first would otherwise idle
+//! while the other member finishes its last block). Who does a block, and when, never changes
+//! what it computes: the results are the same for any team size.
+
+use super::neighbor::block_of;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// Where a block stands in an evaluation, alone on two cache lines (one member sets it while
+/// another polls it).
+#[repr(align(128))]
+struct Stamp {
+    /// the evaluation whose contact pass last finished the block
+    done: AtomicU64,
+    /// the member that did it (valid once `done` is current)
+    owner: AtomicUsize,
+    /// the evaluation whose gather last claimed the block
+    gathered: AtomicU64,
+}
+
+impl Stamp {
+    fn new() -> Self {
+        Self {
+            done: AtomicU64::new(0),
+            owner: AtomicUsize::new(0),
+            gathered: AtomicU64::new(0),
+        }
+    }
+}
+
+/// What [`BlockSchedule::claim_gather`] found for a member.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum GatherClaim {
+    /// This block's gather is the member's now.
+    Block(usize),
+    /// Blocks remain unclaimed, none of them ready yet.
+    Wait,
+    /// Every block's gather is claimed.
+    Done,
+}
+
+/// The block layout of the current pair list and the plan of the current evaluation.
+#[derive(Default)]
+pub(crate) struct BlockSchedule {
+    /// CSR: the chunks of grain block b are `chunks[block_chunks[b]..block_chunks[b + 1]]`.
+    pub(crate) block_chunks: Vec<usize>,
+    /// CSR per block c: the earlier blocks whose pairs reach grains of c.
+    dep_start: Vec<u32>,
+    deps: Vec<u32>,
+    /// per block b: the last block that b's pairs reach (b itself if none later).
+    reach: Vec<usize>,
+    /// first block of each member's run, then the block count.
+    split: Vec<usize>,
+    /// the blocks in the order the members take them: member k's run occupies positions
+    /// `split[k]..split[k + 1]`, the blocks other members depend on first.
+    order: Vec<usize>,
+    /// per block: its progress in the current evaluation.
+    done: Vec<Stamp>,
+}
+
+impl std::fmt::Debug for BlockSchedule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "BlockSchedule({} blocks)", self.blocks())
+    }
+}
+
+impl BlockSchedule {
+    /// Number of grain blocks.
+    pub(crate) fn blocks(&self) -> usize {
+        self.block_chunks.len().saturating_sub(1)
+    }
+
+    /// Lay out the blocks of a new pair list: `block_chunks` (CSR of the chunks per block,
+    /// set by the caller) and the chunks' pair ranges `chunks` over `pairs`, to find which
+    /// blocks each block's pairs reach.
+    pub(crate) fn lay_out(&mut self, chunks: &[(usize, usize, u16)], pairs: &[(u32, u32)]) {
+        let blocks = self.blocks();
+        // (reached block, reaching block), one per distinct couple
+        let mut reached: Vec<(u32, u32)> = Vec::new();
+        let mut mine: Vec<u32> = Vec::new();
+        self.reach.clear();
+        for b in 0..blocks {
+            mine.clear();
+            let (first, last) = (self.block_chunks[b], self.block_chunks[b + 1]);
+            for &(s, e, _) in &chunks[first..last] {
+                mine.extend(
+                    pairs[s..e]
+                        .iter()
+                        .map(|&(_, j)| block_of(j) as u32)
+                        .filter(|&c| c as usize != b),
+                );
+            }
+            mine.sort_unstable();
+            mine.dedup();
+            self.reach.push(mine.last().map_or(b, |&c| c as usize));
+            reached.extend(mine.iter().map(|&c| (c, b as u32)));
+        }
+        reached.sort_unstable();
+        self.dep_start.clear();
+        self.dep_start.resize(blocks + 1, 0);
+        for &(c, _) in &reached {
+            self.dep_start[c as usize + 1] += 1;
+        }
+        for c in 0..blocks {
+            self.dep_start[c + 1] += self.dep_start[c];
+        }
+        self.deps.clear();
+        self.deps.extend(reached.iter().map(|&(_, b)| b));
+        if self.done.len() != blocks {
+            self.done = (0..blocks).map(|_| Stamp::new()).collect();
+        }
+    }
+
+    /// Plan an evaluation for `members` team members: split the blocks into contiguous runs of
+    /// about equal `cost(block, its chunks)` and order each run.
+    pub(crate) fn plan(
+        &mut self,
+        members: usize,
+        cost: impl Fn(usize, std::ops::Range<usize>) -> usize,
+    ) {
+        let blocks = self.blocks();
+        self.split.clear();
+        self.split.push(0);
+        if members > 1 {
+            let costs: Vec<usize> = (0..blocks)
+                .map(|b| cost(b, self.block_chunks[b]..self.block_chunks[b + 1]))
+                .collect();
+            let total: usize = costs.iter().sum();
+            let mut acc = 0;
+            for (b, c) in costs.iter().enumerate() {
+                // a block goes to the next run when most of it lies past this run's share
+                if (2 * acc + c) * members >= 2 * total * self.split.len() {
+                    self.split.push(b);
+                    if self.split.len() == members {
+                        break;
+                    }
+                }
+                acc += c;
+            }
+        }
+        self.split.resize(members, blocks);
+        self.split.push(blocks);
+        self.order.clear();
+        for run in self.split.windows(2) {
+            let (start, end) = (run[0], run[1]);
+            // the blocks some later run depends on first, then the others; each group from
+            // the back (the later blocks of a run tend to be the ones the next run reads)
+            let exported = |b: &usize| self.reach[*b] >= end;
+            self.order
+                .extend((start..end).rev().filter(|b| exported(b)));
+            self.order
+                .extend((start..end).rev().filter(|b| !exported(b)));
+        }
+    }
+
+    /// Bounds of the members' runs over [`BlockSchedule::order`] positions, for
+    /// [`WorkRuns`](super::team::WorkRuns).
+    pub(crate) fn split(&self) -> &[usize] {
+        &self.split
+    }
+
+    /// The block at position `k` of the plan.
+    pub(crate) fn block_at(&self, k: usize) -> usize {
+        self.order[k]
+    }
+
+    /// Mark the contact pass of `block` done by `member` in evaluation `epoch`.
+    pub(crate) fn finish(&self, block: usize, epoch: u64, member: usize) {
+        let stamp = &self.done[block];
+        stamp.owner.store(member, Ordering::Relaxed);
+        stamp.done.store(epoch, Ordering::Release);
+    }
+
+    /// The next gather for `member` in evaluation `epoch`: its own ready blocks lowest first,
+    /// then the others' ready ones highest first (see the module notes). A block is claimed
+    /// once per evaluation, by whoever gets it first.
+    pub(crate) fn claim_gather(&self, member: usize, epoch: u64) -> GatherClaim {
+        let mut pending = false;
+        let blocks = self.blocks();
+        let own = (0..blocks).map(|b| (b, true));
+        let others = (0..blocks).rev().map(|b| (b, false));
+        for (b, mine) in own.chain(others) {
+            let stamp = &self.done[b];
+            if stamp.gathered.load(Ordering::Acquire) == epoch {
+                continue;
+            }
+            pending = true;
+            let owned = stamp.done.load(Ordering::Acquire) == epoch
+                && (stamp.owner.load(Ordering::Relaxed) == member) == mine;
+            if owned
+                && self.ready(b, epoch)
+                && stamp.gathered.swap(epoch, Ordering::AcqRel) != epoch
+            {
+                return GatherClaim::Block(b);
+            }
+        }
+        if pending {
+            GatherClaim::Wait
+        } else {
+            GatherClaim::Done
+        }
+    }
+
+    /// Whether some block's gather could be claimed now, or none is left (what a member waiting
+    /// on [`GatherClaim::Wait`] waits for).
+    pub(crate) fn gather_may_proceed(&self, epoch: u64) -> bool {
+        (0..self.blocks()).all(|b| self.done[b].gathered.load(Ordering::Acquire) == epoch)
+            || (0..self.blocks()).any(|b| {
+                self.done[b].gathered.load(Ordering::Acquire) != epoch && self.ready(b, epoch)
+            })
+    }
+
+    /// Whether `block` and every block it depends on are done in evaluation `epoch` (after
+    /// which the block's forces are complete and its grains may move).
+    pub(crate) fn ready(&self, block: usize, epoch: u64) -> bool {
+        let is_done = |b: usize| self.done[b].done.load(Ordering::Acquire) == epoch;
+        let deps = &self.deps[self.dep_start[block] as usize..self.dep_start[block + 1] as usize];
+        is_done(block) && deps.iter().all(|&b| is_done(b as usize))
+    }
+
+    /// The earlier blocks whose pairs reach `block`.
+    #[cfg(test)]
+    fn deps_of(&self, block: usize) -> &[u32] {
+        &self.deps[self.dep_start[block] as usize..self.dep_start[block + 1] as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::neighbor::GRAIN_BLOCK;
+
+    /// Four blocks, one chunk each: block 0 reaches 2, block 1 reaches 2 and 3.
+    fn example() -> BlockSchedule {
+        let g = GRAIN_BLOCK as u32;
+        let pairs = vec![
+            (0, 1),
+            (1, 2 * g + 5),
+            (g, g + 1),
+            (g + 2, 2 * g),
+            (g + 3, 3 * g + 1),
+            (2 * g, 2 * g + 1),
+            (3 * g, 3 * g + 2),
+        ];
+        let chunks = vec![(0, 2, 0), (2, 5, 0), (5, 6, 0), (6, 7, 0)];
+        let mut s = BlockSchedule {
+            block_chunks: vec![0, 1, 2, 3, 4],
+            ..Default::default()
+        };
+        s.lay_out(&chunks, &pairs);
+        s
+    }
+
+    #[test]
+    fn dependencies_are_the_blocks_that_reach_a_block() {
+        let s = example();
+        assert_eq!(s.deps_of(0), &[] as &[u32]);
+        assert_eq!(s.deps_of(1), &[] as &[u32]);
+        assert_eq!(s.deps_of(2), &[0, 1]);
+        assert_eq!(s.deps_of(3), &[1]);
+        assert_eq!(s.reach, vec![2, 3, 2, 3]);
+    }
+
+    #[test]
+    fn a_block_is_ready_when_it_and_its_dependencies_are_done() {
+        let s = example();
+        s.finish(2, 7, 0);
+        assert!(!s.ready(2, 7));
+        s.finish(0, 7, 0);
+        assert!(!s.ready(2, 7));
+        s.finish(1, 7, 0);
+        assert!(s.ready(2, 7));
+        assert!(!s.ready(3, 7));
+        s.finish(3, 7, 0);
+        assert!(s.ready(3, 7));
+        // stamps of another evaluation do not count
+        assert!(!s.ready(3, 8));
+    }
+
+    #[test]
+    fn gathers_go_to_the_owner_first_then_to_anyone_once_ready() {
+        use GatherClaim::*;
+        let s = example();
+        // member 0 did blocks 0 and 2, member 1 block 3; block 1 (which 2 and 3 need) is not done
+        s.finish(0, 1, 0);
+        s.finish(2, 1, 0);
+        s.finish(3, 1, 1);
+        assert_eq!(s.claim_gather(0, 1), Block(0));
+        // blocks 2 and 3 wait for block 1
+        assert_eq!(s.claim_gather(0, 1), Wait);
+        assert_eq!(s.claim_gather(1, 1), Wait);
+        assert!(!s.gather_may_proceed(1));
+        s.finish(1, 1, 1);
+        assert!(s.gather_may_proceed(1));
+        // member 1 takes its own lowest (1), then its own 3, then member 0's 2
+        assert_eq!(s.claim_gather(1, 1), Block(1));
+        assert_eq!(s.claim_gather(1, 1), Block(3));
+        assert_eq!(s.claim_gather(1, 1), Block(2));
+        assert_eq!(s.claim_gather(0, 1), Done);
+        assert!(s.gather_may_proceed(1));
+        // the next evaluation starts afresh
+        assert_eq!(s.claim_gather(0, 2), Wait);
+    }
+
+    #[test]
+    fn runs_cover_every_block_once_and_exported_blocks_come_first() {
+        let mut s = example();
+        for members in 1..=5 {
+            s.plan(members, |b, _| [5, 1, 1, 5][b]);
+            let split = s.split().to_vec();
+            assert_eq!(split.len(), members + 1);
+            let mut seen: Vec<usize> = (0..4).map(|k| s.block_at(k)).collect();
+            // each run holds the blocks of its own contiguous range
+            for run in split.windows(2) {
+                for k in run[0]..run[1] {
+                    assert!((run[0]..run[1]).contains(&s.block_at(k)));
+                }
+            }
+            seen.sort_unstable();
+            assert_eq!(seen, vec![0, 1, 2, 3]);
+        }
+        // two members of equal cost: runs {0, 1} and {2, 3}; in the first, block 1 (reaching 3)
+        // and block 0 (reaching 2) are both exported: from the back
+        s.plan(2, |b, _| [5, 1, 1, 5][b]);
+        assert_eq!(s.split(), &[0, 2, 4]);
+        assert_eq!(
+            (0..4).map(|k| s.block_at(k)).collect::<Vec<_>>(),
+            [1, 0, 3, 2]
+        );
+        // runs {0, 1, 2} and {3}: only block 1 reaches the second run, so it goes first
+        s.plan(2, |b, _| [1, 1, 1, 5][b]);
+        assert_eq!(s.split(), &[0, 3, 4]);
+        assert_eq!(
+            (0..4).map(|k| s.block_at(k)).collect::<Vec<_>>(),
+            [1, 2, 0, 3]
+        );
+    }
+}
