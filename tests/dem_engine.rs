@@ -808,6 +808,24 @@ fn pair_list_order_cross_lists_and_carried_springs() {
         }
     }
     assert!(kept > list.pairs.len() / 2 && kept < list.pairs.len() + old.len());
+    // a thread team splits the search and the layout but builds the same list with the same
+    // springs, in open space and in the periodic box
+    for (bd, q) in [(&periodic, &wrapped), (&b, &moved)] {
+        let mut alone = NeighborList::new(skin);
+        alone.build(q, bd, &table, &[]);
+        let springs: Vec<ContactHistory> = alone.pairs.iter().map(|&q| tag(q)).collect();
+        let mut jiggled = q.clone();
+        jiggled.position.iter_mut().for_each(|x| x.y += 0.002);
+        let mut single = alone.clone();
+        let expected = single.build(&jiggled, bd, &table, &springs);
+        for size in [2, 3] {
+            let team = talus::core::dem::team::Team::new(size);
+            let mut shared = alone.clone();
+            let got = shared.build_on(&jiggled, bd, &table, &springs, Some(&team));
+            assert_eq!(shared, single, "list built by a team of {size}");
+            assert_eq!(got, expected, "springs carried by a team of {size}");
+        }
+    }
 }
 
 /// The space-filling order is a permutation that puts consecutive grains close together.

@@ -13,11 +13,14 @@ use super::boundary::Boundary;
 use super::config::PairTable;
 use super::contact::ContactHistory;
 use super::particles::{Particles, Vec3};
-use super::team::{Disjoint, Member, Team};
+use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
 
 /// Grains per block of the pair list's order (see the module notes).
 pub const GRAIN_BLOCK: usize = 256;
+
+/// Pieces of the cell grid per team member in the candidate search of a list build.
+const SEARCH_PIECES_PER_MEMBER: usize = 8;
 
 /// The block of grain `i`.
 #[inline(always)]
@@ -205,28 +208,35 @@ impl NeighborList {
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
         let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
         let size = team.map_or(1, Team::size);
+        // the cells cut into pieces of about equal grain counts, several per member, each
+        // member taking its own run of pieces first and then helping with the others' (the
+        // pairs per grain vary across a bed, so equal grain counts alone balance poorly); the
+        // pairs found do not depend on who searches which piece
+        let pieces = if size == 1 {
+            1
+        } else {
+            SEARCH_PIECES_PER_MEMBER * size
+        };
+        let ncell = grid.start.len() - 1;
+        let cut = |k: usize| {
+            let target = n * k / pieces;
+            grid.start
+                .partition_point(|&s| (s as usize) < target)
+                .min(ncell)
+        };
+        let piece_cells: Vec<std::ops::Range<usize>> = (0..pieces)
+            .map(|k| cut(k)..if k + 1 == pieces { ncell } else { cut(k + 1) })
+            .collect();
         let found: Vec<Mutex<Vec<(u32, u32)>>> =
-            (0..size).map(|_| Mutex::new(Vec::new())).collect();
+            (0..pieces).map(|_| Mutex::new(Vec::new())).collect();
+        let runs = WorkRuns::new(&(0..=size).map(|m| m * pieces / size).collect::<Vec<_>>());
         let skin = self.skin;
         let search = |member: Member<'_>| {
-            // cells [first, last) hold about n / size grains
-            let ncell = grid.start.len() - 1;
-            let cut = |k: usize| {
-                let target = n * k / member.size;
-                grid.start
-                    .partition_point(|&s| (s as usize) < target)
-                    .min(ncell)
-            };
-            let (first, last) = if member.index + 1 == member.size {
-                (cut(member.index), ncell)
-            } else {
-                (cut(member.index), cut(member.index + 1))
-            };
-            let mut mine = Vec::new();
-            grid.pairs_within(first..last, skin, boundary, &mut mine);
-            *found[member.index]
-                .lock()
-                .unwrap_or_else(|e| e.into_inner()) = mine;
+            while let Some(k) = runs.claim(member.index) {
+                let mut mine = Vec::new();
+                grid.pairs_within(piece_cells[k].clone(), skin, boundary, &mut mine);
+                *found[k].lock().unwrap_or_else(|e| e.into_inner()) = mine;
+            }
         };
         match team {
             Some(t) => t.run(search),
