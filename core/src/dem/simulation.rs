@@ -512,15 +512,15 @@ impl Simulation {
         self.evaluate(false, None, false).map(|_| ())
     }
 
-    /// Zero force records sized to the current pair list.
+    /// Force records sized to the current pair list, no pair touching. Only the flags are
+    /// cleared: a pair's force, torques and normal force are read only where it touches, and
+    /// the first evaluation after a list change writes every cross slot (its chunks' contact
+    /// masks start unknown, so the pairs out of contact get zero).
     fn clear_pair_records(&mut self) {
         let np = self.neighbors.pairs.len();
-        self.pair_out.clear();
         self.pair_out.resize(np, [Vec3::zeros(); 3]);
-        self.cross_out.clear();
         self.cross_out
             .resize(self.neighbors.cross.len(), [Vec3::zeros(); 2]);
-        self.normal_force.clear();
         self.normal_force.resize(np, 0.0);
         self.touching.clear();
         self.touching.resize(np, false);
