@@ -431,7 +431,7 @@ fn fast_cloud(n: usize) -> Simulation {
     sim
 }
 
-/// Teams of any size do the same arithmetic: a cloud of three grain blocks of the pair order
+/// Teams of any size do the same arithmetic: a cloud of four grain blocks of the pair order
 /// (so forces from pairs across blocks are summed after the blocks' own), with gravity.
 #[test]
 fn one_and_two_threads_give_identical_results() {
@@ -459,7 +459,8 @@ fn one_and_two_threads_give_identical_results() {
         })
     };
     let (x1, w1) = run(1);
-    for threads in [2, 3] {
+    // up to as many members as the cloud has blocks (4)
+    for threads in [2, 3, 4] {
         let (x, w) = run(threads);
         assert!(
             x1 == x && w1 == w,
