@@ -420,6 +420,10 @@ impl Simulation {
             self.step += 1;
             moved = self.evaluate(true, Some(moved), s + 1 < n)?;
         }
+        // the caller's own work comes next: the helpers need not poll for it
+        if let Some(team) = &self.team {
+            team.rest();
+        }
         Ok(())
     }
 
@@ -595,6 +599,11 @@ impl Simulation {
             if self.step.is_multiple_of(every) {
                 let same = field.same_everywhere();
                 if same.is_none() {
+                    // the field may keep the rayon pool busy for a while: the team's idle
+                    // helpers sleep meanwhile instead of taking a core from it
+                    if let Some(team) = &self.team {
+                        team.rest();
+                    }
                     self.field_acc[k].resize(n, Vec3::zeros());
                     field.accelerations(&self.particles, &mut self.field_acc[k]);
                 }

@@ -37,6 +37,9 @@ struct Shared {
     /// Set when a member's job panicked; barriers give up instead of waiting forever.
     poisoned: AtomicBool,
     quit: AtomicBool,
+    /// Set by [`Team::rest`]: idle helpers sleep at once instead of polling (cleared by the
+    /// next job).
+    resting: AtomicBool,
     sleepers: AtomicUsize,
     lock: Mutex<()>,
     wake: Condvar,
@@ -144,6 +147,7 @@ impl Team {
             done: AtomicUsize::new(0),
             poisoned: AtomicBool::new(false),
             quit: AtomicBool::new(false),
+            resting: AtomicBool::new(false),
             sleepers: AtomicUsize::new(0),
             lock: Mutex::new(()),
             wake: Condvar::new(),
@@ -161,6 +165,14 @@ impl Team {
             })
             .collect();
         Self { shared, helpers }
+    }
+
+    /// Tell the helpers that no job comes for a while (the caller is about to run other
+    /// parallel work, e.g. on the rayon pool, or to return to code that does not use the team):
+    /// they sleep at once instead of polling for up to 20 ms and taking a core from that work.
+    /// The next [`Team::run`] wakes them.
+    pub fn rest(&self) {
+        self.shared.resting.store(true, Ordering::SeqCst);
     }
 
     /// Number of members.
@@ -191,6 +203,7 @@ impl Team {
             unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(local) };
         unsafe { *s.job.get() = Some(erased) };
         s.done.store(0, Ordering::Relaxed);
+        s.resting.store(false, Ordering::Relaxed);
         s.epoch.fetch_add(1, Ordering::SeqCst);
         if s.sleepers.load(Ordering::SeqCst) > 0 {
             let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
@@ -232,10 +245,13 @@ fn helper_loop(s: &Shared, index: usize) {
                 seen = e;
                 break;
             }
-            if k < SPINS {
+            let resting = s.resting.load(Ordering::Relaxed);
+            if k < SPINS && !resting {
                 std::hint::spin_loop();
-            } else if !k.is_multiple_of(64)
-                || since.get_or_insert_with(std::time::Instant::now).elapsed() < POLL_BEFORE_SLEEP
+            } else if !resting
+                && (!k.is_multiple_of(64)
+                    || since.get_or_insert_with(std::time::Instant::now).elapsed()
+                        < POLL_BEFORE_SLEEP)
             {
                 std::thread::yield_now();
             } else {
@@ -452,6 +468,25 @@ mod tests {
             });
         }
         assert_eq!(seen.load(Ordering::Relaxed), 600);
+    }
+
+    #[test]
+    fn a_resting_team_wakes_for_the_next_job() {
+        let team = Team::new(3);
+        let ran = AtomicUsize::new(0);
+        for round in 0..20 {
+            team.rest();
+            // long enough for the helpers to fall asleep (or not: both must work)
+            if round % 2 == 0 {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+            team.run(|m| {
+                ran.fetch_add(1, Ordering::Relaxed);
+                m.barrier();
+            });
+        }
+        assert_eq!(ran.load(Ordering::Relaxed), 60);
+        assert!(!team.shared.resting.load(Ordering::Relaxed));
     }
 
     #[test]
