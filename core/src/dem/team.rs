@@ -1,5 +1,7 @@
 //! A persistent team of threads for the time step: the calling thread leads and works as
-//! member 0, helpers wait for the next job by spinning briefly, then yielding, then sleeping.
+//! member 0, helpers wait for the next job by spinning briefly, then yielding (for up to 20 ms
+//! in all), then sleeping, or sleep at once when the leader says no job comes soon
+//! ([`Team::rest`]).
 //!
 //! A DEM step is a few short parallel phases (a drift, the contacts, the force gather) of a
 //! few hundred microseconds in all. Waking pool threads for every phase costs a noticeable share
