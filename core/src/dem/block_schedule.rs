@@ -11,8 +11,8 @@
 //! helps with what is left of the others' runs. In the gather a member takes the blocks it did
 //! in the contact pass (their sums are still in its cache), lowest ready one first; once none
 //! of its own is left it takes ready ones of the others, from the highest down (a block's
-//! contact pass lasts tens of microseconds, so whoever finishes it first would otherwise idle
-//! while the other member finishes its last block). Who does a block, and when, never changes
+//! contact pass lasts tens of microseconds, so the member that finishes its run first would
+//! otherwise idle while another finishes its last block). Who does a block, and when, never changes
 //! what it computes: the results are the same for any team size.
 
 use super::neighbor::block_of;
@@ -67,7 +67,7 @@ pub(crate) struct BlockSchedule {
     /// `split[k]..split[k + 1]`, the blocks other members depend on first.
     order: Vec<usize>,
     /// per block: its progress in the current evaluation.
-    done: Vec<Stamp>,
+    stamps: Vec<Stamp>,
 }
 
 impl std::fmt::Debug for BlockSchedule {
@@ -118,8 +118,8 @@ impl BlockSchedule {
         }
         self.deps.clear();
         self.deps.extend(reached.iter().map(|&(_, b)| b));
-        if self.done.len() != blocks {
-            self.done = (0..blocks).map(|_| Stamp::new()).collect();
+        if self.stamps.len() != blocks {
+            self.stamps = (0..blocks).map(|_| Stamp::new()).collect();
         }
     }
 
@@ -178,7 +178,7 @@ impl BlockSchedule {
 
     /// Mark the contact pass of `block` done by `member` in evaluation `epoch`.
     pub(crate) fn finish(&self, block: usize, epoch: u64, member: usize) {
-        let stamp = &self.done[block];
+        let stamp = &self.stamps[block];
         stamp.owner.store(member, Ordering::Relaxed);
         stamp.done.store(epoch, Ordering::Release);
     }
@@ -192,7 +192,7 @@ impl BlockSchedule {
         let own = (0..blocks).map(|b| (b, true));
         let others = (0..blocks).rev().map(|b| (b, false));
         for (b, mine) in own.chain(others) {
-            let stamp = &self.done[b];
+            let stamp = &self.stamps[b];
             if stamp.gathered.load(Ordering::Acquire) == epoch {
                 continue;
             }
@@ -216,16 +216,16 @@ impl BlockSchedule {
     /// Whether some block's gather could be claimed now, or none is left (what a member waiting
     /// on [`GatherClaim::Wait`] waits for).
     pub(crate) fn gather_may_proceed(&self, epoch: u64) -> bool {
-        (0..self.blocks()).all(|b| self.done[b].gathered.load(Ordering::Acquire) == epoch)
+        (0..self.blocks()).all(|b| self.stamps[b].gathered.load(Ordering::Acquire) == epoch)
             || (0..self.blocks()).any(|b| {
-                self.done[b].gathered.load(Ordering::Acquire) != epoch && self.ready(b, epoch)
+                self.stamps[b].gathered.load(Ordering::Acquire) != epoch && self.ready(b, epoch)
             })
     }
 
     /// Whether `block` and every block it depends on are done in evaluation `epoch` (after
     /// which the block's forces are complete and its grains may move).
     pub(crate) fn ready(&self, block: usize, epoch: u64) -> bool {
-        let is_done = |b: usize| self.done[b].done.load(Ordering::Acquire) == epoch;
+        let is_done = |b: usize| self.stamps[b].done.load(Ordering::Acquire) == epoch;
         let deps = &self.deps[self.dep_start[block] as usize..self.dep_start[block + 1] as usize];
         is_done(block) && deps.iter().all(|&b| is_done(b as usize))
     }
