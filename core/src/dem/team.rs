@@ -390,19 +390,9 @@ impl WorkRuns {
         Self { runs }
     }
 
-    /// The next item for `member`, or `None` when every run is empty.
+    /// The next item for `member`, or `None` when every run is empty: from the front of its
+    /// own run, else from the back of the run with the most left.
     pub fn claim(&self, member: usize) -> Option<usize> {
-        self.claim_at(member, true)
-    }
-
-    /// [`WorkRuns::claim`] with the member's own run taken from its end and the others'
-    /// (when helping) from their start.
-    pub fn claim_from_back(&self, member: usize) -> Option<usize> {
-        self.claim_at(member, false)
-    }
-
-    /// Own run from the front (`own_front`) or the back; others' from the other end.
-    fn claim_at(&self, member: usize, own_front: bool) -> Option<usize> {
         let take = |r: &AtomicU64, front: bool| -> Option<usize> {
             let mut cur = r.load(Ordering::Acquire);
             loop {
@@ -421,7 +411,7 @@ impl WorkRuns {
                 }
             }
         };
-        if let Some(k) = take(&self.runs[member].0, own_front) {
+        if let Some(k) = take(&self.runs[member].0, true) {
             return Some(k);
         }
         loop {
@@ -438,7 +428,7 @@ impl WorkRuns {
             if most == 0 {
                 return None;
             }
-            if let Some(k) = take(&self.runs[victim].0, !own_front) {
+            if let Some(k) = take(&self.runs[victim].0, false) {
                 return Some(k);
             }
         }
@@ -499,24 +489,15 @@ mod tests {
             vec![0, 0, 0, 0],
             vec![0, 100, 101, 300],
         ] {
-            for from_back in [false, true] {
-                let runs = WorkRuns::new(&bounds);
-                let n = *bounds.last().unwrap();
-                let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
-                team.run(|m| {
-                    let claim = || {
-                        if from_back {
-                            runs.claim_from_back(m.index)
-                        } else {
-                            runs.claim(m.index)
-                        }
-                    };
-                    while let Some(k) = claim() {
-                        seen[k].fetch_add(1, Ordering::Relaxed);
-                    }
-                });
-                assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
-            }
+            let runs = WorkRuns::new(&bounds);
+            let n = *bounds.last().unwrap();
+            let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            team.run(|m| {
+                while let Some(k) = runs.claim(m.index) {
+                    seen[k].fetch_add(1, Ordering::Relaxed);
+                }
+            });
+            assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
         }
     }
 
