@@ -28,6 +28,12 @@ pub fn block_of(i: u32) -> usize {
     i as usize / GRAIN_BLOCK
 }
 
+/// The grains of block `b` among `n` (the last block may be short).
+#[inline]
+pub fn block_grains(b: usize, n: usize) -> std::ops::Range<usize> {
+    (b * GRAIN_BLOCK).min(n)..((b + 1) * GRAIN_BLOCK).min(n)
+}
+
 /// The Verlet pair list in its canonical order (see the module notes).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NeighborList {
@@ -218,15 +224,18 @@ impl NeighborList {
             SEARCH_PIECES_PER_MEMBER * size
         };
         let ncell = grid.start.len() - 1;
+        // first cell of piece k (the last piece runs to the end)
         let cut = |k: usize| {
+            if k == pieces {
+                return ncell;
+            }
             let target = n * k / pieces;
             grid.start
                 .partition_point(|&s| (s as usize) < target)
                 .min(ncell)
         };
-        let piece_cells: Vec<std::ops::Range<usize>> = (0..pieces)
-            .map(|k| cut(k)..if k + 1 == pieces { ncell } else { cut(k + 1) })
-            .collect();
+        let piece_cells: Vec<std::ops::Range<usize>> =
+            (0..pieces).map(|k| cut(k)..cut(k + 1)).collect();
         let found: Vec<Mutex<Vec<(u32, u32)>>> =
             (0..pieces).map(|_| Mutex::new(Vec::new())).collect();
         let runs = WorkRuns::new(&(0..=size).map(|m| m * pieces / size).collect::<Vec<_>>());
@@ -272,7 +281,7 @@ impl NeighborList {
             .collect();
         let lay_out = |member: Member<'_>| {
             for b in member.share(blocks) {
-                let grains = b * GRAIN_BLOCK..((b + 1) * GRAIN_BLOCK).min(n);
+                let grains = block_grains(b, n);
                 let span = start[grains.start] as usize..start[grains.end] as usize;
                 // SAFETY: the blocks' partner ranges are disjoint
                 let list = unsafe { partners.part(span.clone()) };

@@ -11,7 +11,7 @@ use super::contact_pass::{
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
 use super::lanes_update::{self, Axes, Drive, Next, Now, flat, flat_mut};
-use super::neighbor::{GRAIN_BLOCK, NeighborList};
+use super::neighbor::{NeighborList, block_grains};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
@@ -646,7 +646,7 @@ impl Simulation {
         // a candidate pair costs about a third of a touching one, a grain's gather about two
         // candidates
         self.schedule.plan(members, |b, block_chunks| {
-            let grains = (n - (b * GRAIN_BLOCK).min(n)).min(GRAIN_BLOCK);
+            let grains = block_grains(b, n).len();
             let pairs: usize = block_chunks
                 .map(|c| 3 * states[c].touching as usize + (chunks[c].1 - chunks[c].0))
                 .sum();
@@ -714,7 +714,7 @@ impl Simulation {
                 let mut mine = ChunkTally::default();
                 while let Some(k) = runs.claim(member.index) {
                     let block = schedule.block_at(k);
-                    let grains = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
+                    let grains = block_grains(block, n);
                     // SAFETY: each block is claimed once, and blocks are disjoint
                     let mut sums = unsafe {
                         BlockSums {
@@ -770,7 +770,7 @@ impl Simulation {
                     }
                     GatherClaim::Done => break,
                 };
-                let part = block * GRAIN_BLOCK..((block + 1) * GRAIN_BLOCK).min(n);
+                let part = block_grains(block, n);
                 // SAFETY: each block is claimed once, and blocks are disjoint; the contact
                 // pass is done with this block's sums
                 let (x, v, w, f, t) = unsafe {
