@@ -69,11 +69,33 @@ pub(crate) struct Now<'a> {
     pub(crate) w: &'a [f64],
 }
 
+impl<'a> Now<'a> {
+    /// The flat components of a run of grains' positions, velocities and spins.
+    pub(crate) fn of(x: &'a [Vec3], v: &'a [Vec3], w: &'a [Vec3]) -> Self {
+        Self {
+            x: flat(x),
+            v: flat(v),
+            w: flat(w),
+        }
+    }
+}
+
 /// The next state of the same grains (flat components), written here.
 pub(crate) struct Next<'a> {
     pub(crate) x: &'a mut [f64],
     pub(crate) v: &'a mut [f64],
     pub(crate) w: &'a mut [f64],
+}
+
+impl<'a> Next<'a> {
+    /// [`Now::of`], for writing.
+    pub(crate) fn of(x: &'a mut [Vec3], v: &'a mut [Vec3], w: &'a mut [Vec3]) -> Self {
+        Self {
+            x: flat_mut(x),
+            v: flat_mut(v),
+            w: flat_mut(w),
+        }
+    }
 }
 
 /// The forces on the grains and what they are integrated with (flat components).

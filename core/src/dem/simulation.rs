@@ -10,7 +10,7 @@ use super::contact_pass::{
 };
 pub use super::contact_pass::{GrainView, PairForce, contact_geometry};
 use super::field::Field;
-use super::lanes_update::{self, Axes, Drive, Next, Now, flat, flat_mut};
+use super::lanes_update::{self, Axes, Drive, Next, Now, flat};
 use super::neighbor::{NeighborList, block_grains};
 use super::particles::{Particles, Vec3};
 use super::team::{Disjoint, Member, Team, WorkRuns};
@@ -478,17 +478,10 @@ impl Simulation {
                 kv[3 * k..3 * k + 3].fill(h / m[i]);
                 kw[3 * k..3 * k + 3].fill(h / (0.4 * m[i] * r[i] * r[i]));
             }
+            let r = part.clone();
             let found = lanes_update::update(
-                Now {
-                    x: flat(&p.position[part.clone()]),
-                    v: flat(&p.velocity[part.clone()]),
-                    w: flat(&p.spin[part.clone()]),
-                },
-                Next {
-                    x: flat_mut(x),
-                    v: flat_mut(v),
-                    w: flat_mut(w),
-                },
+                Now::of(&p.position[r.clone()], &p.velocity[r.clone()], &p.spin[r]),
+                Next::of(x, v, w),
                 &Drive {
                     f: flat(&f[part.clone()]),
                     t: flat(&t[part.clone()]),
@@ -819,17 +812,10 @@ impl Simulation {
                 // the kicks, the drift and the list check of the block's grains, as lane loops
                 // over their components
                 let comps = 3 * part.start..3 * part.end;
+                let r = part.clone();
                 let found = lanes_update::update(
-                    Now {
-                        x: flat(&x_now[part.clone()]),
-                        v: flat(&v_now[part.clone()]),
-                        w: flat(&w_now[part.clone()]),
-                    },
-                    Next {
-                        x: flat_mut(x),
-                        v: flat_mut(v),
-                        w: flat_mut(w),
-                    },
+                    Now::of(&x_now[r.clone()], &v_now[r.clone()], &w_now[r]),
+                    Next::of(x, v, w),
                     &Drive {
                         f: flat(f),
                         t: flat(t),
