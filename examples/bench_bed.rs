@@ -4,8 +4,7 @@
 //! `cargo run --release --example bench_bed -- FILE.data [NWARM] [NSTEPS] [THREADS]`
 //! prints `talus_particle_steps_per_s X` (grains × NSTEPS / wall seconds of the timed run).
 
-use talus::bed::bed_simulation;
-use talus::core::dem::io::read_lammps_data;
+use talus::bed::{bed_simulation, read_bed, state_fingerprint};
 use talus_plugins as _;
 
 fn main() {
@@ -26,15 +25,10 @@ fn main() {
             .unwrap_or(d)
     };
     let (nwarm, nsteps, threads) = (num(2, 500), num(3, 5000), num(4, 1) as usize);
-    let mut packing = read_lammps_data(std::path::Path::new(path)).unwrap_or_else(|e| {
+    let packing = read_bed(std::path::Path::new(path)).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2)
     });
-    // grains renumbered along a space-filling curve, as the experiments do (LAMMPS sorts its
-    // atoms spatially too, every 1000 steps by default)
-    packing.particles = packing
-        .particles
-        .permuted(&packing.particles.spatial_order());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -52,14 +46,7 @@ fn main() {
             std::process::exit(1);
         }
         let secs = t.elapsed().as_secs_f64();
-        // a fingerprint of the final state: equal across builds that do the same arithmetic
-        let fingerprint = sim
-            .particles
-            .position
-            .iter()
-            .chain(&sim.particles.spin)
-            .flat_map(|v| v.iter())
-            .fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3));
+        let fingerprint = state_fingerprint(&sim);
         eprintln!(
             "talus: {n} grains, {} contacts of {} candidate pairs ({} across grain blocks), {} list builds, {nsteps} steps in {secs:.3} s on {threads} thread(s); state fingerprint {fingerprint:016x}",
             sim.stats.contacts,

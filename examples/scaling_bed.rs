@@ -9,19 +9,9 @@
 //! `talus_1_thread_particle_steps_per_s X`, `talus_N_threads_particle_steps_per_s Y` (medians)
 //! and `scaling S` (median of the per-round ratios).
 
-use talus::bed::bed_simulation;
-use talus::core::dem::io::read_lammps_data;
+use talus::bed::{bed_simulation, read_bed, state_fingerprint};
 use talus::core::dem::simulation::Simulation;
 use talus_plugins as _;
-
-fn fingerprint(sim: &Simulation) -> u64 {
-    sim.particles
-        .position
-        .iter()
-        .chain(&sim.particles.spin)
-        .flat_map(|v| v.iter())
-        .fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3))
-}
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -55,10 +45,7 @@ fn main() {
         })
     };
     let (rounds, steps, threads) = (num(2, 15), num(3, 2000), num(4, 2) as usize);
-    let mut packing = read_lammps_data(std::path::Path::new(path)).unwrap_or_else(|e| fail(e));
-    packing.particles = packing
-        .particles
-        .permuted(&packing.particles.spatial_order());
+    let packing = read_bed(std::path::Path::new(path)).unwrap_or_else(|e| fail(e));
     let n = packing.particles.len() as f64;
     let pool = |k: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -80,7 +67,7 @@ fn main() {
             p.install(|| sim.run(steps)).unwrap_or_else(|e| fail(e));
             (
                 n * steps as f64 / t.elapsed().as_secs_f64(),
-                fingerprint(sim),
+                state_fingerprint(sim),
             )
         };
         let ((r1, f1), (rn, fn_)) = if round % 2 == 0 {

@@ -6,7 +6,7 @@
 use talus_core::dem::boundary::{Boundary, Wall};
 use talus_core::dem::config::{PairTable, build_contact_law};
 use talus_core::dem::field::Field;
-use talus_core::dem::io::Packing;
+use talus_core::dem::io::{Packing, read_lammps_data};
 use talus_core::dem::particles::{Particles, Vec3};
 use talus_core::dem::simulation::Simulation;
 
@@ -28,6 +28,28 @@ model = "spring-limit"
 friction = 0.1
 damping_ratio = 0.3
 "#;
+
+/// A settled bed from a LAMMPS data file (as `../shared/bench/lammps/prep.in` writes it), its
+/// grains renumbered along a space-filling curve as the experiments do (LAMMPS sorts its atoms
+/// spatially too, every 1000 steps by default).
+pub fn read_bed(path: &std::path::Path) -> Result<Packing, String> {
+    let mut packing = read_lammps_data(path)?;
+    packing.particles = packing
+        .particles
+        .permuted(&packing.particles.spatial_order());
+    Ok(packing)
+}
+
+/// A fingerprint of the grains' positions and spins: equal across builds and thread counts
+/// that do the same arithmetic (FNV-style fold of the bits).
+pub fn state_fingerprint(sim: &Simulation) -> u64 {
+    sim.particles
+        .position
+        .iter()
+        .chain(&sim.particles.spin)
+        .flat_map(|v| v.iter())
+        .fold(0u64, |h, x| (h ^ x.to_bits()).wrapping_mul(0x100_0000_01b3))
+}
 
 /// A simulation of `packing` with the bed's law, walls and gravity.
 pub fn bed_simulation(packing: Packing) -> Simulation {
