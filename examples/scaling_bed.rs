@@ -5,9 +5,15 @@
 //!
 //! `cargo run --release --example scaling_bed -- FILE.data [ROUNDS=15] [STEPS=2000] [THREADS=2]`
 //!
-//! Prints per round both rates and their ratio, then
-//! `talus_1_thread_particle_steps_per_s X`, `talus_N_threads_particle_steps_per_s Y` (medians)
-//! and `scaling S` (median of the per-round ratios).
+//! Each round also runs N independent copies of the same segment at once, each alone on its own
+//! one-thread pool: no data shared, no synchronisation. Their combined rate over the one-thread
+//! rate is what this machine's N cores give this very workload (shared caches, memory, clock
+//! and hypervisor included), the ceiling for any team of N.
+//!
+//! Prints per round the rates and ratios, then
+//! `talus_1_thread_particle_steps_per_s X`, `talus_N_threads_particle_steps_per_s Y` (medians),
+//! `scaling S` (median of the per-round ratios Y/X), `independent_copies C` (median of the
+//! per-round combined-rate ratios) and `efficiency E` (median of the per-round S/C).
 
 use talus::bed::{bed_simulation, read_bed, state_fingerprint};
 use talus::core::dem::simulation::Simulation;
@@ -54,10 +60,15 @@ fn main() {
             .unwrap_or_else(|e| fail(e))
     };
     let (one, many) = (pool(1), pool(threads));
+    let singles: Vec<rayon::ThreadPool> = (0..threads).map(|_| pool(1)).collect();
+    let mut sims: Vec<Simulation> = (0..threads)
+        .map(|_| bed_simulation(packing.clone()))
+        .collect();
     let mut sim = bed_simulation(packing);
     one.install(|| sim.run(500)).unwrap_or_else(|e| fail(e));
     let mut rates = (Vec::new(), Vec::new());
     let mut ratios = Vec::new();
+    let (mut copies, mut efficiencies) = (Vec::new(), Vec::new());
     for round in 0..rounds {
         let start = sim.export_state();
         // time one segment from `start` on a pool; returns the rate and the end state's print
@@ -82,13 +93,34 @@ fn main() {
                 "round {round}: 1 and {threads} threads end in different states ({f1:016x} vs {fn_:016x})"
             ));
         }
+        // the same segment as N independent copies at once, one per single-thread pool
+        for s in &mut sims {
+            s.import_state(start.clone());
+        }
+        let t = std::time::Instant::now();
+        std::thread::scope(|scope| {
+            for (p, s) in singles.iter().zip(sims.iter_mut()) {
+                scope.spawn(move || p.install(|| s.run(steps)).unwrap_or_else(|e| fail(e)));
+            }
+        });
+        let rc = threads as f64 * n * steps as f64 / t.elapsed().as_secs_f64();
+        if let Some(s) = sims.iter().find(|s| state_fingerprint(s) != f1) {
+            fail(format!(
+                "round {round}: an independent copy ended in another state ({:016x} vs {f1:016x})",
+                state_fingerprint(s)
+            ));
+        }
         eprintln!(
-            "round {round}: 1 thread {r1:.4e}, {threads} threads {rn:.4e}, ratio {:.3}",
-            rn / r1
+            "round {round}: 1 thread {r1:.4e}, {threads} threads {rn:.4e}, ratio {:.3}; \
+             {threads} independent copies {:.3}",
+            rn / r1,
+            rc / r1
         );
         rates.0.push(r1);
         rates.1.push(rn);
         ratios.push(rn / r1);
+        copies.push(rc / r1);
+        efficiencies.push(rn / rc);
     }
     println!(
         "talus_1_thread_particle_steps_per_s {:.6e}",
@@ -99,4 +131,6 @@ fn main() {
         median(rates.1)
     );
     println!("scaling {:.3}", median(ratios));
+    println!("independent_copies {:.3}", median(copies));
+    println!("efficiency {:.3}", median(efficiencies));
 }
