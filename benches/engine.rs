@@ -1,5 +1,5 @@
 //! Criterion benches: the contact kernel, a full step on dense beds of 3000 and 30000 grains,
-//! a Verlet-list rebuild and self-gravity per step at 3000 grains (direct vs tree). Run: `cargo bench --bench engine`.
+//! a Verlet-list rebuild (one thread and a team of two) and self-gravity per step at 3000 grains (direct vs tree). Run: `cargo bench --bench engine`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -7,6 +7,7 @@ use talus::bed::{bed_simulation, lattice_bed};
 use talus::core::dem::contact::{ContactHistory, ContactWork};
 use talus::core::dem::field::Field;
 use talus::core::dem::particles::Vec3;
+use talus::core::dem::team::Team;
 use talus::plugins::fields::direct::Direct;
 use talus::plugins::fields::tree::Tree;
 
@@ -56,6 +57,10 @@ fn neighbor_build(c: &mut Criterion) {
     let mut list = sim.neighbors.clone();
     c.bench_function("neighbor_build_3000", |bench| {
         bench.iter(|| list.build(black_box(p), b, t, &history))
+    });
+    let team = Team::new(2);
+    c.bench_function("neighbor_build_3000_team_of_2", |bench| {
+        bench.iter(|| list.build_on(black_box(p), b, t, &history, Some(&team)))
     });
 }
 

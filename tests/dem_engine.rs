@@ -786,6 +786,21 @@ fn pair_list_order_cross_lists_and_carried_springs() {
         let got = &list.cross[list.cross_start[g] as usize..list.cross_start[g + 1] as usize];
         assert_eq!(got, want.as_slice(), "cross list of grain {g}");
     }
+    for (k, &slot) in list.cross_slot.iter().enumerate() {
+        let (i, j) = list.pairs[k];
+        if block_of(i) == block_of(j) {
+            assert_eq!(slot, u32::MAX, "pair {k} within a block");
+        } else {
+            assert_eq!(list.cross[slot as usize], k as u32, "slot of pair {k}");
+        }
+    }
+    // a build installs the same layout as putting its pairs in order from scratch
+    let mut again = list.clone();
+    assert_eq!(
+        again.canonicalize(&p, &table),
+        (0..list.pairs.len()).collect::<Vec<_>>()
+    );
+    assert_eq!(again, list, "a built list and its canonical layout");
     // springs tagged by their pair survive a rebuild after the grains moved a little
     let tag = |(i, j): (u32, u32)| ContactHistory {
         tangential: Vec3::new(i as f64, j as f64, 1.0),

@@ -64,12 +64,57 @@ pub struct NeighborList {
     pub builds: u64,
 }
 
-/// One grain block's pairs in order, their laws and their carried springs.
+/// One grain block's pairs in order, their laws and their carried springs, and its pairs
+/// whose j lies in a later block.
 #[derive(Default)]
 struct BlockPairs {
     pairs: Vec<(u32, u32)>,
     laws: Vec<u16>,
     carried: Vec<ContactHistory>,
+    /// (j, position in `pairs`) of the pairs reaching a later block, sorted
+    cross: Vec<(u32, u32)>,
+    /// (later block, its entries in `cross`), in block order
+    reach: Vec<(usize, std::ops::Range<usize>)>,
+}
+
+impl BlockPairs {
+    /// Fill `cross` and `reach` from `pairs` (block `b`'s).
+    fn find_cross(&mut self, b: usize) {
+        self.cross.clear();
+        self.cross.extend(
+            self.pairs
+                .iter()
+                .enumerate()
+                .filter(|&(_, &(_, j))| block_of(j) != b)
+                .map(|(k, &(_, j))| (j, k as u32)),
+        );
+        // the entries are distinct: unstable is stable here
+        self.cross.sort_unstable();
+        self.reach.clear();
+        let mut k = 0;
+        while k < self.cross.len() {
+            let c = block_of(self.cross[k].0);
+            let first = k;
+            while k < self.cross.len() && block_of(self.cross[k].0) == c {
+                k += 1;
+            }
+            self.reach.push((c, first..k));
+        }
+    }
+
+    /// The groups of these pairs (runs of one law), numbered from `first`.
+    fn groups(&self, first: usize) -> Vec<(usize, usize, u16)> {
+        let mut groups = Vec::new();
+        let mut k = 0;
+        while k < self.laws.len() {
+            let start = k;
+            while k < self.laws.len() && self.laws[k] == self.laws[start] {
+                k += 1;
+            }
+            groups.push((first + start, first + k, self.laws[start]));
+        }
+        groups
+    }
 }
 
 /// Sort key of a pair in the canonical order.
@@ -322,6 +367,7 @@ impl NeighborList {
                         }
                     }
                 }
+                out.find_cross(b);
                 *laid[b].lock().unwrap_or_else(|e| e.into_inner()) = out;
             }
         };
@@ -329,18 +375,120 @@ impl NeighborList {
             Some(t) => t.run(lay_out),
             None => lay_out(Member::alone()),
         }
-        let mut pairs = Vec::with_capacity(partner.len());
-        let mut laws = Vec::with_capacity(partner.len());
-        let mut carried = Vec::with_capacity(partner.len());
-        for block in laid {
-            let block = block.into_inner().unwrap_or_else(|e| e.into_inner());
-            pairs.extend(block.pairs);
-            laws.extend(block.laws);
-            carried.extend(block.carried);
-        }
-        self.set_ordered(pairs, &laws, n);
+        let laid: Vec<BlockPairs> = laid
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+            .collect();
+        // (the old pairs' storage is reused)
+        self.pairs = old_pairs;
+        let carried = self.install(&laid, n, team);
         self.reference = p.position.clone();
         self.builds += 1;
+        carried
+    }
+
+    /// Install the blocks' pairs laid out by a build as the list (the same pairs, groups and
+    /// cross lists as [`NeighborList::set_ordered`] of their concatenation), the copying and
+    /// the cross lists shared by the team; returns the blocks' carried springs, concatenated.
+    fn install(
+        &mut self,
+        laid: &[BlockPairs],
+        n: usize,
+        team: Option<&Team>,
+    ) -> Vec<ContactHistory> {
+        let blocks = laid.len();
+        // where each block's pairs go, and, per block, the earlier blocks' pairs reaching it
+        let mut first_pair = vec![0usize; blocks + 1];
+        let mut sources: Vec<Vec<(usize, std::ops::Range<usize>)>> = vec![Vec::new(); blocks];
+        for (b, block) in laid.iter().enumerate() {
+            first_pair[b + 1] = first_pair[b] + block.pairs.len();
+            for (c, r) in &block.reach {
+                sources[*c].push((b, r.clone()));
+            }
+        }
+        let mut first_cross = vec![0usize; blocks + 1];
+        for c in 0..blocks {
+            first_cross[c + 1] =
+                first_cross[c] + sources[c].iter().map(|(_, r)| r.len()).sum::<usize>();
+        }
+        let (total, crossing) = (first_pair[blocks], first_cross[blocks]);
+        self.pairs.clear();
+        self.pairs.resize(total, (0, 0));
+        self.cross.clear();
+        self.cross.resize(crossing, 0);
+        self.cross_slot.clear();
+        self.cross_slot.resize(total, u32::MAX);
+        self.cross_start.clear();
+        self.cross_start.resize(n + 1, 0);
+        self.cross_start[n] = crossing as u32;
+        let mut carried = vec![ContactHistory::default(); total];
+        let block_groups: Vec<Mutex<Vec<(usize, usize, u16)>>> =
+            (0..blocks).map(|_| Mutex::new(Vec::new())).collect();
+        let (pairs, springs) = (Disjoint::new(&mut self.pairs), Disjoint::new(&mut carried));
+        let (cross, slots) = (
+            Disjoint::new(&mut self.cross),
+            Disjoint::new(&mut self.cross_slot),
+        );
+        let starts = Disjoint::new(&mut self.cross_start);
+        let fill = |member: Member<'_>| {
+            for x in member.share(blocks) {
+                // block x as the pairs' i: its pairs, springs and groups
+                let block = &laid[x];
+                let span = first_pair[x]..first_pair[x + 1];
+                // SAFETY: the blocks' spans are disjoint
+                unsafe {
+                    pairs.part(span.clone()).copy_from_slice(&block.pairs);
+                    springs.part(span.clone()).copy_from_slice(&block.carried);
+                }
+                *block_groups[x].lock().unwrap_or_else(|e| e.into_inner()) =
+                    block.groups(span.start);
+                // block x as the pairs' j: its grains' cross lists, a counting sort of the
+                // reaching pairs (in list order: by block, then by position) by grain
+                let grains = block_grains(x, n);
+                let mut at = vec![0usize; grains.len() + 1];
+                for (b, r) in &sources[x] {
+                    for &(j, _) in &laid[*b].cross[r.clone()] {
+                        at[j as usize - grains.start + 1] += 1;
+                    }
+                }
+                for g in 0..grains.len() {
+                    at[g + 1] += at[g];
+                }
+                // SAFETY: the blocks' grains and cross ranges are disjoint; a pair's slot is
+                // written by the block of its j alone
+                let (own_starts, own_cross) = unsafe {
+                    (
+                        starts.part(grains.clone()),
+                        cross.part(first_cross[x]..first_cross[x + 1]),
+                    )
+                };
+                for (g, s) in own_starts.iter_mut().enumerate() {
+                    *s = (first_cross[x] + at[g]) as u32;
+                }
+                for (b, r) in &sources[x] {
+                    for &(j, k) in &laid[*b].cross[r.clone()] {
+                        let g = j as usize - grains.start;
+                        let pair = first_pair[*b] + k as usize;
+                        own_cross[at[g]] = pair as u32;
+                        // SAFETY: as above
+                        unsafe { slots.write(pair, (first_cross[x] + at[g]) as u32) };
+                        at[g] += 1;
+                    }
+                }
+            }
+        };
+        match team {
+            Some(t) => t.run(fill),
+            None => fill(Member::alone()),
+        }
+        self.groups.clear();
+        self.block_groups.clear();
+        self.block_groups.push(0);
+        for groups in block_groups {
+            self.groups
+                .extend(groups.into_inner().unwrap_or_else(|e| e.into_inner()));
+            self.block_groups.push(self.groups.len() as u32);
+        }
         carried
     }
 
