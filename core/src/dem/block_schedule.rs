@@ -12,11 +12,24 @@
 //! in the contact pass (their sums are still in its cache), lowest ready one first; once none
 //! of its own is left it takes ready ones of the others, from the highest down (a block's
 //! contact pass lasts tens of microseconds, so the member that finishes its run first would
-//! otherwise idle while another finishes its last block). Who does a block, and when, never changes
+//! otherwise idle while another finishes its last block). A block's gather is handed out in
+//! [`GATHER_PARTS`] consecutive parts, so that at the end of a step the members run out of
+//! work within a fraction of a block of each other. Who does a block, and when, never changes
 //! what it computes: the results are the same for any team size.
 
-use super::neighbor::block_of;
+use super::neighbor::{block_grains, block_of};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// Parts a block's gather is claimed in (see the module notes).
+pub(crate) const GATHER_PARTS: usize = 4;
+
+/// The grains of part `part` of block `block`'s gather among `n` grains: consecutive parts of
+/// nearly equal size, covering the block.
+pub(crate) fn gather_part(block: usize, part: usize, n: usize) -> std::ops::Range<usize> {
+    let g = block_grains(block, n);
+    let at = |k: usize| g.start + g.len() * k / GATHER_PARTS;
+    at(part)..at(part + 1)
+}
 
 /// Where a block stands in an evaluation, alone on two cache lines (one member sets it while
 /// another polls it).
@@ -26,7 +39,8 @@ struct Stamp {
     done: AtomicU64,
     /// the member that did it (valid once `done` is current)
     owner: AtomicUsize,
-    /// the evaluation whose gather last claimed the block
+    /// gather parts claimed: `epoch * GATHER_PARTS + parts claimed in evaluation epoch` (any
+    /// smaller value: none yet in this evaluation)
     gathered: AtomicU64,
 }
 
@@ -38,16 +52,49 @@ impl Stamp {
             gathered: AtomicU64::new(0),
         }
     }
+
+    /// Parts of the block's gather claimed in evaluation `epoch`.
+    fn claimed(&self, epoch: u64) -> usize {
+        let base = epoch * GATHER_PARTS as u64;
+        self.gathered.load(Ordering::Acquire).saturating_sub(base) as usize
+    }
+
+    /// Whether every part of the block's gather is claimed in evaluation `epoch`.
+    fn all_claimed(&self, epoch: u64) -> bool {
+        self.claimed(epoch) >= GATHER_PARTS
+    }
+
+    /// Claim the next unclaimed part of the block's gather in evaluation `epoch`, if any.
+    fn claim_part(&self, epoch: u64) -> Option<usize> {
+        let base = epoch * GATHER_PARTS as u64;
+        let mut now = self.gathered.load(Ordering::Acquire);
+        loop {
+            let part = now.saturating_sub(base) as usize;
+            if part >= GATHER_PARTS {
+                return None;
+            }
+            let next = base + part as u64 + 1;
+            match self.gathered.compare_exchange_weak(
+                now,
+                next,
+                Ordering::AcqRel,
+                Ordering::Acquire,
+            ) {
+                Ok(_) => return Some(part),
+                Err(seen) => now = seen,
+            }
+        }
+    }
 }
 
 /// What [`BlockSchedule::claim_gather`] found for a member.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum GatherClaim {
-    /// This block's gather is the member's now.
-    Block(usize),
-    /// Blocks remain unclaimed, none of them ready yet.
+    /// This part (block, part) of a block's gather is the member's now.
+    Part(usize, usize),
+    /// Gather parts remain unclaimed, none of them ready yet.
     Wait,
-    /// Every block's gather is claimed.
+    /// Every part of every block's gather is claimed.
     Done,
 }
 
@@ -183,9 +230,10 @@ impl BlockSchedule {
         stamp.done.store(epoch, Ordering::Release);
     }
 
-    /// The next gather for `member` in evaluation `epoch`: its own ready blocks lowest first,
-    /// then the others' ready ones highest first (see the module notes). A block is claimed
-    /// once per evaluation, by whoever gets it first.
+    /// The next gather part for `member` in evaluation `epoch`: parts of its own ready blocks,
+    /// lowest block first, then of the others' ready ones, highest first (see the module
+    /// notes). A part is claimed once per evaluation, by whoever gets it first; a block's parts
+    /// go out in order.
     pub(crate) fn claim_gather(&self, member: usize, epoch: u64) -> GatherClaim {
         let mut pending = false;
         let blocks = self.blocks();
@@ -193,7 +241,7 @@ impl BlockSchedule {
         let others = (0..blocks).rev().map(|b| (b, false));
         for (b, mine) in own.chain(others) {
             let stamp = &self.stamps[b];
-            if stamp.gathered.load(Ordering::Acquire) == epoch {
+            if stamp.all_claimed(epoch) {
                 continue;
             }
             pending = true;
@@ -201,9 +249,9 @@ impl BlockSchedule {
                 && (stamp.owner.load(Ordering::Relaxed) == member) == mine;
             if owned
                 && self.ready(b, epoch)
-                && stamp.gathered.swap(epoch, Ordering::AcqRel) != epoch
+                && let Some(part) = stamp.claim_part(epoch)
             {
-                return GatherClaim::Block(b);
+                return GatherClaim::Part(b, part);
             }
         }
         if pending {
@@ -213,13 +261,12 @@ impl BlockSchedule {
         }
     }
 
-    /// Whether some block's gather could be claimed now, or none is left (what a member waiting
+    /// Whether some gather part could be claimed now, or none is left (what a member waiting
     /// on [`GatherClaim::Wait`] waits for).
     pub(crate) fn gather_may_proceed(&self, epoch: u64) -> bool {
-        (0..self.blocks()).all(|b| self.stamps[b].gathered.load(Ordering::Acquire) == epoch)
-            || (0..self.blocks()).any(|b| {
-                self.stamps[b].gathered.load(Ordering::Acquire) != epoch && self.ready(b, epoch)
-            })
+        self.stamps.iter().all(|s| s.all_claimed(epoch))
+            || (0..self.blocks())
+                .any(|b| !self.stamps[b].all_claimed(epoch) && self.ready(b, epoch))
     }
 
     /// Whether `block` and every block it depends on are done in evaluation `epoch` (after
@@ -289,15 +336,28 @@ mod tests {
         assert!(!s.ready(3, 8));
     }
 
+    /// Claim every part of one block's gather for `member`; the block (parts in order).
+    fn claim_block(s: &BlockSchedule, member: usize, epoch: u64) -> GatherClaim {
+        let first = s.claim_gather(member, epoch);
+        let GatherClaim::Part(b, 0) = first else {
+            return first;
+        };
+        for part in 1..GATHER_PARTS {
+            assert_eq!(s.claim_gather(member, epoch), GatherClaim::Part(b, part));
+        }
+        GatherClaim::Part(b, GATHER_PARTS)
+    }
+
     #[test]
     fn gathers_go_to_the_owner_first_then_to_anyone_once_ready() {
         use GatherClaim::*;
         let s = example();
+        let all = GATHER_PARTS;
         // member 0 did blocks 0 and 2, member 1 block 3; block 1 (which 2 and 3 need) is not done
         s.finish(0, 1, 0);
         s.finish(2, 1, 0);
         s.finish(3, 1, 1);
-        assert_eq!(s.claim_gather(0, 1), Block(0));
+        assert_eq!(claim_block(&s, 0, 1), Part(0, all));
         // blocks 2 and 3 wait for block 1
         assert_eq!(s.claim_gather(0, 1), Wait);
         assert_eq!(s.claim_gather(1, 1), Wait);
@@ -305,13 +365,65 @@ mod tests {
         s.finish(1, 1, 1);
         assert!(s.gather_may_proceed(1));
         // member 1 takes its own lowest (1), then its own 3, then member 0's 2
-        assert_eq!(s.claim_gather(1, 1), Block(1));
-        assert_eq!(s.claim_gather(1, 1), Block(3));
-        assert_eq!(s.claim_gather(1, 1), Block(2));
+        assert_eq!(claim_block(&s, 1, 1), Part(1, all));
+        assert_eq!(claim_block(&s, 1, 1), Part(3, all));
+        assert_eq!(s.claim_gather(1, 1), Part(2, 0));
+        // member 0 takes the rest of its block 2, part by part
+        for part in 1..all {
+            assert_eq!(s.claim_gather(0, 1), Part(2, part));
+        }
         assert_eq!(s.claim_gather(0, 1), Done);
+        assert_eq!(s.claim_gather(1, 1), Done);
         assert!(s.gather_may_proceed(1));
         // the next evaluation starts afresh
         assert_eq!(s.claim_gather(0, 2), Wait);
+    }
+
+    #[test]
+    fn gather_parts_cover_a_block_in_order() {
+        let n = 3 * GRAIN_BLOCK + 37;
+        for block in 0..4 {
+            let parts: Vec<_> = (0..GATHER_PARTS)
+                .map(|k| gather_part(block, k, n))
+                .collect();
+            assert_eq!(parts[0].start, block_grains(block, n).start);
+            assert_eq!(parts[GATHER_PARTS - 1].end, block_grains(block, n).end);
+            assert!(parts.windows(2).all(|w| w[0].end == w[1].start));
+            let (lo, hi) = (
+                parts.iter().map(|p| p.len()).min().unwrap(),
+                parts.iter().map(|p| p.len()).max().unwrap(),
+            );
+            assert!(hi - lo <= 1 && lo > 0, "{parts:?}");
+        }
+    }
+
+    #[test]
+    fn two_members_claim_each_part_once() {
+        let s = example();
+        for b in 0..4 {
+            s.finish(b, 5, 0);
+        }
+        let claims = std::sync::Mutex::new(Vec::new());
+        std::thread::scope(|scope| {
+            for member in 0..2 {
+                let (s, claims) = (&s, &claims);
+                scope.spawn(move || {
+                    loop {
+                        match s.claim_gather(member, 5) {
+                            GatherClaim::Part(b, k) => claims.lock().unwrap().push((b, k)),
+                            GatherClaim::Done => break,
+                            GatherClaim::Wait => unreachable!("every block is ready"),
+                        }
+                    }
+                });
+            }
+        });
+        let mut got = claims.into_inner().unwrap();
+        got.sort_unstable();
+        let want: Vec<_> = (0..4)
+            .flat_map(|b| (0..GATHER_PARTS).map(move |k| (b, k)))
+            .collect();
+        assert_eq!(got, want);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The integrator: kick-drift-kick leapfrog (velocity Verlet) for positions, velocities and
 //! grain spins, with contact forces, walls and fields; watchdogs on overlaps and NaNs.
 
-use super::block_schedule::{BlockSchedule, GatherClaim};
+use super::block_schedule::{BlockSchedule, GatherClaim, gather_part};
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
 use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
@@ -751,20 +751,19 @@ impl Simulation {
             //    then walls, then fields; the finiteness watchdog; and the closing half kick
             //    into the next state. A block goes once the contact pass is done for it and for
             //    every block whose pairs reach it (no barrier), preferably to the member that
-            //    did its contact pass (the module notes of `block_schedule`)
+            //    did its contact pass, in parts (the module notes of `block_schedule`)
             let mut mine = GrainTally::default();
             let mut far = false;
             loop {
-                let block = match schedule.claim_gather(member.index, epoch) {
-                    GatherClaim::Block(b) => b,
+                let part = match schedule.claim_gather(member.index, epoch) {
+                    GatherClaim::Part(b, k) => gather_part(b, k, n),
                     GatherClaim::Wait => {
                         member.wait_until(|| schedule.gather_may_proceed(epoch));
                         continue;
                     }
                     GatherClaim::Done => break,
                 };
-                let part = block_grains(block, n);
-                // SAFETY: each block is claimed once, and blocks are disjoint; the contact
+                // SAFETY: each part is claimed once, and parts are disjoint; the contact
                 // pass is done with this block's sums
                 let (x, v, w, f, t) = unsafe {
                     (
