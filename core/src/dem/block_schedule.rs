@@ -67,23 +67,13 @@ impl Stamp {
     /// Claim the next unclaimed part of the block's gather in evaluation `epoch`, if any.
     fn claim_part(&self, epoch: u64) -> Option<usize> {
         let base = epoch * GATHER_PARTS as u64;
-        let mut now = self.gathered.load(Ordering::Acquire);
-        loop {
-            let part = now.saturating_sub(base) as usize;
-            if part >= GATHER_PARTS {
-                return None;
-            }
-            let next = base + part as u64 + 1;
-            match self.gathered.compare_exchange_weak(
-                now,
-                next,
-                Ordering::AcqRel,
-                Ordering::Acquire,
-            ) {
-                Ok(_) => return Some(part),
-                Err(seen) => now = seen,
-            }
-        }
+        let part = |v: u64| v.saturating_sub(base) as usize;
+        self.gathered
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |now| {
+                (part(now) < GATHER_PARTS).then(|| base + part(now) as u64 + 1)
+            })
+            .ok()
+            .map(part)
     }
 }
 

@@ -91,30 +91,38 @@ impl BlockPairs {
         // the entries are distinct: unstable is stable here
         self.cross.sort_unstable();
         self.reach.clear();
-        let mut k = 0;
-        while k < self.cross.len() {
-            let c = block_of(self.cross[k].0);
-            let first = k;
-            while k < self.cross.len() && block_of(self.cross[k].0) == c {
-                k += 1;
-            }
-            self.reach.push((c, first..k));
-        }
+        let cross = &self.cross;
+        self.reach.extend(
+            runs_of(cross.len(), |k| block_of(cross[k].0))
+                .map(|run| (block_of(cross[run.start].0), run)),
+        );
     }
 
     /// The groups of these pairs (runs of one law), numbered from `first`.
     fn groups(&self, first: usize) -> Vec<(usize, usize, u16)> {
-        let mut groups = Vec::new();
-        let mut k = 0;
-        while k < self.laws.len() {
-            let start = k;
-            while k < self.laws.len() && self.laws[k] == self.laws[start] {
-                k += 1;
-            }
-            groups.push((first + start, first + k, self.laws[start]));
-        }
-        groups
+        runs_of(self.laws.len(), |k| self.laws[k])
+            .map(|run| (first + run.start, first + run.end, self.laws[run.start]))
+            .collect()
     }
+}
+
+/// The maximal runs of consecutive indices in `0..n` with equal `key`, in order.
+fn runs_of<K: PartialEq>(
+    n: usize,
+    key: impl Fn(usize) -> K,
+) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let mut k = 0;
+    std::iter::from_fn(move || {
+        if k >= n {
+            return None;
+        }
+        let (start, first) = (k, key(k));
+        k += 1;
+        while k < n && key(k) == first {
+            k += 1;
+        }
+        Some(start..k)
+    })
 }
 
 /// Sort key of a pair in the canonical order.
@@ -181,14 +189,9 @@ impl NeighborList {
         self.groups.clear();
         let blocks = n.div_ceil(GRAIN_BLOCK);
         self.block_groups = vec![0; blocks + 1];
-        let mut k = 0;
-        while k < self.pairs.len() {
-            let (b, l) = (block_of(self.pairs[k].0), laws[k]);
-            let start = k;
-            while k < self.pairs.len() && block_of(self.pairs[k].0) == b && laws[k] == l {
-                k += 1;
-            }
-            self.groups.push((start, k, l));
+        for run in runs_of(self.pairs.len(), |k| (block_of(self.pairs[k].0), laws[k])) {
+            let (b, l) = (block_of(self.pairs[run.start].0), laws[run.start]);
+            self.groups.push((run.start, run.end, l));
             self.block_groups[b + 1] += 1;
         }
         for b in 0..blocks {
