@@ -65,9 +65,9 @@ pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
         .unwrap_or(DEFAULT_POISSON);
     let core_radius = check("--core-radius", args.core_radius, CORE_RADIUS_RANGE)?;
     let criterion: Box<dyn YieldCriterion> = match (&args.criterion, file.criterion.take()) {
-        (Some(name), _) => build_plugin_by_name::<dyn YieldCriterion>(
+        (Some(text), _) => talus_core::config::build_plugin_from_option::<dyn YieldCriterion>(
             Category::YieldCriterion,
-            name,
+            text,
             "--criterion",
         )?,
         (None, Some(c)) => c,

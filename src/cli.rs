@@ -1,7 +1,11 @@
-//! Command-line definitions (clap) and value parsers.
+//! The command line: clap definitions, value parsers and [`main`], the entry point that a
+//! user's binary with its own plugins calls.
 
+use crate::{analytic_cmd, experiment_cmd, figures, plugins_cmd, probe_cmd};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
+use std::process::ExitCode;
+use talus_plugins as _; // every shipped plugin is linked wherever the CLI is
 
 /// talus: granular physics of rubble-pile asteroids.
 #[derive(Debug, Parser)]
@@ -136,7 +140,8 @@ pub struct CommonArgs {
     /// Poisson's ratio, in (-1, 0.5) [default: 0.25].
     #[arg(long, value_parser = finite, allow_negative_numbers = true)]
     pub poisson: Option<f64>,
-    /// Yield criterion, by registered name [default: mohr-coulomb].
+    /// Yield criterion: a registered name, or an inline TOML table with its parameters, e.g.
+    /// '{ model = "drucker-prager", fit = "extension" }' [default: mohr-coulomb].
     #[arg(long)]
     pub criterion: Option<String>,
     /// A study file (TOML); flags override it.
@@ -164,4 +169,102 @@ pub fn finite(s: &str) -> Result<f64, String> {
     } else {
         Err(format!("`{s}` is not finite; a finite number is required"))
     }
+}
+
+/// The `talus` command line, with every plugin linked into the calling binary.
+///
+/// A user's own binary with their plugins is three lines:
+/// ```no_run
+/// use talus_plugins as _; // or: use my_plugins as _;
+/// fn main() -> std::process::ExitCode {
+///     talus::cli::main()
+/// }
+/// ```
+/// Before parsing, the registry checks itself ([`talus_core::registry_check::problems`]): a plugin
+/// whose descriptor and serde form disagree stops the binary with exit code 3 and names it.
+pub fn main() -> ExitCode {
+    let problems = talus_core::registry_check::problems();
+    if !problems.is_empty() {
+        eprintln!("error: the plugin registry is inconsistent:");
+        for p in &problems {
+            eprintln!("  {p}");
+        }
+        return ExitCode::from(3);
+    }
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Plugins { json } => Ok(if *json {
+            plugins_cmd::plugins_json()
+        } else {
+            plugins_cmd::plugins_text()
+        }),
+        Command::Run { config, out, set } => {
+            return finish(experiment_cmd::run(config, out.as_deref(), set));
+        }
+        Command::Resume { dir } => return finish(experiment_cmd::resume(dir)),
+        Command::Check { config, set } => return finish(experiment_cmd::check(config, set)),
+        Command::Probe { command } => match command {
+            ProbeCommand::Collision {
+                contact,
+                radius,
+                density,
+                velocity,
+                angle,
+                dt,
+                json,
+            } => {
+                probe_cmd::run_collision(contact, *radius, *density, *velocity, *angle, *dt, *json)
+            }
+        },
+        Command::Analytic { command } => match command {
+            AnalyticCommand::Bounds { spin, common } => analytic_cmd::run_bounds(*spin, common),
+            AnalyticCommand::CriticalSpin {
+                cohesion,
+                core_cohesion,
+                common,
+            } => analytic_cmd::run_critical_spin(*cohesion, *core_cohesion, common),
+            AnalyticCommand::Figures { config, out } => {
+                figures::run(config.as_deref(), out).map(|f| {
+                    f.files
+                        .iter()
+                        .map(|p| format!("wrote {}", p.display()))
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                })
+            }
+        },
+    };
+    match result {
+        Ok(text) => {
+            print_out(&text);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn finish(r: Result<String, experiment_cmd::CmdError>) -> ExitCode {
+    match r {
+        Ok(text) => {
+            print_out(&text);
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                experiment_cmd::CmdError::Config(_) => 2,
+                experiment_cmd::CmdError::Run(_) => 1,
+            })
+        }
+    }
+}
+
+/// Print to stdout; a closed pipe (e.g. `talus plugins | head -1`) is not an error.
+fn print_out(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{}", text.trim_end()).and_then(|_| out.flush());
 }

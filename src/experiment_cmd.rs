@@ -7,14 +7,11 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use talus_core::config::build_plugin_by_name;
 use talus_core::error::ConfigError;
 use talus_core::experiment::builder::derive;
 use talus_core::experiment::config::ExperimentConfig;
 use talus_core::experiment::run::{RunResult, prepare_aggregate, run_case, run_dir};
 use talus_core::io::write_atomic;
-use talus_core::registry::Category;
-use talus_core::yield_criterion::YieldCriterion;
 
 /// A failed command: bad input (exit 2) or a run that could not finish (exit 1).
 #[derive(Debug)]
@@ -288,14 +285,10 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
             series,
         }],
     )?;
-    // peaks over the analytic bounds (seed Fig. 4)
+    // peaks over the analytic bounds (seed Fig. 4), one panel per criterion
     let phi = cfg.friction_angle_deg.to_radians();
-    let mc: Box<dyn YieldCriterion> =
-        build_plugin_by_name(Category::YieldCriterion, "mohr-coulomb", "criteria")
-            .map_err(|e| e.to_string())?;
     let y = runs.first().map(|r| r.shell_cohesion).unwrap_or(0.1);
     let radii: Vec<f64> = (0..=98).map(|k| k as f64 / 100.0).collect();
-    let curves = crate::figures::shell_spin_curves(mc.as_ref(), y, phi, cfg.poisson_ratio, &radii);
     let ours = Series {
         label: "talus SSDEM".into(),
         // only the runs whose shell cohesion the curves are drawn for
@@ -307,14 +300,23 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         stroke: Stroke::Markers,
         color: 5,
     };
-    write_figure(
-        &out.join("peaks_vs_bounds"),
-        &[crate::figures::critical_spin_panel(
-            format!("Peak spin vs analytic bounds (shell cohesion {y:.3}, MC)"),
-            &curves,
-            vec![ours],
-        )],
-    )?;
+    let panels: Vec<Panel> = cfg
+        .criteria
+        .iter()
+        .map(|c| {
+            let curves =
+                crate::figures::shell_spin_curves(c.as_ref(), y, phi, cfg.poisson_ratio, &radii);
+            crate::figures::critical_spin_panel(
+                format!(
+                    "Peak spin vs analytic bounds (shell cohesion {y:.3}, {})",
+                    c.label()
+                ),
+                &curves,
+                vec![ours.clone()],
+            )
+        })
+        .collect();
+    write_figure(&out.join("peaks_vs_bounds"), &panels)?;
     // displacement slices (seed Figs. 5-7)
     for r in runs {
         let dir = run_dir(out, r.case);
@@ -374,16 +376,12 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
 
 /// A run's summary entry, plus `shell_cohesion_at_peak`: the range of bulk shell cohesion that
 /// would make the shell fail at the measured peak spin, [averaged-stress cohesion, elastic
-/// lower-bound cohesion at the seed's point] (Mohr-Coulomb, the run's layout). A nominal
+/// lower-bound cohesion at the seed's point] (the first criterion, the run's layout). A nominal
 /// cohesion outside it means the aggregate's bulk cohesion is not the nominal one.
 fn with_cohesion_bracket(cfg: &ExperimentConfig, r: &RunResult) -> serde_json::Value {
     let mut v = serde_json::to_value(r).expect("serialise");
     let phi = cfg.friction_angle_deg.to_radians();
-    if let Ok(mc) = build_plugin_by_name::<dyn YieldCriterion>(
-        Category::YieldCriterion,
-        "mohr-coulomb",
-        "criteria",
-    ) {
+    if let Some(mc) = cfg.criteria.first() {
         let field =
             talus_core::analytic::elastic::ElasticField::new(r.peak_spin, cfg.poisson_ratio);
         let shell = talus_core::layout::Region {

@@ -55,10 +55,18 @@ pub fn validate_plugin_table(
         }
     };
     let descriptor = registry::find(category, model).ok_or_else(|| {
+        let hint = if crate::registry_check::typetag_knows(category, model) {
+            format!(
+                " (its type is registered with typetag, but no PluginDescriptor names it: \
+                 add `inventory::submit! {{ PluginDescriptor {{ category: Category::{category:?}, name: \"{model}\", .. }} }}`)"
+            )
+        } else {
+            String::new()
+        };
         ConfigError::new(
             model_key.clone(),
             format!(
-                "unknown {category} \"{model}\"; registered: {}",
+                "unknown {category} \"{model}\"{hint}; registered: {}",
                 quote_list(&registry::names(category))
             ),
         )
@@ -108,17 +116,26 @@ pub fn validate_params(
 }
 
 fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), ConfigError> {
+    validate_kind(&spec.kind, spec.name, v, path)
+}
+
+fn validate_kind(
+    kind: &ParamKind,
+    name: &str,
+    v: &toml::Value,
+    path: &str,
+) -> Result<(), ConfigError> {
     let bad = |found: &dyn std::fmt::Display| {
-        ConfigError::new(path, format!("got `{found}`; expected {}", spec.kind))
+        ConfigError::new(path, format!("got `{found}`; expected {kind}"))
     };
-    match spec.kind {
+    match *kind {
         ParamKind::Number { .. } => {
             let x = match v {
                 toml::Value::Float(x) => *x,
                 toml::Value::Integer(i) => *i as f64,
                 other => return Err(bad(other)),
             };
-            if !spec.kind.admits(x) {
+            if !kind.admits(x) {
                 return Err(bad(&x));
             }
         }
@@ -126,6 +143,11 @@ fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), C
             toml::Value::String(s) if allowed.contains(&s.as_str()) => {}
             other => return Err(bad(other)),
         },
+        ParamKind::Text => {
+            if !v.is_str() {
+                return Err(bad(v));
+            }
+        }
         ParamKind::Bool => {
             if !v.is_bool() {
                 return Err(bad(v));
@@ -146,7 +168,14 @@ fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), C
         }
         ParamKind::Table { params } => {
             let t = v.as_table().ok_or_else(|| bad(v))?;
-            validate_params(params, t, path, &[], spec.name)?;
+            validate_params(params, t, path, &[], name)?;
+        }
+        ParamKind::List { item, min_len } => {
+            let items = v.as_array().filter(|a| a.len() >= min_len);
+            let items = items.ok_or_else(|| bad(v))?;
+            for (i, x) in items.iter().enumerate() {
+                validate_kind(item, name, x, &format!("{path}[{i}]"))?;
+            }
         }
     }
     Ok(())
@@ -193,6 +222,43 @@ where
                 e.message
             },
         )
+    })
+}
+
+/// Build a plugin from a command-line option: a registered name (all parameters at their
+/// defaults, `drucker-prager`) or an inline TOML table (`{ model = "drucker-prager", fit =
+/// "extension" }`). Errors name the option.
+pub fn build_plugin_from_option<T: ?Sized>(
+    category: Category,
+    text: &str,
+    option: &str,
+) -> Result<Box<T>, ConfigError>
+where
+    Box<T>: DeserializeOwned,
+{
+    let text = text.trim();
+    if !text.starts_with('{') {
+        return build_plugin_by_name(category, text, option);
+    }
+    let value = format!("x = {text}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("x"))
+        .ok_or_else(|| {
+            ConfigError::new(
+                option,
+                format!(
+                    "`{text}` is not an inline TOML table such as {{ model = \"mohr-coulomb\" }}"
+                ),
+            )
+        })?;
+    build_plugin(category, &value, "").map_err(|e| {
+        let key = if e.key.is_empty() {
+            option.to_string()
+        } else {
+            format!("{option} {}", e.key)
+        };
+        ConfigError::new(key, e.message)
     })
 }
 

@@ -22,6 +22,7 @@ pub mod experiment;
 pub mod io;
 pub mod layout;
 pub mod registry;
+pub mod registry_check;
 pub mod stress;
 pub mod units;
 pub mod yield_criterion;

@@ -95,12 +95,21 @@ pub enum ParamKind {
     },
     /// A boolean.
     Bool,
+    /// Any string (e.g. a name).
+    Text,
     /// Three finite numbers `[x, y, z]`.
     Vector3,
     /// A nested table with its own parameters (e.g. the material of a region).
     Table {
         /// The parameters of the nested table.
         params: &'static [ParamSpec],
+    },
+    /// An array whose every item is of one kind (e.g. the radii of a layered body).
+    List {
+        /// The kind of every item.
+        item: &'static ParamKind,
+        /// The fewest items allowed.
+        min_len: usize,
     },
 }
 
@@ -190,10 +199,14 @@ impl fmt::Display for ParamKind {
             }
             ParamKind::Choice { allowed } => write!(f, "one of {}", quote_list(allowed)),
             ParamKind::Bool => f.write_str("true or false"),
+            ParamKind::Text => f.write_str("a string"),
             ParamKind::Vector3 => f.write_str("an array of three finite numbers [x, y, z]"),
             ParamKind::Table { params } => {
                 let names: Vec<&str> = params.iter().map(|p| p.name).collect();
                 write!(f, "a table with keys {}", quote_list(&names))
+            }
+            ParamKind::List { item, min_len } => {
+                write!(f, "an array of at least {min_len} item(s), each {item}")
             }
         }
     }

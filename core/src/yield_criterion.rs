@@ -27,8 +27,8 @@ pub trait YieldCriterion: Send + Sync + Debug {
     /// state needs no cohesion at all). Unit: stress.
     ///
     /// The default finds the root of [`YieldCriterion::yield_function`] in c by bracketing and
-    /// bisection, so that a plugin only has to provide the yield function; criteria linear in c
-    /// should override it with the closed form.
+    /// Brent's method ([`cohesion_root`]), so that a plugin only has to provide the yield
+    /// function; criteria linear in c may override it with the closed form.
     fn cohesion_at_yield(&self, stress: &PrincipalStresses, friction_angle: f64) -> f64 {
         cohesion_root(|c| self.yield_function(stress, friction_angle, c), stress)
     }
@@ -39,31 +39,23 @@ pub trait YieldCriterion: Send + Sync + Debug {
     }
 }
 
-/// Root in c of a yield function that decreases in c, by bracket expansion and bisection to
-/// machine precision. Returns NaN if no sign change is found within 1e12 times the stress scale.
+/// Root in c of a yield function that decreases in c: the bracket is expanded by doubling
+/// from ± the stress scale, then closed by Brent's method (inverse quadratic interpolation and
+/// secant steps, safeguarded by bisection; Brent 1973, ch. 4) to machine precision. A plugin
+/// whose yield function is smooth in c gets its root in about ten evaluations instead of the
+/// ~60 of bisection. Returns NaN if no sign change is found within 1e12 times the stress scale.
 pub fn cohesion_root(f: impl Fn(f64) -> f64, stress: &PrincipalStresses) -> f64 {
-    let scale = stress
-        .0
-        .iter()
-        .fold(0.0f64, |m, s| m.max(s.abs()))
-        .max(1e-300);
-    let (mut lo, mut hi) = (-scale, scale);
-    let mut tries = 0;
-    while f(lo) < 0.0 {
-        lo *= 2.0;
-        tries += 1;
-        if tries > 40 {
-            return f64::NAN;
-        }
+    match bracket_decreasing(&f, stress) {
+        Some((lo, f_lo, hi, f_hi)) => brent(&f, lo, f_lo, hi, f_hi),
+        None => f64::NAN,
     }
-    tries = 0;
-    while f(hi) > 0.0 {
-        hi *= 2.0;
-        tries += 1;
-        if tries > 40 {
-            return f64::NAN;
-        }
-    }
+}
+
+/// Same root as [`cohesion_root`] by plain bisection (the reference the tests hold Brent to).
+pub fn cohesion_root_bisection(f: impl Fn(f64) -> f64, stress: &PrincipalStresses) -> f64 {
+    let Some((mut lo, _, mut hi, _)) = bracket_decreasing(&f, stress) else {
+        return f64::NAN;
+    };
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
@@ -78,9 +70,158 @@ pub fn cohesion_root(f: impl Fn(f64) -> f64, stress: &PrincipalStresses) -> f64 
     0.5 * (lo + hi)
 }
 
+/// (lo, f(lo), hi, f(hi)) with f(lo) ≥ 0 ≥ f(hi), found by doubling from ± the stress scale.
+fn bracket_decreasing(
+    f: &impl Fn(f64) -> f64,
+    stress: &PrincipalStresses,
+) -> Option<(f64, f64, f64, f64)> {
+    let scale = stress
+        .0
+        .iter()
+        .fold(0.0f64, |m, s| m.max(s.abs()))
+        .max(1e-300);
+    let (mut lo, mut hi) = (-scale, scale);
+    let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+    for _ in 0..=40 {
+        if f_lo >= 0.0 {
+            break;
+        }
+        lo *= 2.0;
+        f_lo = f(lo);
+    }
+    for _ in 0..=40 {
+        if f_hi <= 0.0 {
+            break;
+        }
+        hi *= 2.0;
+        f_hi = f(hi);
+    }
+    (f_lo >= 0.0 && f_hi <= 0.0 && f_lo.is_finite() && f_hi.is_finite())
+        .then_some((lo, f_lo, hi, f_hi))
+}
+
+/// Brent's root finder on a bracket [a, b] with f(a), f(b) of opposite signs (or zero), to
+/// the last representable bit of the root.
+fn brent(f: &impl Fn(f64) -> f64, a: f64, fa: f64, b: f64, fb: f64) -> f64 {
+    let (mut a, mut fa, mut b, mut fb) = (a, fa, b, fb);
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let (mut c, mut fc) = (a, fa);
+    let (mut d, mut e) = (b - a, b - a);
+    for _ in 0..200 {
+        if fb.signum() == fc.signum() {
+            (c, fc) = (a, fa);
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            (a, fa) = (b, fb);
+            (b, fb) = (c, fc);
+            (c, fc) = (a, fa);
+        }
+        let tol = 2.0 * f64::EPSILON * b.abs() + f64::MIN_POSITIVE;
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol || fb == 0.0 {
+            return b;
+        }
+        if e.abs() >= tol && fa.abs() > fb.abs() {
+            // interpolation: secant if a == c, else inverse quadratic
+            let s = fb / fa;
+            let (mut p, mut q) = if a == c {
+                (2.0 * m * s, 1.0 - s)
+            } else {
+                let (q0, r) = (fa / fc, fb / fc);
+                (
+                    s * (2.0 * m * q0 * (q0 - r) - (b - a) * (r - 1.0)),
+                    (q0 - 1.0) * (r - 1.0) * (s - 1.0),
+                )
+            };
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        (a, fa) = (b, fb);
+        b += if d.abs() > tol { d } else { tol.copysign(m) };
+        fb = f(b);
+    }
+    b
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn brent_matches_bisection_to_1e_12_on_nonlinear_yield_functions() {
+        let states = [
+            PrincipalStresses([0.2, -0.1, -0.7]),
+            PrincipalStresses([-0.05, -0.3, -0.9]),
+            PrincipalStresses([1e-4, -2e-4, -3e-3]),
+            PrincipalStresses([5.0, 1.0, -40.0]),
+        ];
+        // a Matsuoka-Nakai-like cone: strongly nonlinear in c through the apex shift
+        let cone = |s: &PrincipalStresses, c: f64| {
+            let p = s.0.map(|x| c / 0.7f64.tan() - x);
+            if p.iter().any(|&x| x <= 0.0) {
+                return 1.0 + p.iter().map(|x| (-x).max(0.0)).sum::<f64>();
+            }
+            let (i1, i2, i3) = (
+                p[0] + p[1] + p[2],
+                p[0] * p[1] + p[1] * p[2] + p[2] * p[0],
+                p[0] * p[1] * p[2],
+            );
+            i1 * i2 / i3 / 10.0 - 1.0
+        };
+        for s in &states {
+            let scale = s.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for f in [
+                &(|c: f64| cone(s, c)) as &dyn Fn(f64) -> f64,
+                &|c: f64| (0.3 * scale - c).powi(3) - 0.01 * c,
+                &|c: f64| (scale - c).tanh(),
+            ] {
+                let (b, r) = (cohesion_root(f, s), cohesion_root_bisection(f, s));
+                assert!(b.is_finite() && r.is_finite(), "{b} {r}");
+                assert!((b - r).abs() <= 1e-12 * scale.max(b.abs()), "{b} vs {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn brent_needs_few_evaluations() {
+        let s = PrincipalStresses([0.2, -0.1, -0.7]);
+        let calls = std::cell::Cell::new(0);
+        let root = cohesion_root(
+            |c| {
+                calls.set(calls.get() + 1);
+                (0.4 - c) * (1.0 + c * c)
+            },
+            &s,
+        );
+        assert!((root - 0.4).abs() < 1e-15, "{root}");
+        assert!(calls.get() <= 20, "{} evaluations", calls.get());
+    }
+
+    #[test]
+    fn no_root_is_nan() {
+        let s = PrincipalStresses([0.2, -0.1, -0.7]);
+        assert!(cohesion_root(|_| 1.0, &s).is_nan());
+    }
 
     #[test]
     fn bisection_recovers_a_linear_root() {

@@ -21,7 +21,7 @@
 //! "none" (the normal slot is required).
 
 use super::contact::{
-    CohesionModel, ContactLaw, DampingModel, NormalModel, RollingModel, TangentialModel,
+    CohesionModel, ContactLaw, DampingModel, NormalModel, RollingModel, Slots, TangentialModel,
 };
 use crate::config::{build_plugin, reject_unknown_keys};
 use crate::error::{ConfigError, join_key};
@@ -83,20 +83,20 @@ pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, C
     })?;
     let normal =
         build_plugin::<dyn NormalModel>(slot_category("normal"), normal_v, &path("normal"))?;
-    let mut damping: Option<Box<dyn DampingModel>> = optional_slot(get("damping"), "damping", key)?;
-    if let Some(d) = damping.as_mut() {
-        d.prepare(normal.as_ref())
-            .map_err(|m| ConfigError::new(path("damping"), m))?;
-    }
+    let damping: Option<Box<dyn DampingModel>> = optional_slot(get("damping"), "damping", key)?;
     let cohesion = optional_slot::<dyn CohesionModel>(get("cohesion"), "cohesion", key)?;
     let tangential = optional_slot::<dyn TangentialModel>(get("tangential"), "tangential", key)?;
     let rolling = optional_slot::<dyn RollingModel>(get("rolling"), "rolling", key)?;
-    Ok(ContactLaw {
+    ContactLaw::new(Slots {
         normal,
         damping,
         cohesion,
         tangential,
         rolling,
+    })
+    .map_err(|m| {
+        let m = m.strip_prefix("damping: ").unwrap_or(&m).to_string();
+        ConfigError::new(path("damping"), m)
     })
 }
 

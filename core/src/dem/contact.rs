@@ -405,6 +405,9 @@ pub trait RollingModel: Send + Sync + Debug {
 }
 
 /// A complete contact law: a normal model and optional other slots.
+///
+/// Built only by [`ContactLaw::new`], which prepares every slot (a restitution damping, for
+/// one, is calibrated against the law's normal model there), so no law runs unprepared.
 #[derive(Debug, serde::Serialize)]
 pub struct ContactLaw {
     /// Elastic repulsion.
@@ -417,9 +420,68 @@ pub struct ContactLaw {
     pub tangential: Option<Box<dyn TangentialModel>>,
     /// Rolling resistance.
     pub rolling: Option<Box<dyn RollingModel>>,
+    /// Private: a law exists only as [`ContactLaw::new`] made it.
+    #[serde(skip)]
+    _prepared: Prepared,
+}
+
+/// The mark of a law whose slots were prepared.
+#[derive(Debug, Clone, Copy, Default)]
+struct Prepared;
+
+/// The slots of a law, in evaluation order, before [`ContactLaw::new`] prepares them.
+#[derive(Debug)]
+pub struct Slots {
+    /// Elastic repulsion (required).
+    pub normal: Box<dyn NormalModel>,
+    /// Normal dashpot.
+    pub damping: Option<Box<dyn DampingModel>>,
+    /// Cohesion.
+    pub cohesion: Option<Box<dyn CohesionModel>>,
+    /// Sliding friction.
+    pub tangential: Option<Box<dyn TangentialModel>>,
+    /// Rolling resistance.
+    pub rolling: Option<Box<dyn RollingModel>>,
+}
+
+impl Slots {
+    /// A normal model alone; add the other slots with struct update syntax or the fields.
+    pub fn normal(normal: Box<dyn NormalModel>) -> Self {
+        Self {
+            normal,
+            damping: None,
+            cohesion: None,
+            tangential: None,
+            rolling: None,
+        }
+    }
 }
 
 impl ContactLaw {
+    /// Assemble a law from its slots and prepare each one against the normal model
+    /// ([`DampingModel::prepare`]). The error names the slot and the problem.
+    pub fn new(slots: Slots) -> Result<Self, String> {
+        let Slots {
+            normal,
+            mut damping,
+            cohesion,
+            tangential,
+            rolling,
+        } = slots;
+        if let Some(d) = damping.as_mut() {
+            d.prepare(normal.as_ref())
+                .map_err(|m| format!("damping: {m}"))?;
+        }
+        Ok(Self {
+            normal,
+            damping,
+            cohesion,
+            tangential,
+            rolling,
+            _prepared: Prepared,
+        })
+    }
+
     /// Evaluate every slot on the lanes of a chunk (all touching), in slot order: normal,
     /// damping, the clamp F_r = max(F_e + F_d, 0), cohesion, tangential, rolling.
     pub fn evaluate_chunk(&self, c: &mut ContactChunk, dt: f64) {

@@ -65,6 +65,32 @@ pub fn derive(a: &AggregateSpec, c: &ContactSpec, t: &TimeSpec) -> Derived {
     }
 }
 
+/// The spin-up's time step: the shortest, over the laws of `table`, of the half period of the
+/// normal spring linearised at the target overlap, π sqrt(m*/k_lin), and of an elastic head-on
+/// impact at `time.impact_speed` ([`crate::dem::contact::NormalModel::contact_time`]), for two of the smallest
+/// grains, divided by `time.steps_per_contact`. For the overlap-targeted Hertz law this is
+/// the build's step [`Derived::dt`], to the bit.
+pub fn law_time_step(
+    table: &PairTable,
+    d: &Derived,
+    auto: &super::contact_spec::AutoInputs,
+    time: &TimeSpec,
+) -> f64 {
+    let m_eff = 0.5 * d.grain_density * 4.0 / 3.0 * PI * d.min_radius.powi(3);
+    let r_eff = 0.5 * d.min_radius;
+    table
+        .laws
+        .iter()
+        .map(|law| {
+            let k_lin = auto.linear_stiffness(law.normal.as_ref());
+            let static_half = PI * (m_eff / k_lin).sqrt();
+            let impact = law.normal.contact_time(m_eff, r_eff, time.impact_speed);
+            static_half.min(impact)
+        })
+        .fold(f64::INFINITY, f64::min)
+        / time.steps_per_contact
+}
+
 /// What the build produced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BuildReport {

@@ -10,6 +10,7 @@ use crate::dem::field::Field;
 use crate::error::ConfigError;
 use crate::layout::BodyLayout;
 use crate::registry::Category;
+use crate::yield_criterion::YieldCriterion;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -36,21 +37,6 @@ fn d_settle() -> f64 {
 }
 fn d_e_build() -> f64 {
     0.2
-}
-fn d_e() -> f64 {
-    0.5
-}
-fn d_kt() -> f64 {
-    0.5
-}
-fn d_mu() -> f64 {
-    0.5
-}
-fn d_mur() -> f64 {
-    0.8
-}
-fn d_etar() -> f64 {
-    0.3
 }
 fn d_interface() -> f64 {
     1.5
@@ -118,26 +104,7 @@ pub struct AggregateSpec {
     pub packing: Option<PathBuf>,
 }
 
-/// Contact parameters of the spin-up phase (cohesion comes from the layout's materials).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ContactSpec {
-    /// Normal restitution coefficient (sets the damping).
-    #[serde(default = "d_e")]
-    pub restitution: f64,
-    /// k_t / k_lin, k_lin the linearised normal stiffness at the target overlap.
-    #[serde(default = "d_kt")]
-    pub tangential_ratio: f64,
-    /// Sliding friction μ (seed 0.5).
-    #[serde(default = "d_mu")]
-    pub friction: f64,
-    /// Rolling friction μ_r (seed 0.8).
-    #[serde(default = "d_mur")]
-    pub rolling_friction: f64,
-    /// Rolling damping ratio.
-    #[serde(default = "d_etar")]
-    pub rolling_damping: f64,
-}
+pub use super::contact_spec::ContactSpec;
 
 /// How a material's `cohesion` becomes an interparticle tensile strength.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -219,8 +186,12 @@ pub struct ExperimentConfig {
     pub poisson_ratio: f64,
     /// Aggregate.
     pub aggregate: AggregateSpec,
-    /// Contacts.
+    /// The contact law of the spin-up: slot tables (or the shorthand's expansion), completed
+    /// per run with "auto" stiffnesses and region strengths.
     pub contact: ContactSpec,
+    /// The yield criteria judged side by side (analytic bounds, Love-Weber demands, plots),
+    /// in config order; the first is the headline one (`analytic`, `core_intact`).
+    pub criteria: Vec<Box<dyn YieldCriterion>>,
     /// Cohesion.
     pub cohesion: CohesionSpec,
     /// Time step.
@@ -250,6 +221,9 @@ const TOP: &[&str] = &[
     "output",
     "spinup",
     "gravity",
+    "criteria",
+    "materials",
+    "interfaces",
     "layout",
     "sweep",
     "case",
@@ -345,14 +319,8 @@ impl ExperimentConfig {
                 "must lie in (0, 1]",
             ));
         }
-        let contact: ContactSpec = section(&t, "contact")?;
-        if !(contact.restitution > 0.0 && contact.restitution <= 1.0) {
-            return Err(ConfigError::new(
-                "contact.restitution",
-                "must lie in (0, 1]",
-            ));
-        }
-        pos("contact.tangential_ratio", contact.tangential_ratio)?;
+        let contact = ContactSpec::from_experiment(&t)?;
+        let criteria = criteria_of(&t)?;
         let cohesion: CohesionSpec = section(&t, "cohesion")?;
         let time: TimeSpec = section(&t, "time")?;
         pos("time.steps_per_contact", time.steps_per_contact)?;
@@ -433,6 +401,15 @@ impl ExperimentConfig {
                 )?);
             }
         }
+        let region_names: Vec<Vec<String>> = cases
+            .iter()
+            .map(|c| c.regions().into_iter().map(|g| g.name).collect())
+            .collect();
+        let explicit_ratio = t
+            .get("contact")
+            .and_then(|c| c.get("tangential_ratio"))
+            .is_some();
+        contact.validate(&region_names, explicit_ratio)?;
         let name = t
             .get("name")
             .and_then(|v| v.as_str())
@@ -444,6 +421,7 @@ impl ExperimentConfig {
             poisson_ratio,
             aggregate,
             contact,
+            criteria,
             cohesion,
             time,
             output,
@@ -460,4 +438,43 @@ impl ExperimentConfig {
         build_plugin::<dyn Field>(Category::Field, &self.gravity_table, "gravity")
             .expect("validated at load")
     }
+}
+
+/// The criteria judged side by side: `criteria = [{ model = ... }, ...]`, by default
+/// Mohr-Coulomb and Drucker-Prager (its default fit). Labels must differ: they key the outputs.
+fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
+    let default: toml::Value = toml::Value::Array(vec![
+        toml::Value::Table(toml::toml! { model = "mohr-coulomb" }),
+        toml::Value::Table(toml::toml! { model = "drucker-prager" }),
+    ]);
+    let list = t.get("criteria").unwrap_or(&default);
+    let items = list
+        .as_array()
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| {
+            ConfigError::new(
+                "criteria",
+                format!(
+                    "expected a non-empty array of criterion tables, e.g. [{{ model = \"mohr-coulomb\" }}]; registered: {}",
+                    crate::registry::quote_list(&crate::registry::names(Category::YieldCriterion))
+                ),
+            )
+        })?;
+    let mut out: Vec<Box<dyn YieldCriterion>> = Vec::new();
+    for (i, v) in items.iter().enumerate() {
+        let key = format!("criteria[{i}]");
+        let c = build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, &key)?;
+        c.validate().map_err(|m| ConfigError::new(&key, m))?;
+        if out.iter().any(|o| o.label() == c.label()) {
+            return Err(ConfigError::new(
+                key,
+                format!(
+                    "a second criterion labelled \"{}\"; labels key the outputs and must differ",
+                    c.label()
+                ),
+            ));
+        }
+        out.push(c);
+    }
+    Ok(out)
 }

@@ -8,10 +8,14 @@
 //! - [`builder`]: gravitational collapse of a random cloud, compaction by a shrinking spherical
 //!   wall, settling.
 //! - [`protocol`]: the spin-up protocol extension point.
-//! - [`config`], [`run`]: an experiment from TOML, its runs, checkpoints and outputs.
+//! - [`judge`]: the configured yield criteria side by side (demands, analytic bounds).
+//! - [`config`], [`contact_spec`], [`run`]: an experiment from TOML (its contact law as slot
+//!   tables or their shorthand), its runs, checkpoints and outputs.
 
 pub mod builder;
 pub mod config;
+pub mod contact_spec;
+pub mod judge;
 pub mod measure;
 pub mod protocol;
 pub mod run;

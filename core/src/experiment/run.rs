@@ -10,10 +10,10 @@
 
 use super::builder::{BuildReport, Derived, build_aggregate, derive};
 use super::config::{CohesionMapping, ExperimentConfig};
+use super::contact_spec::{AutoInputs, Strengths};
+use super::judge::{RegionSpins, bounds_by_criterion, column_names, keyed_demands};
 use super::measure::{BodyState, body_state, escaped, love_weber_stress, main_body};
 use super::scaling::{G_NORMALISED, cohesion_for_tensile_strength, tensile_strength_for_cohesion};
-use crate::analytic::critical_spin::region_critical_spins;
-use crate::config::build_plugin_by_name;
 use crate::dem::boundary::Boundary;
 use crate::dem::config::PairTable;
 use crate::dem::io::{PointData, csv_string, read_csv, vtu_string};
@@ -21,11 +21,11 @@ use crate::dem::particles::{Particles, Vec3};
 use crate::dem::simulation::{Simulation, SimulationState};
 use crate::io::write_atomic;
 use crate::layout::{BodyLayout, Region};
-use crate::registry::Category;
 use crate::stress::PrincipalStresses;
 use crate::yield_criterion::YieldCriterion;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -120,7 +120,8 @@ pub fn prepare_aggregate(
     Ok(prep)
 }
 
-/// Analytic bounds for a run's layout (Mohr-Coulomb, the run's friction angle and ν).
+/// Analytic bounds of a run's outermost region (`shell_*`) and innermost region (`core_*`,
+/// with two regions or more) under the experiment's first criterion, its friction angle and ν.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct AnalyticSpins {
     /// Shell lower-bound spin (seed's point).
@@ -164,8 +165,15 @@ pub struct RunResult {
     pub lofted: usize,
     /// Of those, grains with positive two-body energy.
     pub escaped: usize,
-    /// Analytic bounds (Mohr-Coulomb).
+    /// Analytic bounds under the first criterion.
     pub analytic: AnalyticSpins,
+    /// Every region of the layout, innermost first.
+    pub regions: Vec<RegionSummary>,
+    /// Analytic critical spins, per criterion label, per region name.
+    pub bounds: BTreeMap<String, BTreeMap<String, RegionSpins>>,
+    /// Cohesion demanded by each region's Love-Weber stress at the peak, per criterion label,
+    /// per region name (normalised; negative: no cohesion needed).
+    pub demand_at_peak: BTreeMap<String, BTreeMap<String, f64>>,
     /// Largest core-grain displacement at the end / body radius (rigid rotation removed).
     pub core_displacement_max: Option<f64>,
     /// Mean core-grain displacement at the end / body radius.
@@ -174,11 +182,7 @@ pub struct RunResult {
     pub shell_displacement_max: f64,
     /// Mean shell-grain displacement at the end / body radius.
     pub shell_displacement_mean: f64,
-    /// Cohesion demanded by the core's Love-Weber stress at the peak (MC, DP), normalised.
-    pub core_demand_at_peak: Option<[f64; 2]>,
-    /// Cohesion demanded by the shell's Love-Weber stress at the peak (MC, DP), normalised.
-    pub shell_demand_at_peak: [f64; 2],
-    /// Whether the core's demand at the peak stayed below its cohesion (MC).
+    /// Whether the core's demand at the peak stayed below its cohesion (first criterion).
     pub core_intact: Option<bool>,
     /// Why the run stopped.
     pub stop_reason: String,
@@ -196,6 +200,21 @@ pub struct RunResult {
     pub overlap_warning_steps: Option<u64>,
 }
 
+/// One region of a run's layout.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RegionSummary {
+    /// Its name (the key of the per-region outputs).
+    pub name: String,
+    /// Inner radius / body radius.
+    pub inner_radius: f64,
+    /// Outer radius / body radius.
+    pub outer_radius: f64,
+    /// Bulk cohesion (normalised).
+    pub cohesion: f64,
+    /// Grains assigned to it.
+    pub grains: usize,
+}
+
 /// Peak tracking and bookkeeping that a checkpoint must carry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Tracker {
@@ -204,7 +223,7 @@ struct Tracker {
     peak_spin: f64,
     peak_time: f64,
     peak_state: Option<Particles>,
-    peak_demands: Vec<[f64; 2]>,
+    peak_demands: Vec<Vec<f64>>,
     initial: Vec<Vec3>,
     wall_seconds: f64,
 }
@@ -230,11 +249,13 @@ pub struct Progress {
     pub spin: f64,
 }
 
-/// The regions of a layout scaled to the body, the grain → region map, and the law table.
+/// The regions of a layout scaled to the body, the grain → region map, the law table and the
+/// time step it needs.
 struct Assembled {
     regions: Vec<Region>,
     region_of: Vec<u16>,
     strengths: serde_json::Value,
+    dt: f64,
 }
 
 fn stress_unit(prep: &Prepared) -> f64 {
@@ -243,6 +264,27 @@ fn stress_unit(prep: &Prepared) -> f64 {
         * prep.build.radius.powi(2)
         * std::f64::consts::PI
         * G_NORMALISED
+}
+
+/// σ_yy of each region and of each pair of regions (the interface takes `interface_factor`
+/// times the weaker of the two), by the configured mapping.
+fn strengths(cfg: &ExperimentConfig, regions: &[Region], prep: &Prepared) -> Strengths {
+    let phi = cfg.friction_angle_deg.to_radians();
+    let unit = stress_unit(prep);
+    let (eps, z) = (prep.build.porosity, prep.build.coordination);
+    let sigma = |c: f64| match cfg.cohesion.mapping {
+        CohesionMapping::Rumpf => tensile_strength_for_cohesion(c * unit, eps, z, phi),
+        CohesionMapping::Direct => c * unit,
+    };
+    let region: Vec<f64> = regions.iter().map(|g| sigma(g.material.cohesion)).collect();
+    let pair = (0..region.len())
+        .map(|a| {
+            (0..region.len())
+                .map(|b| cfg.cohesion.interface_factor * region[a].min(region[b]))
+                .collect()
+        })
+        .collect();
+    Strengths { region, pair }
 }
 
 fn assemble(
@@ -258,52 +300,36 @@ fn assemble(
         .iter()
         .map(|x| layout.region_index(x.norm() / r_body) as u16)
         .collect();
-    let phi = cfg.friction_angle_deg.to_radians();
-    let unit = stress_unit(prep);
-    let (eps, z) = (prep.build.porosity, prep.build.coordination);
-    let sigma = |c: f64| match cfg.cohesion.mapping {
-        CohesionMapping::Rumpf => tensile_strength_for_cohesion(c * unit, eps, z, phi),
-        CohesionMapping::Direct => c * unit,
-    };
+    let s = strengths(cfg, &regions, prep);
     let d = &prep.derived;
-    let c = &cfg.contact;
-    let mut text = format!(
-        "[contact.normal]\nmodel = \"hertz\"\nstiffness = {:e}\n[contact.damping]\nmodel = \"restitution\"\ncoefficient = {}\n\
-         [contact.tangential]\nmodel = \"linear-spring\"\nstiffness = {:e}\nfriction = {}\n\
-         [contact.rolling]\nmodel = \"spring-limit\"\nfriction = {}\ndamping_ratio = {}\n",
-        d.k_n, c.restitution, d.k_t, c.friction, c.rolling_friction, c.rolling_damping
-    );
-    let mut strengths = serde_json::Map::new();
-    for g in &regions {
-        let s = sigma(g.material.cohesion);
-        strengths.insert(g.name.clone(), serde_json::json!(s));
-        if s > 0.0 {
-            text += &format!(
-                "[materials.{0}.contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = {s:e}\n",
-                g.name
-            );
-        }
-    }
-    if regions.len() == 2 {
-        let s = cfg.cohesion.interface_factor * sigma(regions[1].material.cohesion);
-        strengths.insert("interface".into(), serde_json::json!(s));
-        if s > 0.0 {
-            text += &format!(
-                "[interfaces.{}-{}.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = {s:e}\n",
-                regions[0].name, regions[1].name
-            );
-        }
-    }
-    let t: toml::Table = text
-        .parse()
-        .map_err(|e| format!("internal contact table: {e}"))?;
+    let auto = AutoInputs {
+        mean_radius: d.mean_radius,
+        overlap_fraction: cfg.aggregate.overlap_target,
+        porosity: cfg.aggregate.porosity_guess,
+        coordination: cfg.aggregate.coordination_guess,
+    };
     let names: Vec<String> = regions.iter().map(|g| g.name.clone()).collect();
-    let table = PairTable::from_config(&t, &names).map_err(|e| e.to_string())?;
+    let table = cfg
+        .contact
+        .pair_table(&names, &s, &auto)
+        .map_err(|e| e.to_string())?;
+    let mut json = serde_json::Map::new();
+    for (a, g) in regions.iter().enumerate() {
+        json.insert(g.name.clone(), serde_json::json!(s.region[a]));
+        for (b, h) in regions.iter().enumerate().skip(a + 1) {
+            json.insert(
+                format!("{}-{}", g.name, h.name),
+                serde_json::json!(s.pair[a][b]),
+            );
+        }
+    }
+    let dt = super::builder::law_time_step(&table, d, &auto, &cfg.time);
     Ok((
         Assembled {
             regions,
             region_of,
-            strengths: serde_json::Value::Object(strengths),
+            strengths: serde_json::Value::Object(json),
+            dt,
         },
         table,
     ))
@@ -332,34 +358,13 @@ pub fn deformation(x0: &[Vec3], x: &[Vec3], members: &[bool]) -> Vec<Vec3> {
         .collect()
 }
 
-struct Criteria {
-    list: Vec<Box<dyn YieldCriterion>>,
-}
-
-impl Criteria {
-    fn new() -> Result<Self, String> {
-        let mut list = Vec::new();
-        for name in ["mohr-coulomb", "drucker-prager"] {
-            list.push(
-                build_plugin_by_name::<dyn YieldCriterion>(
-                    Category::YieldCriterion,
-                    name,
-                    "criteria",
-                )
-                .map_err(|e| e.to_string())?,
-            );
-        }
-        Ok(Self { list })
-    }
-}
-
 /// One measurement of the running aggregate.
 struct Sample {
     body: BodyState,
     spin: f64,
     lofted: usize,
     escaped: usize,
-    demands: Vec<[f64; 2]>,
+    demands: Vec<Vec<f64>>,
     stresses: Vec<[f64; 3]>,
     members: Vec<bool>,
 }
@@ -368,7 +373,7 @@ fn sample(
     sim: &Simulation,
     asm: &Assembled,
     r_body: f64,
-    crit: &Criteria,
+    crit: &[Box<dyn YieldCriterion>],
     phi: f64,
     unit: f64,
 ) -> Sample {
@@ -389,12 +394,7 @@ fn sample(
         );
         let ps = PrincipalStresses::of(&s);
         stresses.push(ps.0.map(|x| x / unit));
-        let d: Vec<f64> = crit
-            .list
-            .iter()
-            .map(|c| c.cohesion_at_yield(&ps, phi) / unit)
-            .collect();
-        demands.push([d[0], d[1]]);
+        demands.push(super::judge::demands(&ps, crit, phi, unit));
     }
     Sample {
         spin: body.normalised_spin(G_NORMALISED),
@@ -407,15 +407,16 @@ fn sample(
     }
 }
 
-fn series_header(asm: &Assembled) -> String {
+fn series_header(asm: &Assembled, criteria: &[Box<dyn YieldCriterion>]) -> String {
+    let columns = column_names(criteria);
     let mut h = String::from(
         "time,spin,angular_momentum_x,angular_momentum_y,angular_momentum_z,moment_1,moment_2,moment_3,deeve_a,deeve_b,deeve_c,porosity,kinetic_energy,contacts,lofted,escaped",
     );
     for g in &asm.regions {
-        h += &format!(
-            ",{0}_demand_mohr_coulomb,{0}_demand_drucker_prager,{0}_sigma1,{0}_sigma2,{0}_sigma3",
-            g.name
-        );
+        for c in &columns {
+            h += &format!(",{}_demand_{c}", g.name);
+        }
+        h += &format!(",{0}_sigma1,{0}_sigma2,{0}_sigma3", g.name);
     }
     h + "\n"
 }
@@ -440,10 +441,10 @@ fn series_row(t: f64, s: &Sample, contacts: usize) -> String {
         s.escaped
     );
     for (d, st) in s.demands.iter().zip(&s.stresses) {
-        r += &format!(
-            ",{:.6},{:.6},{:.6},{:.6},{:.6}",
-            d[0], d[1], st[0], st[1], st[2]
-        );
+        for x in d {
+            r += &format!(",{x:.6}");
+        }
+        r += &format!(",{:.6},{:.6},{:.6}", st[0], st[1], st[2]);
     }
     r + "\n"
 }
@@ -514,7 +515,7 @@ pub fn run_case(
     let r_body = prep.build.radius;
     let unit = stress_unit(prep);
     let phi = cfg.friction_angle_deg.to_radians();
-    let crit = Criteria::new()?;
+    let crit = cfg.criteria.as_slice();
     let mut particles = prep.packing.clone();
     particles.material = asm.region_of.clone();
     let skin = 0.2 * prep.derived.mean_radius;
@@ -523,7 +524,7 @@ pub fn run_case(
         table,
         vec![cfg.make_gravity()],
         Boundary::default(),
-        prep.derived.dt,
+        asm.dt,
         skin,
     );
     let ckpt_path = dir.join("checkpoint.json");
@@ -541,7 +542,7 @@ pub fn run_case(
         write_atomic(&series_path, keep.as_bytes()).map_err(|e| io_err(&series_path, e))?;
         ck.tracker
     } else {
-        write_atomic(&series_path, series_header(&asm).as_bytes())
+        write_atomic(&series_path, series_header(&asm, crit).as_bytes())
             .map_err(|e| io_err(&series_path, e))?;
         sim.compute_forces().map_err(|e| e.to_string())?;
         apply_increment(&mut sim, cfg.spinup.increment_between(-1.0, 0.0));
@@ -593,7 +594,7 @@ pub fn run_case(
         };
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {
-            let s = sample(&sim, &asm, r_body, &crit, phi, unit);
+            let s = sample(&sim, &asm, r_body, crit, phi, unit);
             series
                 .write_all(series_row(sim.time, &s, sim.stats.contacts).as_bytes())
                 .map_err(|e| io_err(&series_path, e))?;
@@ -669,7 +670,7 @@ pub fn run_case(
     };
     series.flush().map_err(|e| io_err(&series_path, e))?;
     // final measurements
-    let s = sample(&sim, &asm, r_body, &crit, phi, unit);
+    let s = sample(&sim, &asm, r_body, crit, phi, unit);
     let x: Vec<Vec3> = sim.particles.position.clone();
     // the rigid motion is fitted to the core where there is one (the part expected to stay
     // rigid), else to the whole main body
@@ -693,7 +694,7 @@ pub fn run_case(
         }
     };
     let shell_idx = (nreg - 1) as u16;
-    let core = if nreg == 2 { stats(0) } else { None };
+    let core = if nreg >= 2 { stats(0) } else { None };
     let shell = stats(shell_idx).unwrap_or((f64::NAN, f64::NAN));
     if cfg.output.snapshots {
         if let Some(pk) = &tracker.peak_state {
@@ -714,57 +715,17 @@ pub fn run_case(
         &asm.region_of,
         &s.members,
     )?;
-    let crit_mc = &crit.list[0];
-    let spins = |g: &Region| {
-        region_critical_spins(
-            g,
-            g.material.cohesion,
-            crit_mc.as_ref(),
-            phi,
-            cfg.poisson_ratio,
-        )
-    };
-    let shell_region = &asm.regions[nreg - 1];
-    let sc = spins(shell_region);
-    let mut analytic = AnalyticSpins {
-        shell_lower_bound_spin: sc.lower_bound_spin,
-        shell_lower_bound_spin_global: sc.lower_bound_spin_global,
-        shell_upper_bound_spin: sc.upper_bound_spin,
-        ..Default::default()
-    };
-    let mut core_cohesion = None;
-    if nreg == 2 {
-        let cc = spins(&asm.regions[0]);
-        analytic.core_lower_bound_spin = cc.lower_bound_spin;
-        analytic.core_upper_bound_spin = cc.upper_bound_spin;
-        core_cohesion = Some(asm.regions[0].material.cohesion);
-    }
-    let bulk = |c: f64| match cfg.cohesion.mapping {
-        CohesionMapping::Rumpf => c,
-        CohesionMapping::Direct => {
-            cohesion_for_tensile_strength(
-                c * unit,
-                prep.build.porosity,
-                prep.build.coordination,
-                phi,
-            ) / unit
-        }
-    };
-    let core_demand = if nreg == 2 {
-        tracker.peak_demands.first().copied()
-    } else {
-        None
-    };
+    let judged = judge_run(cfg, &asm, prep, &tracker.peak_demands);
     let result = RunResult {
         case,
         layout: serde_json::to_value(layout).unwrap_or_default(),
-        core_radius: if nreg == 2 {
+        core_radius: if nreg >= 2 {
             asm.regions[0].outer_radius
         } else {
             0.0
         },
-        shell_cohesion: bulk(shell_region.material.cohesion),
-        core_cohesion: core_cohesion.map(bulk),
+        shell_cohesion: judged.cohesion[nreg - 1],
+        core_cohesion: (nreg >= 2).then(|| judged.cohesion[0]),
         tensile_strength: asm.strengths.clone(),
         particles: sim.particles.len(),
         porosity: prep.build.porosity,
@@ -773,18 +734,26 @@ pub fn run_case(
         peak_time: tracker.peak_time,
         lofted: s.lofted,
         escaped: s.escaped,
-        analytic,
+        analytic: judged.analytic,
+        regions: asm
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(k, g)| RegionSummary {
+                name: g.name.clone(),
+                inner_radius: g.inner_radius,
+                outer_radius: g.outer_radius,
+                cohesion: judged.cohesion[k],
+                grains: asm.region_of.iter().filter(|&&r| r as usize == k).count(),
+            })
+            .collect(),
+        bounds: judged.bounds,
+        demand_at_peak: judged.demand_at_peak,
         core_displacement_max: core.map(|c| c.0),
         core_displacement_mean: core.map(|c| c.1),
         shell_displacement_max: shell.0,
         shell_displacement_mean: shell.1,
-        core_demand_at_peak: core_demand,
-        shell_demand_at_peak: tracker
-            .peak_demands
-            .last()
-            .copied()
-            .unwrap_or([f64::NAN; 2]),
-        core_intact: core_demand.zip(core_cohesion).map(|(d, c)| d[0] < bulk(c)),
+        core_intact: judged.core_intact,
         stop_reason,
         end_time: sim.time,
         steps: sim.step,
@@ -801,6 +770,68 @@ pub fn run_case(
     .map_err(|e| io_err(&result_path, e))?;
     let _ = std::fs::remove_file(&ckpt_path);
     Ok(result)
+}
+
+/// The judgement of a run: bulk cohesions, analytic bounds under every criterion, demands.
+struct Judged {
+    cohesion: Vec<f64>,
+    analytic: AnalyticSpins,
+    bounds: BTreeMap<String, BTreeMap<String, RegionSpins>>,
+    demand_at_peak: BTreeMap<String, BTreeMap<String, f64>>,
+    core_intact: Option<bool>,
+}
+
+fn judge_run(
+    cfg: &ExperimentConfig,
+    asm: &Assembled,
+    prep: &Prepared,
+    peak_demands: &[Vec<f64>],
+) -> Judged {
+    let phi = cfg.friction_angle_deg.to_radians();
+    let unit = stress_unit(prep);
+    // bulk cohesion of a layout value, whichever way the mapping reads it
+    let bulk = |c: f64| match cfg.cohesion.mapping {
+        CohesionMapping::Rumpf => c,
+        CohesionMapping::Direct => {
+            cohesion_for_tensile_strength(
+                c * unit,
+                prep.build.porosity,
+                prep.build.coordination,
+                phi,
+            ) / unit
+        }
+    };
+    let regions = &asm.regions;
+    let cohesion: Vec<f64> = regions.iter().map(|g| bulk(g.material.cohesion)).collect();
+    let bounds = bounds_by_criterion(regions, &cohesion, &cfg.criteria, phi, cfg.poisson_ratio);
+    let first = &bounds[&cfg.criteria[0].label()];
+    let (shell, core) = (&regions[regions.len() - 1], &regions[0]);
+    let shell_spins = &first[&shell.name];
+    let mut analytic = AnalyticSpins {
+        shell_lower_bound_spin: shell_spins.lower_bound_spin,
+        shell_lower_bound_spin_global: shell_spins.lower_bound_spin_global,
+        shell_upper_bound_spin: shell_spins.upper_bound_spin,
+        ..Default::default()
+    };
+    let mut core_intact = None;
+    if regions.len() >= 2 {
+        let core_spins = &first[&core.name];
+        analytic.core_lower_bound_spin = core_spins.lower_bound_spin;
+        analytic.core_upper_bound_spin = core_spins.upper_bound_spin;
+        core_intact = peak_demands.first().map(|d| d[0] < cohesion[0]);
+    }
+    let demand_at_peak = if peak_demands.len() == regions.len() {
+        keyed_demands(regions, &cfg.criteria, peak_demands)
+    } else {
+        BTreeMap::new()
+    };
+    Judged {
+        cohesion,
+        analytic,
+        bounds,
+        demand_at_peak,
+        core_intact,
+    }
 }
 
 fn write_displacements(

@@ -2,6 +2,8 @@
 
 pub mod core_shell;
 pub mod homogeneous;
+pub mod layers;
 
 pub use core_shell::CoreShell;
 pub use homogeneous::Homogeneous;
+pub use layers::Layers;
