@@ -30,7 +30,11 @@ pub trait YieldCriterion: Send + Sync + Debug {
     /// Brent's method ([`cohesion_root`]), so that a plugin only has to provide the yield
     /// function; criteria linear in c may override it with the closed form.
     fn cohesion_at_yield(&self, stress: &PrincipalStresses, friction_angle: f64) -> f64 {
-        cohesion_root(|c| self.yield_function(stress, friction_angle, c), stress)
+        cohesion_root_near(
+            |c| self.yield_function(stress, friction_angle, c),
+            stress,
+            mohr_coulomb_demand(stress, friction_angle),
+        )
     }
 
     /// Extra checks on the plugin's parameters beyond the registry's ranges.
@@ -49,6 +53,55 @@ pub fn cohesion_root(f: impl Fn(f64) -> f64, stress: &PrincipalStresses) -> f64 
         Some((lo, f_lo, hi, f_hi)) => brent(&f, lo, f_lo, hi, f_hi),
         None => f64::NAN,
     }
+}
+
+/// The Mohr-Coulomb cohesion at yield, ½(σ1 − σ3) sec φ + ½(σ1 + σ3) tan φ (tension
+/// positive): the starting guess of the default root finder, since the cohesion demanded by
+/// any pressure-dependent criterion fitted to the same φ lies near it.
+pub fn mohr_coulomb_demand(stress: &PrincipalStresses, friction_angle: f64) -> f64 {
+    let (s1, s3) = (stress.max(), stress.min());
+    0.5 * (s1 - s3) / friction_angle.cos() + 0.5 * (s1 + s3) * friction_angle.tan()
+}
+
+/// [`cohesion_root`] started from a guess: the bracket grows from `guess` in the direction of
+/// the root (steps of a tenth of the guess, growing fourfold), so a good guess closes it in two
+/// or three evaluations and Brent's method then starts with a secant step on a tight bracket.
+/// Falls back to [`cohesion_root`] when the guess is not finite or no bracket appears.
+pub fn cohesion_root_near(f: impl Fn(f64) -> f64, stress: &PrincipalStresses, guess: f64) -> f64 {
+    let scale = stress
+        .0
+        .iter()
+        .fold(0.0f64, |m, s| m.max(s.abs()))
+        .max(1e-300);
+    if !guess.is_finite() {
+        return cohesion_root(f, stress);
+    }
+    let f_guess = f(guess);
+    if f_guess == 0.0 {
+        return guess;
+    }
+    // f decreases in c: the root lies above the guess where f(guess) > 0
+    let direction = if f_guess > 0.0 { 1.0 } else { -1.0 };
+    let mut step = 0.1 * guess.abs() + 1e-3 * scale;
+    let (mut near, mut f_near) = (guess, f_guess);
+    for _ in 0..40 {
+        let far = near + direction * step;
+        let f_far = f(far);
+        if !f_far.is_finite() {
+            break;
+        }
+        if f_far.signum() != f_guess.signum() {
+            let (lo, f_lo, hi, f_hi) = if direction > 0.0 {
+                (near, f_near, far, f_far)
+            } else {
+                (far, f_far, near, f_near)
+            };
+            return brent(&f, lo, f_lo, hi, f_hi);
+        }
+        (near, f_near) = (far, f_far);
+        step *= 4.0;
+    }
+    cohesion_root(f, stress)
 }
 
 /// Same root as [`cohesion_root`] by plain bisection (the reference the tests hold Brent to).
@@ -148,6 +201,11 @@ fn brent(f: &impl Fn(f64) -> f64, a: f64, fa: f64, b: f64, fb: f64) -> f64 {
             if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
                 e = d;
                 d = p / q;
+                // an interpolation step this small means the iterate is converged (the
+                // error of a superlinear method is far below its last correction)
+                if d.abs() <= 1e-14 * b.abs().max(c.abs()) {
+                    return b + d;
+                }
             } else {
                 d = m;
                 e = m;
@@ -196,8 +254,30 @@ mod tests {
                 &|c: f64| (scale - c).tanh(),
             ] {
                 let (b, r) = (cohesion_root(f, s), cohesion_root_bisection(f, s));
+                let near = cohesion_root_near(f, s, mohr_coulomb_demand(s, 0.7));
                 assert!(b.is_finite() && r.is_finite(), "{b} {r}");
                 assert!((b - r).abs() <= 1e-12 * scale.max(b.abs()), "{b} vs {r}");
+                assert!(
+                    (near - r).abs() <= 1e-12 * scale.max(r.abs()),
+                    "{near} vs {r}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_guessed_start_finds_the_same_root() {
+        let s = PrincipalStresses([0.2, -0.1, -0.7]);
+        for guess in [0.4, 0.35, 0.9, -3.0, 1e6, f64::NAN] {
+            let calls = std::cell::Cell::new(0);
+            let f = |c: f64| {
+                calls.set(calls.get() + 1);
+                (0.4 - c) * (1.0 + c * c)
+            };
+            let root = cohesion_root_near(f, &s, guess);
+            assert!((root - 0.4).abs() < 1e-15, "{guess}: {root}");
+            if guess == 0.35 {
+                assert!(calls.get() <= 10, "{} evaluations", calls.get());
             }
         }
     }

@@ -8,7 +8,8 @@ use talus_core::dem::contact::{
 use talus_core::dem::field::Field;
 use talus_core::experiment::protocol::SpinProtocol;
 use talus_core::layout::BodyLayout;
-use talus_core::registry::{self, Category};
+use talus_core::registry::{self, Category, ParamKind, ParamSpec, PluginDescriptor};
+use talus_core::registry_check;
 use talus_core::yield_criterion::YieldCriterion;
 use talus_plugins as _;
 
@@ -20,7 +21,110 @@ fn every_shipped_plugin_is_registered() {
     );
     assert_eq!(
         registry::names(Category::BodyLayout),
-        ["core-shell", "homogeneous"]
+        ["core-shell", "homogeneous", "layers"]
+    );
+}
+
+#[test]
+fn the_registry_checks_itself_clean() {
+    let problems = registry_check::problems();
+    assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// A descriptor that disagrees with its plugin is caught, each way it can disagree.
+#[test]
+fn the_self_check_finds_descriptors_that_disagree_with_their_plugins() {
+    let problems = |d: &PluginDescriptor| registry_check::descriptor_problems(d).join("\n");
+    // a descriptor with no typetag registration behind it
+    let ghost = PluginDescriptor {
+        category: Category::ContactNormal,
+        name: "ghost",
+        summary: "",
+        params: &[],
+        example: "model = \"ghost\"",
+    };
+    assert!(
+        problems(&ghost).contains("no typetag registration"),
+        "{}",
+        problems(&ghost)
+    );
+    // hertz documented with a default stiffness that the struct does not have
+    static DEFAULTED: [ParamSpec; 1] = [ParamSpec {
+        name: "stiffness",
+        unit: "",
+        default: Some("1.0"),
+        kind: ParamKind::positive(),
+        description: "",
+    }];
+    let defaulted = PluginDescriptor {
+        category: Category::ContactNormal,
+        name: "hertz",
+        summary: "",
+        params: &DEFAULTED,
+        example: "model = \"hertz\"\nstiffness = 2.0",
+    };
+    let p = problems(&defaulted);
+    assert!(
+        p.contains("leaving it out fails") && p.contains("stiffness"),
+        "{p}"
+    );
+    // linear-spring's descriptor forgetting a field of the struct
+    static PARTIAL: [ParamSpec; 0] = [];
+    let partial = PluginDescriptor {
+        category: Category::ContactTangential,
+        name: "linear-spring",
+        summary: "",
+        params: &PARTIAL,
+        example: "model = \"linear-spring\"",
+    };
+    let p = problems(&partial);
+    assert!(
+        p.contains("does not deserialise") || p.contains("fails its own descriptor"),
+        "{p}"
+    );
+    // an example that is not even TOML
+    let broken = PluginDescriptor {
+        example: "model = ",
+        ..ghost
+    };
+    assert!(problems(&broken).contains("not TOML"));
+}
+
+/// A criterion registered with typetag only (its descriptor forgotten).
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Undocumented {}
+
+#[typetag::serde(name = "undocumented")]
+impl YieldCriterion for Undocumented {
+    fn label(&self) -> String {
+        "undocumented".into()
+    }
+    fn yield_function(&self, _: &talus_core::stress::PrincipalStresses, _: f64, c: f64) -> f64 {
+        -c
+    }
+}
+
+#[test]
+fn a_type_known_to_typetag_without_descriptor_is_named_as_such() {
+    // mohr-coulomb exists as a yield criterion, not as a layout: plain "unknown"
+    let v = toml::Value::Table("model = \"mohr-coulomb\"".parse().unwrap());
+    let err = build_plugin::<dyn BodyLayout>(Category::BodyLayout, &v, "layout").unwrap_err();
+    assert!(!err.message.contains("PluginDescriptor"), "{err}");
+    assert!(registry_check::typetag_knows(
+        Category::YieldCriterion,
+        "mohr-coulomb"
+    ));
+    assert!(!registry_check::typetag_knows(
+        Category::YieldCriterion,
+        "tresca"
+    ));
+    // a forgotten descriptor is named as the cause
+    let v = toml::Value::Table("model = \"undocumented\"".parse().unwrap());
+    let err =
+        build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, &v, "criterion").unwrap_err();
+    assert!(
+        err.message.contains("no PluginDescriptor names it"),
+        "{err}"
     );
 }
 

@@ -34,8 +34,8 @@ impl BodyLayout for LinearProfile {
                     inner_radius: (k - 1) as f64 / n as f64,
                     outer_radius: k as f64 / n as f64,
                     material: Material {
-                        cohesion: self.centre_cohesion
-                            + (self.surface_cohesion - self.centre_cohesion) * t,
+                        // both ends exact: (1 − t) c_centre + t c_surface
+                        cohesion: (1.0 - t) * self.centre_cohesion + t * self.surface_cohesion,
                     },
                 }
             })
