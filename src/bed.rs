@@ -63,6 +63,7 @@ pub fn bed_simulation(packing: Packing) -> Simulation {
             point: [0.0, 0.0, 0.0],
             normal: [0.0, 0.0, 1.0],
         }],
+        strain_rate: None,
     };
     let g: Box<dyn Field> = Box::new(talus_plugins::fields::uniform::Uniform {
         acceleration: [0.0, 0.0, -9.81],

@@ -42,6 +42,21 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Virtual laboratory: element tests (triaxial compression, extension, true triaxial) on a
+    /// periodic cell of a material; fits every criterion's φ and c to the peaks.
+    Lab {
+        /// The lab config (TOML), e.g. examples/lab/quick-shell.toml.
+        config: PathBuf,
+        /// Output directory [default: out/NAME].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config key, e.g. --set sample.grains=500 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Continue an interrupted experiment from its checkpoints.
     Resume {
         /// The experiment's output directory.
@@ -202,6 +217,12 @@ pub fn main() -> ExitCode {
             return finish(experiment_cmd::run(config, out.as_deref(), set));
         }
         Command::Resume { dir } => return finish(experiment_cmd::resume(dir)),
+        Command::Lab {
+            config,
+            out,
+            set,
+            json,
+        } => return finish(crate::lab_cmd::run(config, out.as_deref(), set, *json)),
         Command::Check { config, set } => return finish(experiment_cmd::check(config, set)),
         Command::Probe { command } => match command {
             ProbeCommand::Collision {

@@ -16,6 +16,7 @@ pub mod bed;
 pub mod cli;
 pub mod experiment_cmd;
 pub mod figures;
+pub mod lab_cmd;
 pub mod plot;
 pub mod plugins_cmd;
 pub mod probe_cmd;

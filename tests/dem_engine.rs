@@ -720,6 +720,7 @@ fn pair_list_order_cross_lists_and_carried_springs() {
     let periodic = Boundary {
         periodic: [Some([-0.3, 0.3]), Some([-0.3, 0.3]), None],
         walls: Vec::new(),
+        strain_rate: None,
     };
     let mut wrapped = p.clone();
     wrapped.position.iter_mut().for_each(|x| periodic.wrap(x));

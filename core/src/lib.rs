@@ -20,6 +20,7 @@ pub mod dem;
 pub mod error;
 pub mod experiment;
 pub mod io;
+pub mod lab;
 pub mod layout;
 pub mod registry;
 pub mod registry_check;

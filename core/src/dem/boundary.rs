@@ -161,6 +161,13 @@ pub struct Boundary {
     /// Rigid walls.
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// A homogeneous deformation of the periodic cell: the diagonal velocity gradient
+    /// (ε̇_x, ε̇_y, ε̇_z), 1/time, positive in extension. Grain velocities are then fluctuations
+    /// about the mean field ε̇ ⊙ x, so every contact adds the mean relative velocity ε̇ ⊙ d of its
+    /// branch d = x_j − x_i; the cell and the grains are stretched by whoever drives it (see
+    /// `talus_core::lab::cell`). `None`: a fixed domain.
+    #[serde(default)]
+    pub strain_rate: Option<[f64; 3]>,
 }
 
 impl Boundary {

@@ -63,12 +63,19 @@ pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) ->
         return false;
     }
     let (i, j) = (c.i as usize, c.j as usize);
+    let mut dv = p.velocity[i] - p.velocity[j];
+    if let Some(rate) = b.strain_rate {
+        // the mean field's relative velocity of j with respect to i is ε̇ ⊙ d
+        for k in 0..3 {
+            dv[k] -= rate[k] * d[k];
+        }
+    }
     let g = lane_geometry(&GeometryIn {
         d: [d[0], d[1], d[2]],
         dist2,
         radius: [p.radius[i], p.radius[j]],
         mass: [p.mass[i], p.mass[j]],
-        dv: (p.velocity[i] - p.velocity[j]).into(),
+        dv: dv.into(),
         spin_i: p.spin[i].into(),
         spin_j: p.spin[j].into(),
     });
@@ -376,6 +383,15 @@ impl ChunkScratch {
                 g.spin_j[a][c] = p.spin[ju][a];
                 ch.spring[a][c] = h.tangential[a];
                 ch.rolling_spring[a][c] = h.rolling[a];
+            }
+        }
+        // a deforming cell: add the mean field's relative velocity, −ε̇ ⊙ d to v_i − v_j (a
+        // separate loop, so that a fixed domain keeps its arithmetic to the bit)
+        if let Some(rate) = b.strain_rate {
+            for ((dv, d), r) in g.dv.iter_mut().zip(&g.d).zip(rate) {
+                for c in 0..m {
+                    dv[c] -= r * d[c];
+                }
             }
         }
         // ... then the geometry in one vectorisable loop

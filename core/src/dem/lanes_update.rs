@@ -283,6 +283,7 @@ mod tests {
         let b = Boundary {
             periodic: [Some([0.0, 1.0]), None, Some([-2.0, 3.0])],
             walls: Vec::new(),
+            strain_rate: None,
         };
         let axes = Axes::of(&b);
         let n = 29;

@@ -209,6 +209,7 @@ pub fn build_aggregate(
     let boundary = Boundary {
         periodic: [None; 3],
         walls: vec![wall],
+        strain_rate: None,
     };
     let mut sim = Simulation::new(
         cloud,

@@ -1,0 +1,684 @@
+//! A lab config from TOML: the sample, its contact law (its own `[contact]` slot tables, or an
+//! experiment's material), the tests and the criteria fitted to the peaks.
+//!
+//! ```toml
+//! name = "lab"
+//! material = "examples/paper/quick.toml"   # or: [sample] radius/density and [contact.*]
+//! region = "shell"                         # the layout region whose material is measured
+//! criteria = [{ model = "mohr-coulomb" }, { model = "drucker-prager", fit = "inscribed" }]
+//! [sample]
+//! grains = 2000
+//! seed = 1
+//! preparation_friction = 0.0
+//! [[test]]
+//! kind = "triaxial-compression"            # | "triaxial-extension" | "true-triaxial" (with b)
+//! confining = [0.05, 0.2, 0.6]
+//! axial_strain = 0.15
+//! inertial_number = 1.0e-3
+//! ```
+
+use crate::config::{build_plugin, read_toml_file, reject_unknown_keys};
+use crate::dem::config::PairTable;
+use crate::error::{ConfigError, join_key};
+use crate::experiment::config::{ExperimentConfig, apply_overrides};
+use crate::experiment::contact_spec::{AutoInputs, Strengths};
+use crate::registry::{Category, quote_list};
+use crate::yield_criterion::YieldCriterion;
+use std::path::{Path, PathBuf};
+
+/// The kinds of element test, by their TOML names.
+pub const TEST_KINDS: [&str; 3] = [
+    "triaxial-compression",
+    "triaxial-extension",
+    "true-triaxial",
+];
+
+/// One kind of stress path, in compressive magnitudes s1 ≥ s2 ≥ s3 with b = (s2 − s3)/(s1 − s3):
+/// s3 held at the confining pressure, s1 driven up, s2 = s3 + b (s1 − s3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestKind {
+    /// Its TOML name.
+    pub name: &'static str,
+    /// b in [0, 1] (0: triaxial compression, 1: triaxial extension).
+    pub b: f64,
+}
+
+/// One `[[test]]` table: a kind at several confining pressures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestSpec {
+    /// The stress path.
+    pub kind: TestKind,
+    /// Confining pressures (compressive magnitudes, stress), each > 0.
+    pub confining: Vec<f64>,
+    /// Axial (major) compressive strain budget.
+    pub axial_strain: f64,
+    /// Inertial number I = ε̇ d sqrt(ρ/p) of the axial drive.
+    pub inertial_number: f64,
+}
+
+/// The sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleSpec {
+    /// Number of grains.
+    pub grains: usize,
+    /// Mean grain radius (length).
+    pub radius: f64,
+    /// Smallest / largest radius (uniform distribution).
+    pub radius_ratio: f64,
+    /// Grain density (mass / length³).
+    pub density: f64,
+    /// Random seed of the gas.
+    pub seed: u64,
+    /// Sliding and rolling friction during the isotropic compression (0: dense).
+    pub preparation_friction: f64,
+}
+
+/// Where the material came from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MaterialSource {
+    /// The experiment config (or output directory) named by `material`, if any.
+    pub experiment: Option<PathBuf>,
+    /// The region measured.
+    pub region: String,
+    /// Its tensile strength σ_yy (stress), if its law has cohesion from the region.
+    pub tensile_strength: Option<f64>,
+    /// Its nominal bulk cohesion in the experiment's layout (normalised).
+    pub nominal_cohesion: Option<f64>,
+    /// How σ_yy was obtained.
+    pub strength_source: String,
+}
+
+/// A whole lab config.
+#[derive(Debug)]
+pub struct LabConfig {
+    /// Name.
+    pub name: String,
+    /// The sample.
+    pub sample: SampleSpec,
+    /// The contact law of the tests (one material), as the engine's config table.
+    pub law: toml::Table,
+    /// The law of the preparation (the same with `preparation_friction`).
+    pub preparation_law: toml::Table,
+    /// The one material's name.
+    pub materials: Vec<String>,
+    /// Exponent p of the normal law F = k ξ^p (for the servo's stiffness estimate).
+    pub power: f64,
+    /// Steps per linearised contact period at the largest confining pressure.
+    pub steps_per_contact: f64,
+    /// The tests.
+    pub tests: Vec<TestSpec>,
+    /// Criteria fitted to the peaks.
+    pub criteria: Vec<Box<dyn YieldCriterion>>,
+    /// The material's provenance.
+    pub material: MaterialSource,
+    /// The validated TOML (overrides applied).
+    pub table_toml: toml::Table,
+    /// The experiment named by `material`, whose layouts the measured strength is judged in.
+    pub experiment: Option<ExperimentConfig>,
+}
+
+const TOP: &[&str] = &[
+    "name",
+    "material",
+    "region",
+    "sample",
+    "contact",
+    "materials",
+    "interfaces",
+    "criteria",
+    "time",
+    "test",
+];
+
+fn number(
+    t: &toml::Table,
+    key: &str,
+    parent: &str,
+    default: Option<f64>,
+) -> Result<f64, ConfigError> {
+    let path = join_key(parent, key);
+    match t.get(key) {
+        None => default.ok_or_else(|| ConfigError::new(&path, "missing")),
+        Some(toml::Value::Float(x)) if x.is_finite() => Ok(*x),
+        Some(toml::Value::Integer(i)) => Ok(*i as f64),
+        Some(v) => Err(ConfigError::new(
+            path,
+            format!("got `{v}`; expected a finite number"),
+        )),
+    }
+}
+
+fn positive(x: f64, key: &str) -> Result<f64, ConfigError> {
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(ConfigError::new(key, format!("got {x}; must be > 0")))
+    }
+}
+
+impl LabConfig {
+    /// The engine's law table of the tests (`preparation`: of the isotropic compression).
+    pub fn pair_table(&self, preparation: bool) -> PairTable {
+        let t = if preparation {
+            &self.preparation_law
+        } else {
+            &self.law
+        };
+        PairTable::from_config(t, &self.materials).expect("validated at load")
+    }
+
+    /// Read a file, apply overrides, validate.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
+        let mut t = read_toml_file(path)?;
+        apply_overrides(&mut t, sets).map_err(|e| e.in_file(path))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_table(t, base).map_err(|e| if e.file.is_some() { e } else { e.in_file(path) })
+    }
+
+    /// Validate a table; relative `material` paths are taken from `base` first, then from the
+    /// working directory.
+    pub fn from_table(t: toml::Table, base: &Path) -> Result<Self, ConfigError> {
+        reject_unknown_keys(&t, "", TOP)?;
+        let empty = toml::Table::new();
+        let sample_t = match t.get("sample") {
+            None => &empty,
+            Some(v) => v
+                .as_table()
+                .ok_or_else(|| ConfigError::new("sample", "expected a table"))?,
+        };
+        let tests = tests_of(&t)?;
+        let criteria = criteria_of(&t)?;
+        let p_max = tests
+            .iter()
+            .flat_map(|s| s.confining.iter().copied())
+            .fold(0.0, f64::max);
+        let time = match t.get("time") {
+            None => toml::Table::new(),
+            Some(v) => v
+                .as_table()
+                .cloned()
+                .ok_or_else(|| ConfigError::new("time", "expected a table"))?,
+        };
+        reject_unknown_keys(&time, "time", &["steps_per_contact"])?;
+        let steps_per_contact = positive(
+            number(&time, "steps_per_contact", "time", Some(25.0))?,
+            "time.steps_per_contact",
+        )?;
+        let (sample, law) = match t.get("material") {
+            Some(m) => {
+                let m = m.as_str().ok_or_else(|| {
+                    ConfigError::new(
+                        "material",
+                        "expected a path to an experiment config or output directory",
+                    )
+                })?;
+                material_law(&t, sample_t, Path::new(m), base, p_max)?
+            }
+            None => own_law(&t, sample_t)?,
+        };
+        let name = t
+            .get("name")
+            .and_then(|v| v.as_str())
+            .unwrap_or("lab")
+            .to_string();
+        Ok(Self {
+            name,
+            sample,
+            law: law.table,
+            preparation_law: law.preparation,
+            materials: law.names,
+            power: law.power,
+            steps_per_contact,
+            tests,
+            criteria,
+            material: law.source,
+            table_toml: t,
+            experiment: law.experiment,
+        })
+    }
+}
+
+struct Law {
+    experiment: Option<ExperimentConfig>,
+    table: toml::Table,
+    preparation: toml::Table,
+    names: Vec<String>,
+    power: f64,
+    source: MaterialSource,
+}
+
+const SAMPLE_KEYS: [&str; 6] = [
+    "grains",
+    "radius",
+    "radius_ratio",
+    "density",
+    "seed",
+    "preparation_friction",
+];
+
+fn sample_of(
+    t: &toml::Table,
+    radius: Option<f64>,
+    ratio: Option<f64>,
+    density: Option<f64>,
+) -> Result<SampleSpec, ConfigError> {
+    reject_unknown_keys(t, "sample", &SAMPLE_KEYS)?;
+    let grains = number(t, "grains", "sample", Some(2000.0))?;
+    if !((8.0..=1.0e6).contains(&grains) && grains.fract() == 0.0) {
+        return Err(ConfigError::new(
+            "sample.grains",
+            format!("got {grains}; a whole number in [8, 1000000]"),
+        ));
+    }
+    let ratio = number(t, "radius_ratio", "sample", ratio.or(Some(1.0)))?;
+    if !(ratio > 0.0 && ratio <= 1.0) {
+        return Err(ConfigError::new(
+            "sample.radius_ratio",
+            format!("got {ratio}; must lie in (0, 1]"),
+        ));
+    }
+    let friction = number(t, "preparation_friction", "sample", Some(0.0))?;
+    if friction < 0.0 {
+        return Err(ConfigError::new(
+            "sample.preparation_friction",
+            "must be >= 0",
+        ));
+    }
+    Ok(SampleSpec {
+        grains: grains as usize,
+        radius: positive(
+            number(t, "radius", "sample", radius.or(Some(0.5)))?,
+            "sample.radius",
+        )?,
+        radius_ratio: ratio,
+        density: positive(
+            number(t, "density", "sample", density.or(Some(1.0)))?,
+            "sample.density",
+        )?,
+        seed: number(t, "seed", "sample", Some(1.0))? as u64,
+        preparation_friction: friction,
+    })
+}
+
+/// A law with its sliding and rolling friction replaced (for the preparation).
+fn with_friction(slots: &toml::Table, friction: f64) -> toml::Table {
+    let mut out = slots.clone();
+    for slot in ["tangential", "rolling"] {
+        if let Some(s) = out.get_mut(slot).and_then(|v| v.as_table_mut())
+            && s.contains_key("friction")
+        {
+            s.insert("friction".into(), toml::Value::Float(friction));
+        }
+    }
+    out
+}
+
+fn power_of(table: &PairTable, key: &str) -> Result<f64, ConfigError> {
+    table.laws[0].normal.power_law_exponent().ok_or_else(|| {
+        ConfigError::new(
+            key,
+            "the lab's stress servo needs a power-law normal model (F = k xi^p)",
+        )
+    })
+}
+
+/// The lab's own `[contact]` slot tables, read as the engine reads them (missing slots: none).
+fn own_law(t: &toml::Table, sample_t: &toml::Table) -> Result<(SampleSpec, Law), ConfigError> {
+    if t.contains_key("region") {
+        return Err(ConfigError::new("region", "only with `material`"));
+    }
+    let sample = sample_of(sample_t, None, None, None)?;
+    let contact = t.get("contact").and_then(|v| v.as_table()).ok_or_else(|| {
+        ConfigError::new(
+            "contact",
+            "missing; give [contact.*] slot tables or `material`",
+        )
+    })?;
+    let names = vec!["grain".to_string()];
+    let mut table_t = toml::Table::new();
+    table_t.insert("contact".into(), toml::Value::Table(contact.clone()));
+    let power = power_of(&PairTable::from_config(&table_t, &names)?, "contact.normal")?;
+    let mut prep_t = table_t.clone();
+    prep_t.insert(
+        "contact".into(),
+        toml::Value::Table(with_friction(contact, sample.preparation_friction)),
+    );
+    PairTable::from_config(&prep_t, &names)?;
+    let source = MaterialSource {
+        experiment: None,
+        region: "grain".into(),
+        tensile_strength: None,
+        nominal_cohesion: None,
+        strength_source: "the lab's own [contact] tables".into(),
+    };
+    Ok((
+        sample,
+        Law {
+            experiment: None,
+            table: table_t,
+            preparation: prep_t,
+            names,
+            power,
+            source,
+        },
+    ))
+}
+
+/// The material of a region of an experiment: its contact law completed as a run would
+/// complete it, its grain sizes and density.
+fn material_law(
+    t: &toml::Table,
+    sample_t: &toml::Table,
+    path: &Path,
+    base: &Path,
+    p_max: f64,
+) -> Result<(SampleSpec, Law), ConfigError> {
+    for k in ["contact", "materials", "interfaces"] {
+        if t.contains_key(k) {
+            return Err(ConfigError::new(
+                k,
+                "the material's own tables are used with `material`; drop this table",
+            ));
+        }
+    }
+    for k in ["radius", "radius_ratio", "density"] {
+        if sample_t.contains_key(k) {
+            return Err(ConfigError::new(
+                join_key("sample", k),
+                "set by the material's experiment; drop it",
+            ));
+        }
+    }
+    let candidates = [base.join(path), path.to_path_buf()];
+    let found = candidates.iter().find(|p| p.exists()).ok_or_else(|| {
+        ConfigError::new(
+            "material",
+            format!(
+                "{} not found (an experiment config, or the output directory of `talus run`)",
+                path.display()
+            ),
+        )
+    })?;
+    let (config_path, aggregate) = if found.is_dir() {
+        let c = found.join("config.toml");
+        if !c.exists() {
+            return Err(ConfigError::new(
+                "material",
+                format!(
+                    "{} has no config.toml: not an experiment output directory",
+                    found.display()
+                ),
+            ));
+        }
+        (c, Some(found.join("aggregate.json")))
+    } else {
+        (found.clone(), None)
+    };
+    let exp = ExperimentConfig::load(&config_path, &[]).map_err(|e| {
+        ConfigError::new(
+            "material",
+            format!(
+                "{} is not a valid experiment config: {e}",
+                config_path.display()
+            ),
+        )
+    })?;
+    let d = crate::experiment::builder::derive(&exp.aggregate, &exp.contact, &exp.time);
+    // the region by name from any case of the experiment (the first case's outermost region
+    // by default)
+    let all: Vec<crate::layout::Region> = exp.cases.iter().flat_map(|c| c.regions()).collect();
+    let region = match t.get("region") {
+        None => exp.cases[0]
+            .regions()
+            .last()
+            .expect("a layout has regions")
+            .clone(),
+        Some(v) => {
+            let name = v.as_str().unwrap_or("");
+            all.iter()
+                .find(|g| g.name == name)
+                .cloned()
+                .ok_or_else(|| {
+                    let mut names: Vec<&str> = all.iter().map(|g| g.name.as_str()).collect();
+                    names.dedup();
+                    ConfigError::new(
+                        "region",
+                        format!(
+                            "got `{v}`; the material's layouts have {}",
+                            quote_list(&names)
+                        ),
+                    )
+                })?
+        }
+    };
+    // σ_yy as the run maps it: with the built aggregate's porosity and coordination where the
+    // material is an output directory, else with the experiment's guesses
+    let (porosity, coordination, source) = match aggregate
+        .as_deref()
+        .and_then(|p| std::fs::read_to_string(p).ok())
+    {
+        Some(text) => {
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| ConfigError::new("material", format!("aggregate.json: {e}")))?;
+            let b = &v["build"];
+            (
+                b["porosity"].as_f64().unwrap_or(f64::NAN),
+                b["coordination"].as_f64().unwrap_or(f64::NAN),
+                "the run's mapping with the built aggregate's porosity and coordination",
+            )
+        }
+        None => (
+            exp.aggregate.porosity_guess,
+            exp.aggregate.coordination_guess,
+            "the run's mapping with the experiment's porosity_guess and coordination_guess (name the output directory for the built aggregate's)",
+        ),
+    };
+    if !(porosity.is_finite() && coordination.is_finite()) {
+        return Err(ConfigError::new(
+            "material",
+            "aggregate.json lacks build.porosity or build.coordination",
+        ));
+    }
+    let phi = exp.friction_angle_deg.to_radians();
+    // normalised units: ρ_bulk = 1, R = 1, π G ρ = 1, so the stress unit is 1
+    let sigma = match exp.cohesion.mapping {
+        crate::experiment::config::CohesionMapping::Rumpf => {
+            crate::experiment::scaling::tensile_strength_for_cohesion(
+                region.material.cohesion,
+                porosity,
+                coordination,
+                phi,
+            )
+        }
+        crate::experiment::config::CohesionMapping::Direct => region.material.cohesion,
+    };
+    let auto = AutoInputs {
+        mean_radius: d.mean_radius,
+        overlap_fraction: exp.aggregate.overlap_target,
+        porosity: exp.aggregate.porosity_guess,
+        coordination: exp.aggregate.coordination_guess,
+    };
+    let names = vec![region.name.clone()];
+    let strengths = Strengths {
+        region: vec![sigma],
+        pair: vec![vec![sigma]],
+    };
+    let sample = sample_of(
+        sample_t,
+        Some(d.mean_radius),
+        Some(exp.aggregate.radius_ratio),
+        Some(d.grain_density),
+    )?;
+    let engine = exp.contact.engine_table(&names, &strengths, &auto)?;
+    let power = power_of(&PairTable::from_config(&engine, &names)?, "material")?;
+    let mut prep_spec = exp.contact.clone();
+    prep_spec.slots = with_friction(&prep_spec.slots, sample.preparation_friction);
+    prep_spec.materials = prep_spec
+        .materials
+        .iter()
+        .map(|(k, v)| (k.clone(), with_friction(v, sample.preparation_friction)))
+        .collect();
+    let preparation = prep_spec.engine_table(&names, &strengths, &auto)?;
+    let _ = p_max;
+    let source = MaterialSource {
+        experiment: Some(found.clone()),
+        region: region.name.clone(),
+        tensile_strength: Some(sigma),
+        nominal_cohesion: Some(region.material.cohesion),
+        strength_source: source.into(),
+    };
+    Ok((
+        sample,
+        Law {
+            experiment: Some(exp),
+            table: engine,
+            preparation,
+            names,
+            power,
+            source,
+        },
+    ))
+}
+
+fn tests_of(t: &toml::Table) -> Result<Vec<TestSpec>, ConfigError> {
+    let arr = t
+        .get("test")
+        .and_then(|v| v.as_array())
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| {
+            ConfigError::new(
+                "test",
+                format!(
+                    "missing; one or more [[test]] tables with kind = {}",
+                    quote_list(&TEST_KINDS)
+                ),
+            )
+        })?;
+    arr.iter()
+        .enumerate()
+        .map(|(i, v)| test_of(v, &format!("test[{i}]")))
+        .collect()
+}
+
+fn test_of(v: &toml::Value, key: &str) -> Result<TestSpec, ConfigError> {
+    let t = v
+        .as_table()
+        .ok_or_else(|| ConfigError::new(key, "expected a table"))?;
+    reject_unknown_keys(
+        t,
+        key,
+        &["kind", "b", "confining", "axial_strain", "inertial_number"],
+    )?;
+    let kind_key = join_key(key, "kind");
+    let name = t.get("kind").and_then(|k| k.as_str()).ok_or_else(|| {
+        ConfigError::new(
+            &kind_key,
+            format!("missing; one of {}", quote_list(&TEST_KINDS)),
+        )
+    })?;
+    let name: &'static str = TEST_KINDS.iter().find(|k| **k == name).ok_or_else(|| {
+        ConfigError::new(
+            &kind_key,
+            format!(
+                "unknown test kind \"{name}\"; allowed: {}",
+                quote_list(&TEST_KINDS)
+            ),
+        )
+    })?;
+    let b = match (name, t.get("b")) {
+        ("true-triaxial", None) => {
+            return Err(ConfigError::new(
+                join_key(key, "b"),
+                "missing; a true-triaxial test needs b in [0, 1]",
+            ));
+        }
+        ("true-triaxial", Some(_)) => number(t, "b", key, None)?,
+        (_, Some(_)) => {
+            return Err(ConfigError::new(
+                join_key(key, "b"),
+                format!("only for \"true-triaxial\" (\"{name}\" fixes b)"),
+            ));
+        }
+        ("triaxial-compression", None) => 0.0,
+        _ => 1.0,
+    };
+    if !(0.0..=1.0).contains(&b) {
+        return Err(ConfigError::new(
+            join_key(key, "b"),
+            format!("got {b}; b = (s2 - s3)/(s1 - s3) must lie in [0, 1]"),
+        ));
+    }
+    let ckey = join_key(key, "confining");
+    let confining = t
+        .get("confining")
+        .and_then(|c| c.as_array())
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| ConfigError::new(&ckey, "missing; an array of confining pressures > 0"))?
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let x = x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+            x.filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| {
+                ConfigError::new(
+                    format!("{ckey}[{i}]"),
+                    "expected a pressure > 0 (compressive magnitude)",
+                )
+            })
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
+    let axial_strain = number(t, "axial_strain", key, Some(0.15))?;
+    if !(axial_strain > 0.0 && axial_strain < 0.5) {
+        return Err(ConfigError::new(
+            join_key(key, "axial_strain"),
+            format!("got {axial_strain}; must lie in (0, 0.5)"),
+        ));
+    }
+    let inertial_number = number(t, "inertial_number", key, Some(1.0e-3))?;
+    if !(inertial_number > 0.0 && inertial_number <= 0.1) {
+        return Err(ConfigError::new(
+            join_key(key, "inertial_number"),
+            format!("got {inertial_number}; must lie in (0, 0.1] (quasi-static: <= 1e-3)"),
+        ));
+    }
+    Ok(TestSpec {
+        kind: TestKind { name, b },
+        confining,
+        axial_strain,
+        inertial_number,
+    })
+}
+
+fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
+    let default: Vec<toml::Value> = [
+        "{ model = \"mohr-coulomb\" }",
+        "{ model = \"drucker-prager\", fit = \"compression\" }",
+        "{ model = \"drucker-prager\", fit = \"extension\" }",
+        "{ model = \"drucker-prager\", fit = \"inscribed\" }",
+    ]
+    .iter()
+    .map(|s| format!("x = {s}").parse::<toml::Table>().expect("toml")["x"].clone())
+    .collect();
+    let items = match t.get("criteria") {
+        None => default,
+        Some(v) => v
+            .as_array()
+            .filter(|a| !a.is_empty())
+            .cloned()
+            .ok_or_else(|| {
+                ConfigError::new("criteria", "expected a non-empty array of criterion tables")
+            })?,
+    };
+    let mut out: Vec<Box<dyn YieldCriterion>> = Vec::new();
+    for (i, v) in items.iter().enumerate() {
+        let key = format!("criteria[{i}]");
+        let c = build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, &key)?;
+        if out.iter().any(|o| o.label() == c.label()) {
+            return Err(ConfigError::new(
+                key,
+                format!("a second criterion labelled \"{}\"", c.label()),
+            ));
+        }
+        out.push(c);
+    }
+    Ok(out)
+}

@@ -1,0 +1,380 @@
+//! Running the lab: a random gas compressed isotropically to each confining pressure, then
+//! sheared along a stress path by the servo, with the curves, peaks and critical states.
+
+use super::cell::{AxisControl, Cell, CellState, Servo, periodic_box};
+use super::config::{LabConfig, TestSpec};
+use crate::dem::config::PairTable;
+use crate::dem::particles::{Particles, Vec3};
+use crate::dem::simulation::Simulation;
+use crate::experiment::builder::SplitMix;
+use crate::stress::PrincipalStresses;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Steps between two servo updates.
+const SEGMENT: u64 = 20;
+/// Solid fraction of the initial gas.
+const GAS_SOLID_FRACTION: f64 = 0.2;
+/// Relative stress tolerance of the preparation's equilibrium.
+const PREP_TOLERANCE: f64 = 0.01;
+/// Fraction of the stress error the servo corrects per segment while shearing (measured: 0.05
+/// let the held stresses drift by 26-28 % of p in a 300-grain cell at I = 1e-3, 0.5 by 3 %,
+/// 1.0 by 1.8 % at worst and 1.6 % rms, 2.0 by 1.8 % at worst and 0.8 % rms; the gain is
+/// against the affine (Voigt) estimate of the stiffness, which overestimates the real one).
+const SERVO_GAIN: f64 = 2.0;
+/// Largest drift of a held stress (over p) that a test may report; beyond, it fails.
+const MAX_SERVO_ERROR: f64 = 0.05;
+
+/// One row of a test's curve. Stresses are compressive magnitudes s1 ≥ s2 ≥ s3 (stress).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CurveRow {
+    /// Axial (major) compressive strain, engineering: (L0 − L)/L0.
+    pub axial_strain: f64,
+    /// Volumetric strain, compression positive: (V0 − V)/V0.
+    pub volumetric_strain: f64,
+    /// Principal compressive stresses s1 ≥ s2 ≥ s3.
+    pub s: [f64; 3],
+    /// Porosity.
+    pub porosity: f64,
+    /// Mean contacts per grain.
+    pub coordination: f64,
+}
+
+/// A principal state, reported tension positive as everywhere in talus (σ1 ≥ σ2 ≥ σ3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StatePoint {
+    /// σ1 ≥ σ2 ≥ σ3, tension positive (stress).
+    pub sigma: [f64; 3],
+    /// Axial compressive strain at that state.
+    pub axial_strain: f64,
+}
+
+/// The outcome of one test at one confining pressure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TestResult {
+    /// Test kind (`triaxial-compression`, ...).
+    pub kind: String,
+    /// Confining pressure (compressive magnitude).
+    pub confining: f64,
+    /// b = (s2 − s3)/(s1 − s3) asked for.
+    pub b: f64,
+    /// The state of largest deviator s1 − s3.
+    pub peak: StatePoint,
+    /// The mean state over the last fifth of the strain budget.
+    pub critical: StatePoint,
+    /// Porosity after the isotropic compression.
+    pub porosity: f64,
+    /// Coordination after the isotropic compression.
+    pub coordination: f64,
+    /// I = ε̇ d sqrt(ρ/p) of the axial drive.
+    pub inertial_number: f64,
+    /// Largest servo error of the held stresses during shearing (after 1 % strain), / p.
+    pub servo_error: f64,
+    /// Root mean square of that error over the shearing (after 1 % strain), / p.
+    pub servo_error_rms: f64,
+    /// Steps taken (preparation and shearing).
+    pub steps: u64,
+    /// The curve.
+    #[serde(skip)]
+    pub curve: Vec<CurveRow>,
+}
+
+/// Radii and time step of the sample.
+struct Grains {
+    min_radius: f64,
+    max_radius: f64,
+    mean_diameter: f64,
+    dt: f64,
+}
+
+fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
+    let s = &cfg.sample;
+    let q = s.radius_ratio;
+    let max_radius = 2.0 * s.radius / (1.0 + q);
+    let min_radius = q * max_radius;
+    // the stiffest contact expected: the Rumpf force at the largest pressure (porosity 0.4,
+    // six contacts), on the law's power-law spring
+    let d = 2.0 * s.radius;
+    let force = p_max * PI * d * d / (0.6 * 6.0);
+    let m_eff = 0.5 * s.density * 4.0 / 3.0 * PI * min_radius.powi(3);
+    let dt = cfg
+        .pair_table(false)
+        .laws
+        .iter()
+        .map(|law| {
+            let w = crate::dem::contact::ContactWork::default();
+            let k = law.normal.elastic(1.0, &w).0;
+            let overlap = (force / k).powf(1.0 / cfg.power);
+            let k_lin = law.normal.elastic(overlap, &w).1;
+            PI * (m_eff / k_lin).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
+        / cfg.steps_per_contact;
+    Grains {
+        min_radius,
+        max_radius,
+        mean_diameter: d,
+        dt,
+    }
+}
+
+/// A random gas of non-overlapping grains in a cube at solid fraction [`GAS_SOLID_FRACTION`].
+fn gas(cfg: &LabConfig, g: &Grains) -> (Particles, f64) {
+    let s = &cfg.sample;
+    let mut rng = SplitMix(s.seed ^ 0x1AB_0001);
+    let radii: Vec<f64> = (0..s.grains)
+        .map(|_| g.min_radius + (g.max_radius - g.min_radius) * rng.uniform())
+        .collect();
+    let solid: f64 = radii.iter().map(|a| 4.0 / 3.0 * PI * a.powi(3)).sum();
+    let side = (solid / GAS_SOLID_FRACTION).cbrt();
+    let mut p = Particles::default();
+    let cell = 2.0 * g.max_radius;
+    let cells = (side / cell).floor().max(1.0) as i64;
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
+    let key = |x: &Vec3| {
+        [0, 1, 2].map(|k| ((x[k] / side * cells as f64).floor() as i64).rem_euclid(cells))
+    };
+    let box_ = periodic_box([0.0; 3], [side; 3]);
+    for &a in &radii {
+        loop {
+            let x = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * side;
+            let k = key(&x);
+            let free = (-1..=1).all(|dx| {
+                (-1..=1).all(|dy| {
+                    (-1..=1).all(|dz| {
+                        let c = [0, 1, 2].map(|m| (k[m] + [dx, dy, dz][m]).rem_euclid(cells));
+                        grid.get(&c).is_none_or(|list| {
+                            list.iter().all(|&j| {
+                                box_.displacement(&x, &p.position[j]).norm() >= a + p.radius[j]
+                            })
+                        })
+                    })
+                })
+            });
+            if free {
+                grid.entry(k).or_default().push(p.len());
+                p.push(x, a, s.density, 0);
+                break;
+            }
+        }
+    }
+    (p, side)
+}
+
+fn new_cell(cfg: &LabConfig, g: &Grains, table: PairTable) -> Cell {
+    let (p, side) = gas(cfg, g);
+    let sim = Simulation::new(
+        p,
+        table,
+        Vec::new(),
+        periodic_box([0.0; 3], [side; 3]),
+        g.dt,
+        0.2 * cfg.sample.radius,
+    );
+    Cell {
+        sim,
+        lo: [0.0; 3],
+        len: [side; 3],
+        power: cfg.power,
+    }
+}
+
+/// Whether every axis holds its target within the tolerance.
+fn at_rest(state: &CellState, target: f64) -> bool {
+    (0..3).all(|a| (state.stress[(a, a)] - target).abs() <= PREP_TOLERANCE * target.abs())
+}
+
+/// Compress the gas isotropically to pressure p with the preparation law, then switch to the
+/// test law and settle again. Returns the steps taken.
+fn prepare(cell: &mut Cell, cfg: &LabConfig, g: &Grains, p: f64) -> Result<u64, String> {
+    let rate = 1e-2 * (p / cfg.sample.density).sqrt() / g.mean_diameter;
+    let servo = Servo {
+        gain: 0.05,
+        max_rate: rate,
+    };
+    let control = [AxisControl::Stress(-p); 3];
+    let duration = SEGMENT as f64 * cell.sim.dt;
+    // the gas must shrink to about 0.6 solid fraction: ln(3)/3 per axis at the full rate
+    let budget = (20.0 * (3f64.ln() / 3.0) / (rate * duration)) as u64 * SEGMENT + 200_000;
+    let mut steps = 0u64;
+    let mut switched = false;
+    let mut calm = 0;
+    while steps < budget {
+        let state = cell.measure();
+        if at_rest(&state, -p) {
+            calm += 1;
+        } else {
+            calm = 0;
+        }
+        if calm >= 10 {
+            if switched {
+                cell.sim.boundary.strain_rate = None;
+                return Ok(steps);
+            }
+            cell.sim.table = cfg.pair_table(false);
+            switched = true;
+            calm = 0;
+        }
+        let rates = servo.rates(&control, &state, duration);
+        cell.deform(rates, SEGMENT)
+            .map_err(|e| format!("preparation at p = {p}: {e}"))?;
+        steps += SEGMENT;
+    }
+    Err(format!(
+        "preparation at p = {p}: the cell did not settle at the pressure within {budget} steps (stress {:?})",
+        [0, 1, 2].map(|a| cell.measure().stress[(a, a)])
+    ))
+}
+
+/// Compressive principal magnitudes s1 ≥ s2 ≥ s3 of a tension-positive stress.
+fn compressive(state: &CellState) -> [f64; 3] {
+    let p = PrincipalStresses::of(&state.stress).0; // σ1 ≥ σ2 ≥ σ3
+    [-p[2], -p[1], -p[0]]
+}
+
+fn tension_positive(s: [f64; 3]) -> [f64; 3] {
+    [-s[2], -s[1], -s[0]]
+}
+
+/// Run one test at one confining pressure: prepare, then shear. `progress(fraction)`.
+pub fn run_test(
+    cfg: &LabConfig,
+    test: &TestSpec,
+    p: f64,
+    progress: &dyn Fn(f64),
+) -> Result<TestResult, String> {
+    let p_max = cfg
+        .tests
+        .iter()
+        .flat_map(|t| t.confining.iter().copied())
+        .fold(0.0, f64::max);
+    let g = grains_of(cfg, p_max);
+    let mut cell = new_cell(cfg, &g, cfg.pair_table(true));
+    let prep_steps = prepare(&mut cell, cfg, &g, p)?;
+    let start = cell.measure();
+    let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
+    let servo = Servo {
+        gain: SERVO_GAIN,
+        max_rate: 10.0 * rate,
+    };
+    let duration = SEGMENT as f64 * cell.sim.dt;
+    let (l0, v0) = (cell.len, cell.volume());
+    let total = (test.axial_strain / (rate * duration)).ceil() as u64;
+    let record_every = (total / 400).max(1);
+    let mut curve = Vec::new();
+    let mut servo_error = 0.0f64;
+    let (mut error_sq, mut error_n) = (0.0f64, 0u64);
+    for k in 0..=total {
+        let state = cell.measure();
+        let axial = (l0[2] - cell.len[2]) / l0[2];
+        let s_z = -state.stress[(2, 2)];
+        let s2_target = p + test.kind.b * (s_z - p);
+        if axial > 0.01 {
+            let e_y = (-state.stress[(1, 1)] - p).abs() / p;
+            let e_x = (-state.stress[(0, 0)] - s2_target).abs() / p;
+            servo_error = servo_error.max(e_x).max(e_y);
+            error_sq += 0.5 * (e_x * e_x + e_y * e_y);
+            error_n += 1;
+        }
+        if k % record_every == 0 || k == total {
+            curve.push(CurveRow {
+                axial_strain: axial,
+                volumetric_strain: (v0 - cell.volume()) / v0,
+                s: compressive(&state),
+                porosity: state.porosity,
+                coordination: state.coordination,
+            });
+            progress(k as f64 / total as f64);
+        }
+        if k == total {
+            break;
+        }
+        let control = [
+            AxisControl::Stress(-s2_target),
+            AxisControl::Stress(-p),
+            AxisControl::Rate(-rate),
+        ];
+        let rates = servo.rates(&control, &state, duration);
+        cell.deform(rates, SEGMENT)
+            .map_err(|e| format!("{} at p = {p}: {e}", test.kind.name))?;
+    }
+    let servo = ServoErrors {
+        max: servo_error,
+        rms: (error_sq / error_n.max(1) as f64).sqrt(),
+    };
+    judge_curve(
+        test,
+        p,
+        curve,
+        &start,
+        rate * g.mean_diameter * (cfg.sample.density / p).sqrt(),
+        servo,
+        prep_steps + total * SEGMENT,
+    )
+}
+
+/// How far the held stresses strayed from their targets while shearing, over p.
+struct ServoErrors {
+    max: f64,
+    rms: f64,
+}
+
+/// Peak, critical state and the diagnosis of a curve.
+fn judge_curve(
+    test: &TestSpec,
+    p: f64,
+    curve: Vec<CurveRow>,
+    start: &CellState,
+    inertial_number: f64,
+    servo: ServoErrors,
+    steps: u64,
+) -> Result<TestResult, String> {
+    let servo_error = servo.max;
+    let deviator = |r: &CurveRow| r.s[0] - r.s[2];
+    let (peak_at, peak) = curve
+        .iter()
+        .enumerate()
+        .max_by(|a, b| deviator(a.1).total_cmp(&deviator(b.1)))
+        .ok_or("an empty curve")?;
+    let end = curve.last().expect("not empty").axial_strain;
+    if peak.axial_strain > 0.95 * end {
+        return Err(format!(
+            "{} at p = {p}: the deviator still rises at the end of the strain budget ({:.3}); no peak to report: raise axial_strain",
+            test.kind.name, end
+        ));
+    }
+    let _ = peak_at;
+    let tail: Vec<&CurveRow> = curve
+        .iter()
+        .filter(|r| r.axial_strain >= 0.8 * end)
+        .collect();
+    let n = tail.len().max(1) as f64;
+    let mean = [0, 1, 2].map(|a| tail.iter().map(|r| r.s[a]).sum::<f64>() / n);
+    if servo_error > MAX_SERVO_ERROR {
+        return Err(format!(
+            "{} at p = {p}: the servo lost the held stresses by {:.1} % of p; lower inertial_number",
+            test.kind.name,
+            100.0 * servo_error
+        ));
+    }
+    Ok(TestResult {
+        kind: test.kind.name.into(),
+        confining: p,
+        b: test.kind.b,
+        peak: StatePoint {
+            sigma: tension_positive(peak.s),
+            axial_strain: peak.axial_strain,
+        },
+        critical: StatePoint {
+            sigma: tension_positive(mean),
+            axial_strain: end,
+        },
+        porosity: start.porosity,
+        coordination: start.coordination,
+        inertial_number,
+        servo_error,
+        servo_error_rms: servo.rms,
+        steps,
+        curve,
+    })
+}

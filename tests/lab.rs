@@ -1,0 +1,256 @@
+//! The virtual laboratory: the cell's stress against a closed form, a small triaxial campaign
+//! on a cohesionless material, and bad lab configs.
+
+use talus::core::dem::config::PairTable;
+use talus::core::dem::particles::{Particles, Vec3};
+use talus::core::dem::simulation::Simulation;
+use talus::core::lab::cell::{Cell, periodic_box};
+mod common;
+use common::{assert_fails_with, talus};
+
+fn hertz(k: f64) -> PairTable {
+    let t: toml::Table = format!("[contact.normal]\nmodel = \"hertz\"\nstiffness = {k:e}\n")
+        .parse()
+        .unwrap();
+    PairTable::from_config(&t, &["grain".to_string()]).unwrap()
+}
+
+/// A simple cubic lattice of spheres of radius a at spacing s < 2a in a periodic box: every
+/// grain has six contacts carrying F = k (2a − s)^{3/2}, so the Love-Weber stress is −F/s² on
+/// each axis (tension positive), with no shear, and the stiffness dσ/dε is dF/dξ / s.
+#[test]
+fn love_weber_stress_of_a_compressed_lattice_is_its_closed_form() {
+    let (a, s, n, k) = (0.5, 0.99, 4usize, 1.0e4);
+    let mut p = Particles::default();
+    for x in 0..n {
+        for y in 0..n {
+            for z in 0..n {
+                let pos = Vec3::new(x as f64, y as f64, z as f64) * s + Vec3::repeat(0.5 * s);
+                p.push(pos, a, 1.0, 0);
+            }
+        }
+    }
+    let side = n as f64 * s;
+    let sim = Simulation::new(
+        p,
+        hertz(k),
+        Vec::new(),
+        periodic_box([0.0; 3], [side; 3]),
+        1e-4,
+        0.05,
+    );
+    let mut cell = Cell {
+        sim,
+        lo: [0.0; 3],
+        len: [side; 3],
+        power: 1.5,
+    };
+    cell.sim.compute_forces().unwrap();
+    let st = cell.measure();
+    let xi: f64 = 2.0 * a - s;
+    let f = k * xi.powf(1.5);
+    for i in 0..3 {
+        assert!(
+            (st.stress[(i, i)] + f / (s * s)).abs() < 1e-12 * f / (s * s),
+            "{}",
+            st.stress
+        );
+        for j in 0..3 {
+            if i != j {
+                assert!(st.stress[(i, j)].abs() < 1e-12 * f, "{}", st.stress);
+            }
+        }
+        let stiffness = 1.5 * k * xi.sqrt() / s;
+        assert!(
+            (st.stiffness[i] - stiffness).abs() < 1e-9 * stiffness,
+            "{:?}",
+            st.stiffness
+        );
+    }
+    assert!((st.coordination - 6.0).abs() < 1e-12);
+    // an affine stretch keeps every grain in the box and scales the box
+    cell.deform([1e-3, 0.0, -1e-3], 10).unwrap();
+    let factor = 1.0 + 1e-3 * 10.0 * 1e-4;
+    assert!((cell.len[0] - side * factor).abs() < 1e-12);
+    assert!(
+        cell.positions()
+            .iter()
+            .all(|x| (0..3).all(|m| x[m] >= 0.0 && x[m] < cell.len[m]))
+    );
+}
+
+const LAB: &str = r#"
+name = "small"
+[sample]
+grains = 300
+radius = 0.5
+radius_ratio = 0.8
+density = 1.0
+seed = 1
+[contact.normal]
+model = "hertz"
+stiffness = 1.0e5
+[contact.damping]
+model = "restitution"
+coefficient = 0.3
+[contact.tangential]
+model = "linear-spring"
+stiffness = 2000.0
+friction = 0.5
+[[test]]
+kind = "triaxial-compression"
+confining = [1.0, 2.0, 4.0]
+axial_strain = 0.08
+inertial_number = 1.0e-3
+"#;
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("talus-lab-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Dense frictional spheres (μ = 0.5, no rolling resistance, prepared frictionless) peak at
+/// friction angles of about 25-40° in DEM triaxial tests and soften towards critical-state
+/// angles of about 20-28° (Thornton 2000, Géotechnique 50:43; Goncu & Luding 2013, Acta
+/// Geotechnica 8:629): the fitted Mohr-Coulomb peak angle must fall there, the end of the
+/// (short, 8 %) shearing must not be stronger than the peak, the cohesion must vanish within
+/// three standard errors of a 300-grain cell, and the servo must hold the lateral stresses.
+/// (The stiff contacts, overlaps below 0.5 % of a radius, keep the envelope close to straight:
+/// at k_n = 1e4 the same cells give an apparent c of −0.16 ± 0.03.)
+#[test]
+fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
+    let d = scratch("mc");
+    let cfg = d.join("lab.toml");
+    std::fs::write(&cfg, LAB).unwrap();
+    let out = d.join("out");
+    let (code, text, err) = talus(&["lab", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}\n{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let mc = &s["fit"]["Mohr-Coulomb"];
+    let phi = mc["friction_angle_deg"].as_f64().unwrap();
+    assert!((25.0..40.0).contains(&phi), "peak phi {phi}: {mc}");
+    let phi_cs = s["fit_critical"]["Mohr-Coulomb"]["friction_angle_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (15.0..=phi + 0.5).contains(&phi_cs),
+        "critical phi {phi_cs} against peak {phi}"
+    );
+    // c ≈ 0: within three standard errors, and small against the pressures (1-4)
+    let (c, err_c) = (
+        mc["cohesion"].as_f64().unwrap(),
+        mc["cohesion_error"].as_f64().unwrap(),
+    );
+    assert!(
+        err_c.is_finite() && c.abs() <= 3.0 * err_c,
+        "c {c} +- {err_c}"
+    );
+    for t in s["tests"].as_array().unwrap() {
+        // the held stresses: within 1 % of p on average while shearing, 5 % at worst
+        let (rms, max) = (
+            t["servo_error_rms"].as_f64().unwrap(),
+            t["servo_error"].as_f64().unwrap(),
+        );
+        assert!(rms < 0.01 && max < 0.05, "servo error rms {rms}, max {max}");
+        let sigma: Vec<f64> = t["peak"]["sigma"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        // tension positive, ordered, all compressive; the least compressive is near -p
+        assert!(
+            sigma[0] >= sigma[1] && sigma[1] >= sigma[2] && sigma[0] < 0.0,
+            "{sigma:?}"
+        );
+        let p = t["confining"].as_f64().unwrap();
+        assert!((sigma[0] + p).abs() < 0.1 * p, "{sigma:?} at p {p}");
+        assert!(t["inertial_number"].as_f64().unwrap() <= 1.0e-3 * (1.0 + 1e-9));
+    }
+    for f in [
+        "triaxial-compression_p1.csv",
+        "stress_strain.png",
+        "pi_plane.svg",
+        "summary.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_lab_configs_name_the_key_and_what_is_allowed() {
+    let d = scratch("bad");
+    let cfg = d.join("lab.toml");
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (
+            LAB.replace("kind = \"triaxial-compression\"", "kind = \"shear-box\""),
+            vec!["test[0].kind", "\"true-triaxial\""],
+        ),
+        (
+            LAB.replace(
+                "kind = \"triaxial-compression\"",
+                "kind = \"true-triaxial\"\nb = 1.5",
+            ),
+            vec!["test[0].b", "[0, 1]"],
+        ),
+        (
+            LAB.replace(
+                "kind = \"triaxial-compression\"",
+                "kind = \"true-triaxial\"",
+            ),
+            vec!["test[0].b", "missing"],
+        ),
+        (
+            LAB.replace("confining = [1.0, 2.0, 4.0]", "confining = [1.0, -2.0]"),
+            vec!["test[0].confining[1]", "> 0"],
+        ),
+        (
+            format!(
+                "material = \"no/such/experiment.toml\"\n{}",
+                &LAB[LAB.find("[[test]]").unwrap()..]
+            ),
+            vec!["material", "not found"],
+        ),
+        (
+            format!(
+                "material = \"lab.toml\"\n{}",
+                &LAB[LAB.find("[[test]]").unwrap()..]
+            ),
+            vec!["material", "not a valid experiment"],
+        ),
+        (
+            LAB.replace("[[test]]", "[[tests]]"),
+            vec!["tests", "\"test\""],
+        ),
+    ];
+    for (text, needles) in cases {
+        std::fs::write(&cfg, &text).unwrap();
+        let mut needles = needles;
+        needles.push("lab.toml");
+        assert_fails_with(
+            &[
+                "lab",
+                cfg.to_str().unwrap(),
+                "--out",
+                d.join("o").to_str().unwrap(),
+            ],
+            &needles,
+        );
+    }
+    // a material's region that its experiment does not have
+    let exp = format!("{}/examples/paper/quick.toml", env!("CARGO_MANIFEST_DIR"));
+    std::fs::write(
+        &cfg,
+        format!(
+            "material = \"{exp}\"\nregion = \"mantle\"\n{}",
+            &LAB[LAB.find("[[test]]").unwrap()..]
+        ),
+    )
+    .unwrap();
+    assert_fails_with(&["lab", cfg.to_str().unwrap()], &["region", "\"shell\""]);
+    let _ = std::fs::remove_dir_all(&d);
+}
