@@ -100,7 +100,7 @@ friction = 0.5
 [[test]]
 kind = "triaxial-compression"
 confining = [1.0, 2.0, 4.0]
-axial_strain = 0.08
+axial_strain = 0.12
 inertial_number = 1.0e-3
 "#;
 
@@ -114,11 +114,10 @@ fn scratch(name: &str) -> std::path::PathBuf {
 /// Dense frictional spheres (μ = 0.5, no rolling resistance, prepared frictionless) peak at
 /// friction angles of about 25-40° in DEM triaxial tests and soften towards critical-state
 /// angles of about 20-28° (Thornton 2000, Géotechnique 50:43; Goncu & Luding 2013, Acta
-/// Geotechnica 8:629): the fitted Mohr-Coulomb peak angle must fall there, the end of the
-/// (short, 8 %) shearing must not be stronger than the peak, the cohesion must vanish within
-/// three standard errors of a 300-grain cell, and the servo must hold the lateral stresses.
-/// (The stiff contacts, overlaps below 0.5 % of a radius, keep the envelope close to straight:
-/// at k_n = 1e4 the same cells give an apparent c of −0.16 ± 0.03.)
+/// Geotechnica 8:629): the fitted Mohr-Coulomb angles at the peak and over the last fifth of a
+/// 12 % shearing must fall there, the cohesion must vanish within three standard errors of a
+/// 300-grain cell, and the servo must hold the lateral stresses (measured: φ 29.0° and 24.0°,
+/// c −0.005 ± 0.022, servo 0.25-0.35 % rms and 2.4 % at worst).
 #[test]
 fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
     let d = scratch("mc");
@@ -136,10 +135,10 @@ fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
         .as_f64()
         .unwrap();
     assert!(
-        (15.0..=phi + 0.5).contains(&phi_cs),
+        (18.0..30.0).contains(&phi_cs) && phi_cs < phi,
         "critical phi {phi_cs} against peak {phi}"
     );
-    // c ≈ 0: within three standard errors, and small against the pressures (1-4)
+    // c ≈ 0 within three standard errors
     let (c, err_c) = (
         mc["cohesion"].as_f64().unwrap(),
         mc["cohesion_error"].as_f64().unwrap(),
@@ -149,7 +148,7 @@ fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
         "c {c} +- {err_c}"
     );
     for t in s["tests"].as_array().unwrap() {
-        // the held stresses: within 1 % of p on average while shearing, 5 % at worst
+        // the held stresses: within 1 % of p (rms) while shearing, 5 % at worst
         let (rms, max) = (
             t["servo_error_rms"].as_f64().unwrap(),
             t["servo_error"].as_f64().unwrap(),

@@ -148,30 +148,57 @@ pub enum AxisControl {
     Rate(f64),
 }
 
-/// The servo: per stress-controlled axis, a strain increment −α (σ_aa − σ*)/M_a per segment,
-/// capped by `max_rate` × the segment's duration (and the full cap while the cell has no
-/// stiffness yet, e.g. a gas being compressed).
+/// The servo, proportional-integral on the stress error: per stress-controlled axis a strain
+/// increment −(g e + g_i Σ e) / M_a per segment, e = σ_aa − σ* the error, Σ e its running sum
+/// and M_a the cell's (Voigt) stiffness; capped by `max_rate` × the segment's duration (the
+/// full cap while the cell has no stiffness yet, e.g. a gas being compressed). The integral
+/// removes the lag a purely proportional servo keeps while the driven axis loads the others.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Servo {
     /// Fraction of the stress error corrected per segment.
     pub gain: f64,
+    /// Fraction of the summed stress error corrected per segment.
+    pub integral_gain: f64,
     /// Largest strain rate magnitude the servo may ask for (1/time).
     pub max_rate: f64,
+    /// The running sums of the stress errors (stress).
+    pub integral: [f64; 3],
 }
 
 impl Servo {
+    /// A servo with no history.
+    pub fn new(gain: f64, integral_gain: f64, max_rate: f64) -> Self {
+        Self {
+            gain,
+            integral_gain,
+            max_rate,
+            integral: [0.0; 3],
+        }
+    }
+
     /// The strain rate of each axis for the next segment of duration `duration`.
-    pub fn rates(&self, control: &[AxisControl; 3], state: &CellState, duration: f64) -> [f64; 3] {
+    pub fn rates(
+        &mut self,
+        control: &[AxisControl; 3],
+        state: &CellState,
+        duration: f64,
+    ) -> [f64; 3] {
         [0, 1, 2].map(|a| match control[a] {
             AxisControl::Rate(r) => r,
             AxisControl::Stress(target) => {
                 let error = state.stress[(a, a)] - target;
                 let m = state.stiffness[a];
-                let wanted = if m > 0.0 {
-                    -self.gain * error / m / duration
-                } else {
-                    -error.signum() * self.max_rate
-                };
+                if m <= 0.0 {
+                    self.integral[a] = 0.0;
+                    return -error.signum() * self.max_rate;
+                }
+                self.integral[a] += error;
+                let wanted =
+                    -(self.gain * error + self.integral_gain * self.integral[a]) / m / duration;
+                if wanted.abs() > self.max_rate {
+                    // saturated: do not wind the integral up
+                    self.integral[a] -= error;
+                }
                 wanted.clamp(-self.max_rate, self.max_rate)
             }
         })

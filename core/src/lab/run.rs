@@ -19,9 +19,12 @@ const GAS_SOLID_FRACTION: f64 = 0.2;
 const PREP_TOLERANCE: f64 = 0.01;
 /// Fraction of the stress error the servo corrects per segment while shearing (measured: 0.05
 /// let the held stresses drift by 26-28 % of p in a 300-grain cell at I = 1e-3, 0.5 by 3 %,
-/// 1.0 by 1.8 % at worst and 1.6 % rms, 2.0 by 1.8 % at worst and 0.8 % rms; the gain is
-/// against the affine (Voigt) estimate of the stiffness, which overestimates the real one).
-const SERVO_GAIN: f64 = 2.0;
+/// 1.0 by 1.8 % at worst and 1.6 % rms, 2.0 by 1.8 % and 0.8 % rms, but 2.0 oscillates in the
+/// stiffer cells of grains with rolling resistance; the gain is against the affine (Voigt)
+/// estimate of the stiffness, which overestimates the real one, so 1.0 cannot overshoot).
+const SERVO_GAIN: f64 = 1.0;
+/// Fraction of the summed stress error corrected per segment while shearing.
+const SERVO_INTEGRAL_GAIN: f64 = 0.05;
 /// Largest drift of a held stress (over p) that a test may report; beyond, it fails.
 const MAX_SERVO_ERROR: f64 = 0.05;
 
@@ -188,10 +191,7 @@ fn at_rest(state: &CellState, target: f64) -> bool {
 /// test law and settle again. Returns the steps taken.
 fn prepare(cell: &mut Cell, cfg: &LabConfig, g: &Grains, p: f64) -> Result<u64, String> {
     let rate = 1e-2 * (p / cfg.sample.density).sqrt() / g.mean_diameter;
-    let servo = Servo {
-        gain: 0.05,
-        max_rate: rate,
-    };
+    let mut servo = Servo::new(0.05, 0.0, rate);
     let control = [AxisControl::Stress(-p); 3];
     let duration = SEGMENT as f64 * cell.sim.dt;
     // the gas must shrink to about 0.6 solid fraction: ln(3)/3 per axis at the full rate
@@ -253,10 +253,7 @@ pub fn run_test(
     let prep_steps = prepare(&mut cell, cfg, &g, p)?;
     let start = cell.measure();
     let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
-    let servo = Servo {
-        gain: SERVO_GAIN,
-        max_rate: 10.0 * rate,
-    };
+    let mut servo = Servo::new(SERVO_GAIN, SERVO_INTEGRAL_GAIN, 10.0 * rate);
     let duration = SEGMENT as f64 * cell.sim.dt;
     let (l0, v0) = (cell.len, cell.volume());
     let total = (test.axial_strain / (rate * duration)).ceil() as u64;
