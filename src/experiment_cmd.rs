@@ -5,8 +5,6 @@ use crate::plot::{Panel, Series, Stroke, write_figure};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use talus_core::error::ConfigError;
 use talus_core::experiment::builder::derive;
 use talus_core::experiment::config::ExperimentConfig;
@@ -120,14 +118,6 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
         prep.build.porosity, prep.build.coordination
     ));
     let n = cfg.cases.len();
-    let cores = std::thread::available_parallelism()
-        .map(|c| c.get())
-        .unwrap_or(1);
-    let concurrent = n.min(cores).max(1);
-    let threads = (cores / concurrent).max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<RunResult, String>>>> =
-        Mutex::new((0..n).map(|_| None).collect());
     let case_bars: Vec<ProgressBar> = (0..n)
         .map(|k| {
             bars.add(
@@ -137,46 +127,24 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
             )
         })
         .collect();
-    std::thread::scope(|s| {
-        for _ in 0..concurrent {
-            s.spawn(|| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .expect("pool");
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    if k >= n {
-                        break;
-                    }
-                    let bar = &case_bars[k];
-                    let r = pool.install(|| {
-                        run_case(&cfg, k, &prep, &run_dir(out, k), &|p| {
-                            bar.set_position((p.fraction * 1000.0) as u64);
-                            bar.set_message(format!(
-                                "step {} t {:.1} spin {:.4}",
-                                p.step, p.time, p.spin
-                            ));
-                        })
-                    });
-                    match &r {
-                        Ok(res) => bar.finish_with_message(format!(
-                            "peak {:.4} at t {:.1}",
-                            res.peak_spin, res.peak_time
-                        )),
-                        Err(e) => bar.abandon_with_message(e.clone()),
-                    }
-                    results.lock().expect("lock")[k] = Some(r);
-                }
-            });
+    let results = crate::jobs::run_side_by_side(n, |k| {
+        let bar = &case_bars[k];
+        let r = run_case(&cfg, k, &prep, &run_dir(out, k), &|p| {
+            bar.set_position((p.fraction * 1000.0) as u64);
+            bar.set_message(format!(
+                "step {} t {:.1} spin {:.4}",
+                p.step, p.time, p.spin
+            ));
+        });
+        match &r {
+            Ok(res) => bar.finish_with_message(format!(
+                "peak {:.4} at t {:.1}",
+                res.peak_spin, res.peak_time
+            )),
+            Err(e) => bar.abandon_with_message(e.clone()),
         }
+        r
     });
-    let results: Vec<Result<RunResult, String>> = results
-        .into_inner()
-        .expect("lock")
-        .into_iter()
-        .map(|r| r.expect("every case ran"))
-        .collect();
     let mut ok = Vec::new();
     let mut errors = Vec::new();
     for r in results {

@@ -6,8 +6,6 @@ use crate::plot::{Panel, Series, Stroke, write_figure};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use talus_core::io::write_atomic;
 use talus_core::lab::config::LabConfig;
 use talus_core::lab::fit::fit;
@@ -86,18 +84,9 @@ fn style() -> ProgressStyle {
         .progress_chars("=> ")
 }
 
-/// Every (test, pressure) job, as many at once as there are cores (one thread each).
+/// Every (test, pressure) job, as many at once as there are cores.
 fn run_jobs(cfg: &LabConfig, jobs: &[(usize, f64)]) -> Vec<Result<TestResult, String>> {
     let bars = MultiProgress::new();
-    let n = jobs.len();
-    let cores = std::thread::available_parallelism()
-        .map(|c| c.get())
-        .unwrap_or(1);
-    let concurrent = n.min(cores).max(1);
-    let threads = (cores / concurrent).max(1);
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<TestResult, String>>>> =
-        Mutex::new((0..n).map(|_| None).collect());
     let job_bars: Vec<ProgressBar> = jobs
         .iter()
         .map(|(k, p)| {
@@ -108,37 +97,15 @@ fn run_jobs(cfg: &LabConfig, jobs: &[(usize, f64)]) -> Vec<Result<TestResult, St
             )
         })
         .collect();
-    std::thread::scope(|s| {
-        for _ in 0..concurrent {
-            s.spawn(|| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .expect("pool");
-                loop {
-                    let j = next.fetch_add(1, Ordering::SeqCst);
-                    if j >= n {
-                        break;
-                    }
-                    let (k, p) = jobs[j];
-                    let bar = &job_bars[j];
-                    let r = pool.install(|| {
-                        run_test(cfg, &cfg.tests[k], p, &|f| {
-                            bar.set_position((f * 1000.0) as u64)
-                        })
-                    });
-                    bar.finish();
-                    results.lock().expect("lock")[j] = Some(r);
-                }
-            });
-        }
-    });
-    results
-        .into_inner()
-        .expect("lock")
-        .into_iter()
-        .map(|r| r.expect("every job ran"))
-        .collect()
+    crate::jobs::run_side_by_side(jobs.len(), |j| {
+        let (k, p) = jobs[j];
+        let bar = &job_bars[j];
+        let r = run_test(cfg, &cfg.tests[k], p, &|f| {
+            bar.set_position((f * 1000.0) as u64)
+        });
+        bar.finish();
+        r
+    })
 }
 
 fn curve_name(r: &TestResult) -> String {

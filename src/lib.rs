@@ -1,11 +1,14 @@
 //! # talus
 //!
 //! Granular physics of rubble-pile asteroids: limit analysis of a spinning self-gravitating
-//! core+shell sphere and (coming) soft-sphere DEM. This root package holds the `talus` command
-//! line and re-exports the crates:
+//! layered sphere, the soft-sphere DEM spin-up experiment, and the virtual laboratory. This
+//! root package holds the `talus` command line ([`cli::main`], also the entry point of a user's
+//! binary with its own plugins) and re-exports the crates:
 //!
-//! - [`core`] (`talus-core`): traits, registry, config plumbing, the analytic model;
-//! - [`plugins`] (`talus-plugins`): the shipped yield criteria and body layouts.
+//! - [`core`] (`talus-core`): traits, registry, config plumbing, the analytic model, the DEM
+//!   engine, the experiment and the lab;
+//! - [`plugins`] (`talus-plugins`): the shipped criteria, layouts, contact slots, fields and
+//!   protocols.
 #![warn(missing_docs)]
 
 pub use talus_core as core;
@@ -16,6 +19,7 @@ pub mod bed;
 pub mod cli;
 pub mod experiment_cmd;
 pub mod figures;
+pub mod jobs;
 pub mod lab_cmd;
 pub mod plot;
 pub mod plugins_cmd;

@@ -443,10 +443,26 @@ impl ExperimentConfig {
 /// The criteria judged side by side: `criteria = [{ model = ... }, ...]`, by default
 /// Mohr-Coulomb and Drucker-Prager (its default fit). Labels must differ: they key the outputs.
 fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
-    let default: toml::Value = toml::Value::Array(vec![
-        toml::Value::Table(toml::toml! { model = "mohr-coulomb" }),
-        toml::Value::Table(toml::toml! { model = "drucker-prager" }),
-    ]);
+    criteria_list(t, &["mohr-coulomb", "drucker-prager"])
+}
+
+/// A `criteria` list of a config table (`default`: model names at their default parameters
+/// when the key is absent), built and checked: each criterion validates itself and labels
+/// differ, since they key the outputs. Errors name `criteria[i]`.
+pub fn criteria_list(
+    t: &toml::Table,
+    default: &[&str],
+) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
+    let default = toml::Value::Array(
+        default
+            .iter()
+            .map(|m| {
+                let mut table = toml::Table::new();
+                table.insert("model".into(), toml::Value::String(m.to_string()));
+                toml::Value::Table(table)
+            })
+            .collect(),
+    );
     let list = t.get("criteria").unwrap_or(&default);
     let items = list
         .as_array()

@@ -17,12 +17,12 @@
 //! inertial_number = 1.0e-3
 //! ```
 
-use crate::config::{build_plugin, read_toml_file, reject_unknown_keys};
+use crate::config::{read_toml_file, reject_unknown_keys};
 use crate::dem::config::PairTable;
 use crate::error::{ConfigError, join_key};
 use crate::experiment::config::{ExperimentConfig, apply_overrides};
 use crate::experiment::contact_spec::{AutoInputs, Strengths};
-use crate::registry::{Category, quote_list};
+use crate::registry::quote_list;
 use crate::yield_criterion::YieldCriterion;
 use std::path::{Path, PathBuf};
 
@@ -648,37 +648,19 @@ fn test_of(v: &toml::Value, key: &str) -> Result<TestSpec, ConfigError> {
     })
 }
 
+/// The lab's criteria: `criteria = [...]`, by default Mohr-Coulomb and the three
+/// Drucker-Prager fits.
 fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
-    let default: Vec<toml::Value> = [
-        "{ model = \"mohr-coulomb\" }",
-        "{ model = \"drucker-prager\", fit = \"compression\" }",
-        "{ model = \"drucker-prager\", fit = \"extension\" }",
-        "{ model = \"drucker-prager\", fit = \"inscribed\" }",
-    ]
-    .iter()
-    .map(|s| format!("x = {s}").parse::<toml::Table>().expect("toml")["x"].clone())
-    .collect();
-    let items = match t.get("criteria") {
-        None => default,
-        Some(v) => v
-            .as_array()
-            .filter(|a| !a.is_empty())
-            .cloned()
-            .ok_or_else(|| {
-                ConfigError::new("criteria", "expected a non-empty array of criterion tables")
-            })?,
-    };
-    let mut out: Vec<Box<dyn YieldCriterion>> = Vec::new();
-    for (i, v) in items.iter().enumerate() {
-        let key = format!("criteria[{i}]");
-        let c = build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, &key)?;
-        if out.iter().any(|o| o.label() == c.label()) {
-            return Err(ConfigError::new(
-                key,
-                format!("a second criterion labelled \"{}\"", c.label()),
-            ));
-        }
-        out.push(c);
+    if t.contains_key("criteria") {
+        return crate::experiment::config::criteria_list(t, &[]);
     }
-    Ok(out)
+    let defaults: toml::Table = r#"criteria = [
+        { model = "mohr-coulomb" },
+        { model = "drucker-prager", fit = "compression" },
+        { model = "drucker-prager", fit = "extension" },
+        { model = "drucker-prager", fit = "inscribed" },
+    ]"#
+    .parse()
+    .expect("the lab's default criteria are TOML");
+    crate::experiment::config::criteria_list(&defaults, &[])
 }
