@@ -75,27 +75,38 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
 /// `talus run CONFIG`.
 pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String, CmdError> {
     let cfg = ExperimentConfig::load(config, sets)?;
+    let out = claim_output(out, &cfg.name, &cfg.table, |dir| {
+        format!(
+            "{dir} already holds an experiment with a different config; its results would be reused. \
+             Use a new --out, delete the directory, or `talus resume {dir}` to continue it"
+        )
+    })?;
+    run_in(cfg, &out)
+}
+
+/// The output directory of a command (`out`, else `out/NAME`), created, with the validated
+/// config stored as `config.toml`. A directory that already holds another config is refused
+/// (`refusal(dir)` says why and what to do): its results would otherwise be mixed or reused.
+pub fn claim_output(
+    out: Option<&Path>,
+    name: &str,
+    table: &toml::Table,
+    refusal: impl Fn(&str) -> String,
+) -> Result<PathBuf, CmdError> {
     let out: PathBuf = out
         .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
+        .unwrap_or_else(|| PathBuf::from("out").join(name));
     std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
-    let text = toml::to_string(&cfg.table).map_err(|e| CmdError::Run(e.to_string()))?;
+    let text = toml::to_string(table).map_err(|e| CmdError::Run(e.to_string()))?;
     let stored = out.join("config.toml");
     if let Ok(previous) = std::fs::read_to_string(&stored)
         && previous != text
     {
-        return Err(CmdError::Config(ConfigError::new(
-            "--out",
-            format!(
-                "{} already holds an experiment with a different config; its results would be reused. \
-                 Use a new --out, delete the directory, or `talus resume {}` to continue it",
-                out.display(),
-                out.display()
-            ),
-        )));
+        let dir = out.display().to_string();
+        return Err(CmdError::Config(ConfigError::new("--out", refusal(&dir))));
     }
     write_atomic(&stored, text.as_bytes()).map_err(|e| CmdError::Run(e.to_string()))?;
-    run_in(cfg, &out)
+    Ok(out)
 }
 
 fn style() -> ProgressStyle {

@@ -5,7 +5,7 @@ use crate::experiment_cmd::CmdError;
 use crate::plot::{Panel, Series, Stroke, write_figure};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use talus_core::io::write_atomic;
 use talus_core::lab::config::LabConfig;
 use talus_core::lab::fit::fit;
@@ -20,24 +20,11 @@ pub fn run(
     json_out: bool,
 ) -> Result<String, CmdError> {
     let cfg = LabConfig::load(config, sets)?;
-    let out: PathBuf = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("out").join(&cfg.name));
-    std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
-    let text = toml::to_string(&cfg.table_toml).map_err(|e| CmdError::Run(e.to_string()))?;
-    let stored = out.join("config.toml");
-    if let Ok(previous) = std::fs::read_to_string(&stored)
-        && previous != text
-    {
-        return Err(CmdError::Config(talus_core::error::ConfigError::new(
-            "--out",
-            format!(
-                "{} already holds a lab run with a different config; use a new --out or delete it",
-                out.display()
-            ),
-        )));
-    }
-    write_atomic(&stored, text.as_bytes()).map_err(|e| CmdError::Run(e.to_string()))?;
+    let out = crate::experiment_cmd::claim_output(out, &cfg.name, &cfg.table_toml, |dir| {
+        format!(
+            "{dir} already holds a lab run with a different config; use a new --out or delete it"
+        )
+    })?;
     let jobs: Vec<(usize, f64)> = cfg
         .tests
         .iter()
