@@ -1,5 +1,6 @@
-//! Time talus on a settled bed from a LAMMPS data file (as written by
-//! `../shared/bench/lammps/prep.in`), with the same step count as `bench.in`.
+//! Time talus on a settled bed from a LAMMPS data file (`atom_style sphere`, as the LAMMPS
+//! preparation script of `benches/lammps/compare.sh` writes it), with the step count of its
+//! LAMMPS benchmark run.
 //!
 //! `cargo run --release --example bench_bed -- FILE.data [NWARM] [NSTEPS] [THREADS]`
 //! prints `talus_particle_steps_per_s X` (grains × NSTEPS / wall seconds of the timed run).

@@ -1,6 +1,6 @@
 //! A granular bed for benchmarks: the model class of the seed (Hertz + dashpot + tangential
 //! spring + rolling), periodic in x and y with a floor at z = 0 under uniform gravity, in the SI
-//! units of `../shared/bench/lammps/prep.in` (radii 0.025-0.035 m, density 2000 kg/m³,
+//! units of the LAMMPS benchmark bed (radii 0.025-0.035 m, density 2000 kg/m³,
 //! E = 5e7 Pa, ν = 0.25, g = 9.81 m/s², dt = 1e-4 s), so that talus and LAMMPS time the same bed.
 
 use talus_core::dem::boundary::{Boundary, Wall};
@@ -29,7 +29,7 @@ friction = 0.1
 damping_ratio = 0.3
 "#;
 
-/// A settled bed from a LAMMPS data file (as `../shared/bench/lammps/prep.in` writes it), its
+/// A settled bed from a LAMMPS data file (as the benchmark's preparation script writes it), its
 /// grains renumbered along a space-filling curve as the experiments do (LAMMPS sorts its atoms
 /// spatially too, every 1000 steps by default).
 pub fn read_bed(path: &std::path::Path) -> Result<Packing, String> {
