@@ -361,10 +361,8 @@ fn pi_plane(
                     hi = mid
                 }
             }
-            let s = state(0.5 * (lo + hi)).0;
             // plot the unsorted direction so that the whole curve appears
             let u = e.map(|x| -p_mean + 0.5 * (lo + hi) * x);
-            let _ = s;
             pts.push((
                 (u[0] - u[2]) / 2f64.sqrt() / p_mean,
                 (2.0 * u[1] - u[0] - u[2]) / 6f64.sqrt() / p_mean,

@@ -43,7 +43,6 @@ fn love_weber_stress_of_a_compressed_lattice_is_its_closed_form() {
         sim,
         lo: [0.0; 3],
         len: [side; 3],
-        power: 1.5,
     };
     cell.sim.compute_forces().unwrap();
     let st = cell.measure();

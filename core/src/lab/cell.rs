@@ -22,8 +22,6 @@ pub struct Cell {
     pub lo: [f64; 3],
     /// Box lengths (length).
     pub len: [f64; 3],
-    /// Exponent p of the normal law F = k ξ^p (1.5 for Hertz).
-    pub power: f64,
 }
 
 /// The measured state of a cell.
@@ -127,9 +125,9 @@ impl Cell {
         for (l, f) in self.len.iter_mut().zip(factor) {
             *l *= f;
         }
-        let rate_now = self.sim.boundary.strain_rate;
-        self.sim.boundary = periodic_box(self.lo, self.len);
-        self.sim.boundary.strain_rate = rate_now;
+        for (a, axis) in self.sim.boundary.periodic.iter_mut().enumerate() {
+            *axis = Some([self.lo[a], self.lo[a] + self.len[a]]);
+        }
         Ok(())
     }
 

@@ -188,10 +188,6 @@ impl LabConfig {
         };
         let tests = tests_of(&t)?;
         let criteria = criteria_of(&t)?;
-        let p_max = tests
-            .iter()
-            .flat_map(|s| s.confining.iter().copied())
-            .fold(0.0, f64::max);
         let time = match t.get("time") {
             None => toml::Table::new(),
             Some(v) => v
@@ -212,7 +208,7 @@ impl LabConfig {
                         "expected a path to an experiment config or output directory",
                     )
                 })?;
-                material_law(&t, sample_t, Path::new(m), base, p_max)?
+                material_law(&t, sample_t, Path::new(m), base)?
             }
             None => own_law(&t, sample_t)?,
         };
@@ -371,7 +367,6 @@ fn material_law(
     sample_t: &toml::Table,
     path: &Path,
     base: &Path,
-    p_max: f64,
 ) -> Result<(SampleSpec, Law), ConfigError> {
     for k in ["contact", "materials", "interfaces"] {
         if t.contains_key(k) {
@@ -519,7 +514,6 @@ fn material_law(
         .map(|(k, v)| (k.clone(), with_friction(v, sample.preparation_friction)))
         .collect();
     let preparation = prep_spec.engine_table(&names, &strengths, &auto)?;
-    let _ = p_max;
     let source = MaterialSource {
         experiment: Some(found.clone()),
         region: region.name.clone(),

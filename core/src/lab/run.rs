@@ -178,7 +178,6 @@ fn new_cell(cfg: &LabConfig, g: &Grains, table: PairTable) -> Cell {
         sim,
         lo: [0.0; 3],
         len: [side; 3],
-        power: cfg.power,
     }
 }
 
@@ -328,7 +327,7 @@ fn judge_curve(
 ) -> Result<TestResult, String> {
     let servo_error = servo.max;
     let deviator = |r: &CurveRow| r.s[0] - r.s[2];
-    let (peak_at, peak) = curve
+    let (_, peak) = curve
         .iter()
         .enumerate()
         .max_by(|a, b| deviator(a.1).total_cmp(&deviator(b.1)))
@@ -340,7 +339,6 @@ fn judge_curve(
             test.kind.name, end
         ));
     }
-    let _ = peak_at;
     let tail: Vec<&CurveRow> = curve
         .iter()
         .filter(|r| r.axial_strain >= 0.8 * end)
