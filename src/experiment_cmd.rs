@@ -198,6 +198,15 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
             r.escaped,
             r.wall_seconds
         );
+        if let Some(m) = &r.analytic.measured {
+            text += &format!(
+                "       measured shell (phi {:.1}, c {:.4}) bounds {:.4}-{:.4}\n",
+                m.friction_angle_deg.unwrap_or(f64::NAN),
+                m.shell_cohesion.unwrap_or(f64::NAN),
+                m.shell_lower_bound_spin.unwrap_or(f64::NAN),
+                m.shell_upper_bound_spin.unwrap_or(f64::NAN),
+            );
+        }
     }
     if errors.is_empty() {
         Ok(text)
@@ -279,19 +288,25 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         stroke: Stroke::Markers,
         color: 5,
     };
+    let measured = measured_shell_curves(cfg, runs, &radii);
     let panels: Vec<Panel> = cfg
         .criteria
         .iter()
-        .map(|c| {
+        .enumerate()
+        .map(|(k, c)| {
             let curves =
                 crate::figures::shell_spin_curves(c.as_ref(), y, phi, cfg.poisson_ratio, &radii);
+            let mut extra = vec![ours.clone()];
+            if k == 0 {
+                extra.extend(measured.iter().cloned());
+            }
             crate::figures::critical_spin_panel(
                 format!(
                     "Peak spin vs analytic bounds (shell cohesion {y:.3}, {})",
                     c.label()
                 ),
                 &curves,
-                vec![ours.clone()],
+                extra,
             )
         })
         .collect();
@@ -351,6 +366,45 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         write_figure(&dir.join("displacement_slices"), &panels)?;
     }
     Ok(())
+}
+
+/// The shell's bounds with the lab-measured φ and c of the first run (dashed), for the first
+/// criterion's panel of Fig. 4; none without a calibration.
+fn measured_shell_curves(cfg: &ExperimentConfig, runs: &[RunResult], radii: &[f64]) -> Vec<Series> {
+    let Some(m) = runs.first().and_then(|r| r.analytic.measured.as_ref()) else {
+        return Vec::new();
+    };
+    let (Some(phi), Some(c)) = (m.friction_angle_deg, m.shell_cohesion) else {
+        return Vec::new();
+    };
+    let curves = crate::figures::shell_spin_curves(
+        cfg.criteria[0].as_ref(),
+        c.max(0.0),
+        phi.to_radians(),
+        cfg.poisson_ratio,
+        radii,
+    );
+    let pick =
+        |f: &dyn Fn(&talus_core::analytic::critical_spin::RegionCriticalSpins) -> Option<f64>| {
+            curves
+                .iter()
+                .map(|(rb, s)| (*rb, f(s).unwrap_or(f64::NAN)))
+                .collect::<Vec<_>>()
+        };
+    vec![
+        Series {
+            label: format!("measured upper bound (phi {phi:.1}, c {c:.3})"),
+            points: pick(&|s| s.upper_bound_spin),
+            stroke: Stroke::Dashed,
+            color: 0,
+        },
+        Series {
+            label: "measured lower bound (seed's point)".into(),
+            points: pick(&|s| s.lower_bound_spin),
+            stroke: Stroke::Dashed,
+            color: 1,
+        },
+    ]
 }
 
 /// A run's summary entry, plus `shell_cohesion_at_peak`: the range of bulk shell cohesion that

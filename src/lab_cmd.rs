@@ -2,7 +2,6 @@
 //! criteria, `summary.json` and the plots (stress-strain, volumetric, π plane).
 
 use crate::experiment_cmd::CmdError;
-use crate::plot::{Panel, Series, Stroke, write_figure};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
@@ -25,38 +24,60 @@ pub fn run(
             "{dir} already holds a lab run with a different config; use a new --out or delete it"
         )
     })?;
-    let jobs: Vec<(usize, f64)> = cfg
-        .tests
-        .iter()
-        .enumerate()
-        .flat_map(|(k, t)| t.confining.iter().map(move |&p| (k, p)))
+    let jobs: Vec<Job> = (0..cfg.laws.len())
+        .flat_map(|v| {
+            cfg.tests.iter().enumerate().flat_map(move |(k, t)| {
+                t.confining.iter().map(move |&p| Job {
+                    variant: v,
+                    test: k,
+                    pressure: p,
+                })
+            })
+        })
         .collect();
     let results = run_jobs(&cfg, &jobs);
-    let mut done = Vec::new();
+    let mut done: Vec<Vec<TestResult>> = vec![Vec::new(); cfg.laws.len()];
     let mut errors = Vec::new();
-    for (r, &(k, p)) in results.into_iter().zip(&jobs) {
+    for (r, job) in results.into_iter().zip(&jobs) {
         match r {
-            Ok(r) => {
-                write_curve(&out.join(curve_name(&r)), &r)?;
-                done.push(r);
-            }
-            Err(e) => errors.push(format!("test[{k}] at p = {p}: {e}")),
+            Ok(r) => done[job.variant].push(r),
+            Err(e) => errors.push(format!(
+                "{}test[{}] at p = {}: {e}",
+                sigma_prefix(&cfg, job.variant),
+                job.test,
+                job.pressure
+            )),
         }
     }
-    let summary = summary_json(&cfg, &done);
+    let mut summaries = Vec::new();
+    for (v, done) in done.iter().enumerate() {
+        let dir = variant_dir(&out, &cfg, v);
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| CmdError::Run(format!("{}: {e}", dir.display())))?;
+        for r in done {
+            write_curve(&dir.join(curve_name(r)), r)?;
+        }
+        let summary = summary_json(&cfg, v, done);
+        write_json(&dir.join("summary.json"), &summary)?;
+        crate::lab_plots::plots(&dir, &cfg, done, &summary).map_err(CmdError::Run)?;
+        summaries.push(summary);
+    }
+    let (summary, text) = if cfg.calibration {
+        let top = calibration_json(&cfg, &summaries);
+        crate::lab_plots::calibration_plot(&out.join("calibration"), &top)
+            .map_err(CmdError::Run)?;
+        let text = calibration_report(&top);
+        (top, text)
+    } else {
+        let text = report(&summaries[0], &out.join("summary.json"));
+        (summaries.remove(0), text)
+    };
     let sp = out.join("summary.json");
-    write_atomic(
-        &sp,
-        serde_json::to_string_pretty(&summary)
-            .expect("json")
-            .as_bytes(),
-    )
-    .map_err(|e| CmdError::Run(e.to_string()))?;
-    plots(&out, &cfg, &done, &summary).map_err(CmdError::Run)?;
+    write_json(&sp, &summary)?;
     let mut text = if json_out {
         serde_json::to_string_pretty(&summary).expect("json")
     } else {
-        report(&summary, &sp)
+        text
     };
     if !errors.is_empty() {
         text += &format!("\n{}", errors.join("\n"));
@@ -65,29 +86,132 @@ pub fn run(
     Ok(text)
 }
 
+/// One cell to run: a law of the config, a test and a confining pressure.
+struct Job {
+    variant: usize,
+    test: usize,
+    pressure: f64,
+}
+
+fn sigma_prefix(cfg: &LabConfig, variant: usize) -> String {
+    match (cfg.calibration, cfg.laws[variant].tensile_strength) {
+        (true, Some(s)) => format!("sigma_yy {s}: "),
+        _ => String::new(),
+    }
+}
+
+/// Where the curves of law `variant` go: the output directory, or with a calibration sweep
+/// one `sigma_yy_<value>` directory per tensile strength.
+fn variant_dir(out: &Path, cfg: &LabConfig, variant: usize) -> std::path::PathBuf {
+    match (cfg.calibration, cfg.laws[variant].tensile_strength) {
+        (true, Some(s)) => out.join(format!("sigma_yy_{s}")),
+        _ => out.to_path_buf(),
+    }
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), CmdError> {
+    write_atomic(
+        path,
+        serde_json::to_string_pretty(v).expect("json").as_bytes(),
+    )
+    .map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))
+}
+
+/// The calibration's summary: per σ_yy the fits of every criterion, the cells' porosity and
+/// coordination, and the Rumpf estimate of the cohesion with the fitted friction angle.
+fn calibration_json(cfg: &LabConfig, summaries: &[serde_json::Value]) -> serde_json::Value {
+    let first = cfg.criteria[0].label();
+    let points: Vec<serde_json::Value> = summaries
+        .iter()
+        .zip(&cfg.laws)
+        .map(|(s, law)| {
+            let tests = s["tests"].as_array().cloned().unwrap_or_default();
+            let mean = |key: &str| {
+                tests.iter().filter_map(|t| t[key].as_f64()).sum::<f64>()
+                    / tests.len().max(1) as f64
+            };
+            let (porosity, coordination) = (mean("porosity"), mean("coordination"));
+            let sigma = law.tensile_strength.unwrap_or(0.0);
+            let rumpf = s["fit"][&first]["friction_angle_deg"].as_f64().map(|phi| {
+                talus_core::experiment::scaling::cohesion_for_tensile_strength(
+                    sigma,
+                    porosity,
+                    coordination,
+                    phi.to_radians(),
+                )
+            });
+            json!({
+                "tensile_strength": sigma,
+                "fit": s["fit"],
+                "fit_critical": s["fit_critical"],
+                "porosity": porosity,
+                "coordination": coordination,
+                "rumpf_cohesion": rumpf,
+                "tests": tests.len(),
+            })
+        })
+        .collect();
+    json!({
+        "name": cfg.name,
+        "stress_sign": "tension positive",
+        "material": summaries.first().map(|s| s["material"]["source"].clone()),
+        "calibration": {
+            "criterion": first,
+            "points": points,
+            "rumpf": "c = sigma_yy (1 - porosity) Z (1 + sin phi) / (8 cos phi), with the cells' porosity and coordination and the fitted phi",
+            "directories": cfg.laws.iter().map(|l| format!("sigma_yy_{}", l.tensile_strength.unwrap_or(0.0))).collect::<Vec<_>>(),
+        },
+    })
+}
+
+fn calibration_report(top: &serde_json::Value) -> String {
+    let cal = &top["calibration"];
+    let label = cal["criterion"].as_str().unwrap_or("");
+    let mut s = format!("calibration ({label}):\n sigma_yy      c       +-       phi   Rumpf c\n");
+    for p in cal["points"].as_array().into_iter().flatten() {
+        let f = &p["fit"][label];
+        let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        s += &format!(
+            " {:<9} {:>8.4} {:>8.4} {:>7.2} {:>8.4}\n",
+            num(&p["tensile_strength"]),
+            num(&f["cohesion"]),
+            num(&f["cohesion_error"]),
+            num(&f["friction_angle_deg"]),
+            num(&p["rumpf_cohesion"]),
+        );
+    }
+    s
+}
+
 fn style() -> ProgressStyle {
     ProgressStyle::with_template("{prefix:>22} [{bar:30}] {percent:>3}% (eta {eta})")
         .expect("template")
         .progress_chars("=> ")
 }
 
-/// Every (test, pressure) job, as many at once as there are cores.
-fn run_jobs(cfg: &LabConfig, jobs: &[(usize, f64)]) -> Vec<Result<TestResult, String>> {
+/// Every (law, test, pressure) job, as many at once as there are cores.
+fn run_jobs(cfg: &LabConfig, jobs: &[Job]) -> Vec<Result<TestResult, String>> {
     let bars = MultiProgress::new();
     let job_bars: Vec<ProgressBar> = jobs
         .iter()
-        .map(|(k, p)| {
+        .map(|j| {
             bars.add(
                 ProgressBar::new(1000)
                     .with_style(style())
-                    .with_prefix(format!("{} {p}", cfg.tests[*k].kind.name)),
+                    .with_prefix(format!(
+                        "{}{} {}",
+                        sigma_prefix(cfg, j.variant),
+                        cfg.tests[j.test].kind.name,
+                        j.pressure
+                    )),
             )
         })
         .collect();
     crate::jobs::run_side_by_side(jobs.len(), |j| {
-        let (k, p) = jobs[j];
+        let job = &jobs[j];
+        let (k, p) = (job.test, job.pressure);
         let bar = &job_bars[j];
-        let r = run_test(cfg, &cfg.tests[k], p, &|f| {
+        let r = run_test(cfg, job.variant, &cfg.tests[k], p, &|f| {
             bar.set_position((f * 1000.0) as u64)
         });
         bar.finish();
@@ -117,14 +241,14 @@ fn write_curve(path: &Path, r: &TestResult) -> Result<(), CmdError> {
 }
 
 /// The summary contract: material, tests (tension positive), fits by criterion.
-fn summary_json(cfg: &LabConfig, done: &[TestResult]) -> serde_json::Value {
+fn summary_json(cfg: &LabConfig, variant: usize, done: &[TestResult]) -> serde_json::Value {
     let peaks: Vec<PrincipalStresses> = done
         .iter()
         .map(|r| PrincipalStresses(r.peak.sigma))
         .collect();
     let critical: Vec<PrincipalStresses> = done
         .iter()
-        .map(|r| PrincipalStresses(r.critical.sigma))
+        .filter_map(|r| r.critical.map(|c| PrincipalStresses(c.sigma)))
         .collect();
     let mut fits = serde_json::Map::new();
     let mut fits_critical = serde_json::Map::new();
@@ -142,7 +266,8 @@ fn summary_json(cfg: &LabConfig, done: &[TestResult]) -> serde_json::Value {
             "radius_ratio": cfg.sample.radius_ratio,
             "density": cfg.sample.density,
             "preparation_friction": cfg.sample.preparation_friction,
-            "law": cfg.law,
+            "tensile_strength": cfg.laws[variant].tensile_strength,
+            "law": cfg.laws[variant].law,
         },
         "tests": done,
         "fit": fits,
@@ -259,131 +384,4 @@ fn report(summary: &serde_json::Value, path: &Path) -> String {
         );
     }
     s
-}
-
-fn plots(
-    out: &Path,
-    cfg: &LabConfig,
-    done: &[TestResult],
-    summary: &serde_json::Value,
-) -> Result<(), String> {
-    let series = |y: &dyn Fn(&talus_core::lab::run::CurveRow) -> f64| -> Vec<Series> {
-        done.iter()
-            .enumerate()
-            .map(|(k, r)| Series {
-                label: format!("{} p {}", r.kind, r.confining),
-                points: r
-                    .curve
-                    .iter()
-                    .map(|row| (row.axial_strain, y(row)))
-                    .collect(),
-                stroke: Stroke::Thin,
-                color: k,
-            })
-            .collect()
-    };
-    write_figure(
-        &out.join("stress_strain"),
-        &[
-            Panel {
-                title: "Deviator (s1 - s3) / s3".into(),
-                x_label: "axial strain".into(),
-                y_label: "(s1 - s3) / s3".into(),
-                x_range: None,
-                y_range: None,
-                series: series(&|r| (r.s[0] - r.s[2]) / r.s[2]),
-            },
-            Panel {
-                title: "Volumetric strain (compression positive)".into(),
-                x_label: "axial strain".into(),
-                y_label: "volumetric strain".into(),
-                x_range: None,
-                y_range: None,
-                series: series(&|r| r.volumetric_strain),
-            },
-        ],
-    )?;
-    pi_plane(out, cfg, done, summary)
-}
-
-/// The deviatoric (π) plane: the measured peaks and, per fitted criterion, its yield curve at
-/// the mean pressure of the peaks (found along each direction by bisection on the radius).
-fn pi_plane(
-    out: &Path,
-    cfg: &LabConfig,
-    done: &[TestResult],
-    summary: &serde_json::Value,
-) -> Result<(), String> {
-    // π-plane coordinates of a tension-positive state: x = (σ1 − σ3)/√2, y = (2σ2 − σ1 − σ3)/√6,
-    // each normalised by the state's mean compressive pressure
-    let to_pi = |s: [f64; 3]| {
-        let p = -(s[0] + s[1] + s[2]) / 3.0;
-        (
-            (s[0] - s[2]) / 2f64.sqrt() / p,
-            (2.0 * s[1] - s[0] - s[2]) / 6f64.sqrt() / p,
-        )
-    };
-    let mut series = vec![Series {
-        label: "peaks".into(),
-        points: done.iter().map(|r| to_pi(r.peak.sigma)).collect(),
-        stroke: Stroke::Markers,
-        color: 0,
-    }];
-    let p_mean = done
-        .iter()
-        .map(|r| -(r.peak.sigma.iter().sum::<f64>()) / 3.0)
-        .sum::<f64>()
-        / done.len().max(1) as f64;
-    for (k, c) in cfg.criteria.iter().enumerate() {
-        let f = &summary["fit"][c.label()];
-        let (Some(phi), Some(coh)) = (f["friction_angle_deg"].as_f64(), f["cohesion"].as_f64())
-        else {
-            continue;
-        };
-        let phi = phi.to_radians();
-        let mut pts = Vec::new();
-        for a in 0..=120 {
-            let theta = a as f64 / 120.0 * 2.0 * std::f64::consts::PI;
-            // unit deviatoric direction e (trace 0, |e| = 1) at Lode-like angle θ
-            let e = [0, 1, 2].map(|i| {
-                (2.0f64 / 3.0).sqrt() * (theta - i as f64 * 2.0 * std::f64::consts::PI / 3.0).cos()
-            });
-            let state = |rho: f64| PrincipalStresses::from_unsorted(e.map(|x| -p_mean + rho * x));
-            let (mut lo, mut hi) = (0.0, 10.0 * p_mean);
-            if c.yield_function(&state(hi), phi, coh) < 0.0 {
-                continue;
-            }
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if c.yield_function(&state(mid), phi, coh) < 0.0 {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            // plot the unsorted direction so that the whole curve appears
-            let u = e.map(|x| -p_mean + 0.5 * (lo + hi) * x);
-            pts.push((
-                (u[0] - u[2]) / 2f64.sqrt() / p_mean,
-                (2.0 * u[1] - u[0] - u[2]) / 6f64.sqrt() / p_mean,
-            ));
-        }
-        series.push(Series {
-            label: format!("{} fit", c.label()),
-            points: pts,
-            stroke: Stroke::Thin,
-            color: k + 1,
-        });
-    }
-    write_figure(
-        &out.join("pi_plane"),
-        &[Panel {
-            title: "Peaks in the deviatoric plane, over the mean pressure".into(),
-            x_label: "(s_a - s_c) / (sqrt 2 p)".into(),
-            y_label: "(2 s_b - s_a - s_c) / (sqrt 6 p)".into(),
-            x_range: None,
-            y_range: None,
-            series,
-        }],
-    )
 }

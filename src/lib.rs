@@ -21,6 +21,7 @@ pub mod experiment_cmd;
 pub mod figures;
 pub mod jobs;
 pub mod lab_cmd;
+pub mod lab_plots;
 pub mod plot;
 pub mod plugins_cmd;
 pub mod probe_cmd;

@@ -251,3 +251,78 @@ fn a_config_naming_plugins_wrongly_is_refused_with_its_key() {
     assert_eq!(code, 0, "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A lab calibration in the form `talus lab` writes (`calibration.points`): c = 0.2 σ_yy and
+/// φ = 35° at every point, so that the measured strength is the nominal one.
+const CALIBRATION: &str = r#"{"calibration": {"points": [
+  {"tensile_strength": 0.0, "fit": {"Mohr-Coulomb": {"cohesion": 0.0, "cohesion_error": 0.001, "friction_angle_deg": 35.0}}},
+  {"tensile_strength": 1.0, "fit": {"Mohr-Coulomb": {"cohesion": 0.2, "cohesion_error": 0.001, "friction_angle_deg": 35.0}}},
+  {"tensile_strength": 4.0, "fit": {"Mohr-Coulomb": {"cohesion": 0.8, "cohesion_error": 0.001, "friction_angle_deg": 35.0}}}
+]}}"#;
+
+/// `mapping = "calibrated"`: σ_yy = c / 0.2 per region (so core / shell = 0.5 / 0.1 = 5), the
+/// interface 1.5 times the shell, and the bounds with the measured strength equal the nominal
+/// ones when the calibration measures the nominal φ and c.
+#[test]
+fn a_calibrated_mapping_inverts_the_measured_curve_and_judges_with_it() {
+    let d = scratch("calibrated");
+    write(&d, "cal.json", CALIBRATION);
+    let cfg = SHORTHAND.replace(
+        "[spinup]",
+        "[cohesion]\nmapping = \"calibrated\"\ncalibration = \"cal.json\"\n[spinup]",
+    );
+    let (_, s) = run(&d, &write(&d, "c.toml", &cfg));
+    let r = &s["runs"][0];
+    let t = &r["tensile_strength"];
+    let (core, shell) = (t["core"].as_f64().unwrap(), t["shell"].as_f64().unwrap());
+    assert!((core / shell - 5.0).abs() < 1e-12, "{t}");
+    assert!(
+        (t["core-shell"].as_f64().unwrap() - 1.5 * shell).abs() < 1e-12,
+        "{t}"
+    );
+    // the stress unit is the measured π ρ_b² G R², within a few % of 1
+    assert!((shell / 0.5 - 1.0).abs() < 0.1, "{t}");
+    let (a, m) = (&r["analytic"], &r["analytic"]["measured"]);
+    assert!(
+        (m["shell_cohesion"].as_f64().unwrap() - 0.1).abs() < 1e-9,
+        "{m}"
+    );
+    assert!(
+        (m["core_cohesion"].as_f64().unwrap() - 0.5).abs() < 1e-9,
+        "{m}"
+    );
+    for k in [
+        "shell_lower_bound_spin",
+        "shell_upper_bound_spin",
+        "core_upper_bound_spin",
+    ] {
+        let (nominal, measured) = (a[k].as_f64().unwrap(), m[k].as_f64().unwrap());
+        assert!(
+            (nominal - measured).abs() < 1e-9,
+            "{k}: {nominal} vs {measured}"
+        );
+    }
+    // without a calibration, or with a cohesion beyond it: refused, naming the key
+    let bad = write(
+        &d,
+        "bad.toml",
+        &SHORTHAND.replace("[spinup]", "[cohesion]\nmapping = \"calibrated\"\n[spinup]"),
+    );
+    common::assert_fails_with(
+        &["run", &bad],
+        &["cohesion.calibration", "talus lab", "bad.toml"],
+    );
+    let far = write(
+        &d,
+        "far.toml",
+        &cfg.replace(
+            "core_radius = 0.5",
+            "core_radius = 0.5\ncore = { cohesion = 2.0 }",
+        ),
+    );
+    common::assert_fails_with(
+        &["run", &far, "--out", d.join("far").to_str().unwrap()],
+        &["calibrated", "outside the calibration", "0.8000"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -110,23 +110,63 @@ fn scratch(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// The small cell's law with a Sanchez-Scheeres cohesion slot, swept over σ_yy = 0 and 10
+/// (a cohesive pull π r² σ_yy of about the contact forces at these pressures).
+fn cohesive_sweep() -> String {
+    LAB.replace(
+        "[contact.tangential]",
+        "[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 0.0\n[contact.tangential]",
+    ) + "[calibration]\ntensile_strengths = [0.0, 10.0]\n"
+}
+
 /// Dense frictional spheres (μ = 0.5, no rolling resistance, prepared frictionless) peak at
 /// friction angles of about 25-40° in DEM triaxial tests and soften towards critical-state
 /// angles of about 20-28° (Thornton 2000, Géotechnique 50:43; Goncu & Luding 2013, Acta
-/// Geotechnica 8:629): the fitted Mohr-Coulomb angles at the peak and over the last fifth of a
-/// 12 % shearing must fall there, the cohesion must vanish within three standard errors of a
-/// 300-grain cell, and the servo must hold the lateral stresses (measured: φ 29.0° and 24.0°,
-/// c −0.005 ± 0.022, servo 0.25-0.35 % rms and 2.4 % at worst).
+/// Geotechnica 8:629): at σ_yy = 0 the fitted Mohr-Coulomb angles at the peak and over the
+/// last fifth of a 12 % shearing must fall there, the cohesion must vanish within three
+/// standard errors of a 300-grain cell, and the servo must hold the lateral stresses
+/// (measured: φ 29.0° and 24.0°, c −0.005 ± 0.022, servo 0.25-0.35 % rms and 2.4 % at worst).
+/// With σ_yy = 10 the same cells must show a cohesion beyond three standard errors of both
+/// zero and the cohesionless one: c grows with σ_yy.
 #[test]
-fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
+fn cohesion_grows_from_zero_with_the_interparticle_tensile_strength() {
     let d = scratch("mc");
     let cfg = d.join("lab.toml");
-    std::fs::write(&cfg, LAB).unwrap();
+    std::fs::write(&cfg, cohesive_sweep()).unwrap();
     let out = d.join("out");
     let (code, text, err) = talus(&["lab", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}\n{err}");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let read = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let s = read(out.join("sigma_yy_0/summary.json"));
+    let (c0, err0) = cohesionless_checks(&s);
+    let top = read(out.join("summary.json"));
+    let points = top["calibration"]["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2, "{top}");
+    let mc = &points[1]["fit"]["Mohr-Coulomb"];
+    let (c, err_c) = (
+        mc["cohesion"].as_f64().unwrap(),
+        mc["cohesion_error"].as_f64().unwrap(),
+    );
+    assert!(
+        c > 3.0 * err_c && c - c0 > 3.0 * (err_c + err0),
+        "c {c} +- {err_c} against {c0} +- {err0}"
+    );
+    assert_eq!(points[1]["tensile_strength"].as_f64(), Some(10.0));
+    assert!(points[1]["rumpf_cohesion"].as_f64().unwrap() > 0.0);
+    for f in [
+        "calibration.png",
+        "sigma_yy_10/pi_plane.svg",
+        "sigma_yy_10/triaxial-compression_p4.csv",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The checks of a cohesionless cell's summary; returns its cohesion and standard error.
+fn cohesionless_checks(s: &serde_json::Value) -> (f64, f64) {
     let mc = &s["fit"]["Mohr-Coulomb"];
     let phi = mc["friction_angle_deg"].as_f64().unwrap();
     assert!((25.0..40.0).contains(&phi), "peak phi {phi}: {mc}");
@@ -147,7 +187,7 @@ fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
         "c {c} +- {err_c}"
     );
     for t in s["tests"].as_array().unwrap() {
-        // the held stresses: within 1 % of p (rms) while shearing, 5 % at worst
+        // the held stresses: within 1 % of the stress scale (rms) to the peak, 5 % at worst
         let (rms, max) = (
             t["servo_error_rms"].as_f64().unwrap(),
             t["servo_error"].as_f64().unwrap(),
@@ -167,16 +207,9 @@ fn cohesionless_spheres_have_published_friction_angles_and_no_cohesion() {
         let p = t["confining"].as_f64().unwrap();
         assert!((sigma[0] + p).abs() < 0.1 * p, "{sigma:?} at p {p}");
         assert!(t["inertial_number"].as_f64().unwrap() <= 1.0e-3 * (1.0 + 1e-9));
+        assert!(!t["critical"].is_null(), "{t}");
     }
-    for f in [
-        "triaxial-compression_p1.csv",
-        "stress_strain.png",
-        "pi_plane.svg",
-        "summary.json",
-    ] {
-        assert!(out.join(f).exists(), "{f} missing");
-    }
-    let _ = std::fs::remove_dir_all(&d);
+    (c, err_c)
 }
 
 #[test]
@@ -223,6 +256,22 @@ fn bad_lab_configs_name_the_key_and_what_is_allowed() {
         (
             LAB.replace("[[test]]", "[[tests]]"),
             vec!["tests", "\"test\""],
+        ),
+        (
+            format!("{LAB}[calibration]\ntensile_strengths = [1.0, 0.5]\n"),
+            vec!["calibration.tensile_strengths", "increasing"],
+        ),
+        (
+            // a sweep of sigma_yy needs a cohesion slot to sweep
+            format!("{LAB}[calibration]\ntensile_strengths = [0.0, 0.5]\n"),
+            vec!["calibration.tensile_strengths", "[contact.cohesion]"],
+        ),
+        (
+            LAB.replace(
+                "kind = \"triaxial-compression\"",
+                "kind = \"tension\"\nb = 0.5",
+            ),
+            vec!["test[0].b", "\"tension\" fixes b"],
         ),
     ];
     for (text, needles) in cases {

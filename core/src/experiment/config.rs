@@ -115,6 +115,9 @@ pub enum CohesionMapping {
     Rumpf,
     /// `cohesion` is σ_yy itself.
     Direct,
+    /// `cohesion` is bulk cohesion; σ_yy such that the lab-measured cohesion of the material
+    /// (`[cohesion] calibration`, under the experiment's first criterion) equals it.
+    Calibrated,
 }
 
 /// Cohesion settings.
@@ -127,6 +130,11 @@ pub struct CohesionSpec {
     /// σ_interface / σ_shell (seed 1.5).
     #[serde(default = "d_interface")]
     pub interface_factor: f64,
+    /// A `talus lab` calibration (its output directory or `summary.json`): needed by the
+    /// `calibrated` mapping; with the others it adds the measured strength to the judgement.
+    /// Relative paths: from the working directory, else from the config's directory.
+    #[serde(default)]
+    pub calibration: Option<PathBuf>,
 }
 
 /// Time stepping.
@@ -194,6 +202,8 @@ pub struct ExperimentConfig {
     pub criteria: Vec<Box<dyn YieldCriterion>>,
     /// Cohesion.
     pub cohesion: CohesionSpec,
+    /// The measured c(σ_yy), φ(σ_yy) named by `[cohesion] calibration`, if any.
+    pub calibration: Option<super::calibration::Calibration>,
     /// Time step.
     pub time: TimeSpec,
     /// Outputs.
@@ -268,7 +278,35 @@ impl ExperimentConfig {
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
         let mut t = read_toml_file(path)?;
         apply_overrides(&mut t, sets).map_err(|e| e.in_file(path))?;
-        Self::from_table(t).map_err(|e| e.in_file(path))
+        let mut cfg = Self::from_table(t).map_err(|e| e.in_file(path))?;
+        cfg.load_calibration(path.parent().unwrap_or(Path::new(".")))
+            .map_err(|e| e.in_file(path))?;
+        Ok(cfg)
+    }
+
+    /// Read `[cohesion] calibration` (relative: from the working directory, else from `base`),
+    /// for the first criterion; a `calibrated` mapping without one is an error.
+    pub fn load_calibration(&mut self, base: &Path) -> Result<(), ConfigError> {
+        let key = "cohesion.calibration";
+        let Some(p) = &self.cohesion.calibration else {
+            if self.cohesion.mapping == CohesionMapping::Calibrated {
+                return Err(ConfigError::new(
+                    key,
+                    "missing; mapping = \"calibrated\" needs the output directory of a `talus lab` run with [calibration] tensile_strengths",
+                ));
+            }
+            return Ok(());
+        };
+        let path = if p.exists() || p.is_absolute() {
+            p.clone()
+        } else {
+            base.join(p)
+        };
+        let label = self.criteria[0].label();
+        let cal = super::calibration::Calibration::load(&path, &label)
+            .map_err(|e| ConfigError::new(key, e))?;
+        self.calibration = Some(cal);
+        Ok(())
     }
 
     /// Validate a table.
@@ -423,6 +461,7 @@ impl ExperimentConfig {
             contact,
             criteria,
             cohesion,
+            calibration: None,
             time,
             output,
             spinup,

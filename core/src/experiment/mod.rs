@@ -8,11 +8,14 @@
 //! - [`builder`]: gravitational collapse of a random cloud, compaction by a shrinking spherical
 //!   wall, settling.
 //! - [`protocol`]: the spin-up protocol extension point.
+//! - [`calibration`]: a lab-measured c(σ_yy), φ(σ_yy) for `[cohesion] mapping = "calibrated"`
+//!   and for judging runs with the measured strength.
 //! - [`judge`]: the configured yield criteria side by side (demands, analytic bounds).
 //! - [`config`], [`contact_spec`], [`run`]: an experiment from TOML (its contact law as slot
 //!   tables or their shorthand), its runs, checkpoints and outputs.
 
 pub mod builder;
+pub mod calibration;
 pub mod config;
 pub mod contact_spec;
 pub mod judge;

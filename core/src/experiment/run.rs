@@ -134,6 +134,35 @@ pub struct AnalyticSpins {
     pub core_lower_bound_spin: Option<f64>,
     /// Core upper-bound spin.
     pub core_upper_bound_spin: Option<f64>,
+    /// The same bounds with the strength the lab measured for each region's σ_yy
+    /// (`[cohesion] calibration`); null without a calibration.
+    #[serde(default)]
+    pub measured: Option<MeasuredSpins>,
+}
+
+/// Analytic bounds of the shell and the core under the first criterion with the lab-measured
+/// φ and c of each region at its σ_yy (bulk cohesions normalised; null where a region is absent
+/// or its σ_yy lies outside the calibration).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeasuredSpins {
+    /// Measured friction angle of the shell's material, degrees.
+    pub friction_angle_deg: Option<f64>,
+    /// Measured friction angle of the core's material, degrees.
+    pub core_friction_angle_deg: Option<f64>,
+    /// Measured bulk cohesion of the shell, normalised.
+    pub shell_cohesion: Option<f64>,
+    /// Measured bulk cohesion of the core, normalised.
+    pub core_cohesion: Option<f64>,
+    /// Shell lower-bound spin.
+    pub shell_lower_bound_spin: Option<f64>,
+    /// Shell upper-bound spin.
+    pub shell_upper_bound_spin: Option<f64>,
+    /// Core lower-bound spin.
+    pub core_lower_bound_spin: Option<f64>,
+    /// Core upper-bound spin.
+    pub core_upper_bound_spin: Option<f64>,
+    /// The calibration file.
+    pub calibration: PathBuf,
 }
 
 /// The outcome of one run.
@@ -255,6 +284,7 @@ struct Assembled {
     regions: Vec<Region>,
     region_of: Vec<u16>,
     strengths: serde_json::Value,
+    region_strengths: Vec<f64>,
     dt: f64,
 }
 
@@ -268,15 +298,28 @@ fn stress_unit(prep: &Prepared) -> f64 {
 
 /// σ_yy of each region and of each pair of regions (the interface takes `interface_factor`
 /// times the weaker of the two), by the configured mapping.
-fn strengths(cfg: &ExperimentConfig, regions: &[Region], prep: &Prepared) -> Strengths {
+fn strengths(
+    cfg: &ExperimentConfig,
+    regions: &[Region],
+    prep: &Prepared,
+) -> Result<Strengths, String> {
     let phi = cfg.friction_angle_deg.to_radians();
     let unit = stress_unit(prep);
     let (eps, z) = (prep.build.porosity, prep.build.coordination);
     let sigma = |c: f64| match cfg.cohesion.mapping {
-        CohesionMapping::Rumpf => tensile_strength_for_cohesion(c * unit, eps, z, phi),
-        CohesionMapping::Direct => c * unit,
+        CohesionMapping::Rumpf => Ok(tensile_strength_for_cohesion(c * unit, eps, z, phi)),
+        CohesionMapping::Direct => Ok(c * unit),
+        CohesionMapping::Calibrated => cfg
+            .calibration
+            .as_ref()
+            .expect("a calibrated mapping has its calibration at load")
+            .tensile_strength_for(c * unit)
+            .map_err(|e| format!("[cohesion] mapping = \"calibrated\": {e}")),
     };
-    let region: Vec<f64> = regions.iter().map(|g| sigma(g.material.cohesion)).collect();
+    let region: Vec<f64> = regions
+        .iter()
+        .map(|g| sigma(g.material.cohesion))
+        .collect::<Result<_, _>>()?;
     let pair = (0..region.len())
         .map(|a| {
             (0..region.len())
@@ -284,7 +327,7 @@ fn strengths(cfg: &ExperimentConfig, regions: &[Region], prep: &Prepared) -> Str
                 .collect()
         })
         .collect();
-    Strengths { region, pair }
+    Ok(Strengths { region, pair })
 }
 
 fn assemble(
@@ -300,7 +343,7 @@ fn assemble(
         .iter()
         .map(|x| layout.region_index(x.norm() / r_body) as u16)
         .collect();
-    let s = strengths(cfg, &regions, prep);
+    let s = strengths(cfg, &regions, prep)?;
     let d = &prep.derived;
     let auto = AutoInputs {
         mean_radius: d.mean_radius,
@@ -329,6 +372,7 @@ fn assemble(
             regions,
             region_of,
             strengths: serde_json::Value::Object(json),
+            region_strengths: s.region.clone(),
             dt,
         },
         table,
@@ -791,7 +835,7 @@ fn judge_run(
     let unit = stress_unit(prep);
     // bulk cohesion of a layout value, whichever way the mapping reads it
     let bulk = |c: f64| match cfg.cohesion.mapping {
-        CohesionMapping::Rumpf => c,
+        CohesionMapping::Rumpf | CohesionMapping::Calibrated => c,
         CohesionMapping::Direct => {
             cohesion_for_tensile_strength(
                 c * unit,
@@ -820,6 +864,10 @@ fn judge_run(
         analytic.core_upper_bound_spin = core_spins.upper_bound_spin;
         core_intact = peak_demands.first().map(|d| d[0] < cohesion[0]);
     }
+    analytic.measured = cfg
+        .calibration
+        .as_ref()
+        .map(|cal| measured_spins(cfg, cal, asm, unit));
     let demand_at_peak = if peak_demands.len() == regions.len() {
         keyed_demands(regions, &cfg.criteria, peak_demands)
     } else {
@@ -832,6 +880,48 @@ fn judge_run(
         demand_at_peak,
         core_intact,
     }
+}
+
+/// The shell's and the core's bounds under the first criterion with the strength the lab
+/// measured at their σ_yy (outermost and innermost regions).
+fn measured_spins(
+    cfg: &ExperimentConfig,
+    cal: &super::calibration::Calibration,
+    asm: &Assembled,
+    unit: f64,
+) -> MeasuredSpins {
+    let criterion = cfg.criteria[0].as_ref();
+    let n = asm.regions.len();
+    let region = |k: usize| {
+        let (c, phi) = cal.strength_at(asm.region_strengths[k])?;
+        let s = crate::analytic::critical_spin::region_critical_spins(
+            &asm.regions[k],
+            c.max(0.0) / unit,
+            criterion,
+            phi.to_radians(),
+            cfg.poisson_ratio,
+        );
+        Some((phi, c / unit, s))
+    };
+    let mut m = MeasuredSpins {
+        calibration: cal.source.clone(),
+        ..Default::default()
+    };
+    if let Some((phi, c, s)) = region(n - 1) {
+        m.friction_angle_deg = Some(phi);
+        m.shell_cohesion = Some(c);
+        m.shell_lower_bound_spin = s.lower_bound_spin;
+        m.shell_upper_bound_spin = s.upper_bound_spin;
+    }
+    if n >= 2
+        && let Some((phi, c, s)) = region(0)
+    {
+        m.core_friction_angle_deg = Some(phi);
+        m.core_cohesion = Some(c);
+        m.core_lower_bound_spin = s.lower_bound_spin;
+        m.core_upper_bound_spin = s.upper_bound_spin;
+    }
+    m
 }
 
 fn write_displacements(

@@ -11,7 +11,7 @@
 //! seed = 1
 //! preparation_friction = 0.0
 //! [[test]]
-//! kind = "triaxial-compression"            # | "triaxial-extension" | "true-triaxial" (with b)
+//! kind = "triaxial-compression"  # | "triaxial-extension" | "true-triaxial" (with b) | "tension"
 //! confining = [0.05, 0.2, 0.6]
 //! axial_strain = 0.15
 //! inertial_number = 1.0e-3
@@ -27,20 +27,30 @@ use crate::yield_criterion::YieldCriterion;
 use std::path::{Path, PathBuf};
 
 /// The kinds of element test, by their TOML names.
-pub const TEST_KINDS: [&str; 3] = [
+pub const TEST_KINDS: [&str; 4] = [
     "triaxial-compression",
     "triaxial-extension",
     "true-triaxial",
+    "tension",
 ];
 
-/// One kind of stress path, in compressive magnitudes s1 ≥ s2 ≥ s3 with b = (s2 − s3)/(s1 − s3):
-/// s3 held at the confining pressure, s1 driven up, s2 = s3 + b (s1 − s3).
+/// One kind of stress path, in compressive magnitudes s1 ≥ s2 ≥ s3 with b = (s2 − s3)/(s1 − s3).
+/// Compression paths: s3 held at the confining pressure, s1 driven up (the axial axis),
+/// s2 = s3 + b (s1 − s3). `tension`: the two lateral stresses held at the confining pressure,
+/// the axial one driven down through zero into tension until the cell breaks (b = 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TestKind {
     /// Its TOML name.
     pub name: &'static str,
-    /// b in [0, 1] (0: triaxial compression, 1: triaxial extension).
+    /// b in [0, 1] (0: triaxial compression, 1: triaxial extension and tension).
     pub b: f64,
+}
+
+impl TestKind {
+    /// Whether the axial axis is stretched (`tension`) rather than compressed.
+    pub fn stretches(&self) -> bool {
+        self.name == "tension"
+    }
 }
 
 /// One `[[test]]` table: a kind at several confining pressures.
@@ -88,6 +98,17 @@ pub struct MaterialSource {
     pub strength_source: String,
 }
 
+/// The contact law of one material state, with the law of its preparation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabLaw {
+    /// The interparticle tensile strength σ_yy the law's cohesion slot has (stress), if any.
+    pub tensile_strength: Option<f64>,
+    /// The law of the tests (one material), as the engine's config table.
+    pub law: toml::Table,
+    /// The law of the preparation (the same with `preparation_friction`).
+    pub preparation: toml::Table,
+}
+
 /// A whole lab config.
 #[derive(Debug)]
 pub struct LabConfig {
@@ -95,10 +116,11 @@ pub struct LabConfig {
     pub name: String,
     /// The sample.
     pub sample: SampleSpec,
-    /// The contact law of the tests (one material), as the engine's config table.
-    pub law: toml::Table,
-    /// The law of the preparation (the same with `preparation_friction`).
-    pub preparation_law: toml::Table,
+    /// The contact laws of the tests: one, or one per swept tensile strength
+    /// (`[calibration] tensile_strengths`).
+    pub laws: Vec<LabLaw>,
+    /// Whether the laws are a σ_yy sweep (a calibration) rather than the material's own law.
+    pub calibration: bool,
     /// The one material's name.
     pub materials: Vec<String>,
     /// Exponent p of the normal law F = k ξ^p (for the servo's stiffness estimate).
@@ -128,6 +150,7 @@ const TOP: &[&str] = &[
     "criteria",
     "time",
     "test",
+    "calibration",
 ];
 
 fn number(
@@ -157,13 +180,11 @@ fn positive(x: f64, key: &str) -> Result<f64, ConfigError> {
 }
 
 impl LabConfig {
-    /// The engine's law table of the tests (`preparation`: of the isotropic compression).
-    pub fn pair_table(&self, preparation: bool) -> PairTable {
-        let t = if preparation {
-            &self.preparation_law
-        } else {
-            &self.law
-        };
+    /// The engine's law table of the tests with law `variant` (`preparation`: of the
+    /// isotropic compression).
+    pub fn pair_table(&self, variant: usize, preparation: bool) -> PairTable {
+        let v = &self.laws[variant];
+        let t = if preparation { &v.preparation } else { &v.law };
         PairTable::from_config(t, &self.materials).expect("validated at load")
     }
 
@@ -200,6 +221,7 @@ impl LabConfig {
             number(&time, "steps_per_contact", "time", Some(25.0))?,
             "time.steps_per_contact",
         )?;
+        let sweep = sweep_of(&t)?;
         let (sample, law) = match t.get("material") {
             Some(m) => {
                 let m = m.as_str().ok_or_else(|| {
@@ -208,9 +230,9 @@ impl LabConfig {
                         "expected a path to an experiment config or output directory",
                     )
                 })?;
-                material_law(&t, sample_t, Path::new(m), base)?
+                material_law(&t, sample_t, Path::new(m), base, sweep.as_deref())?
             }
-            None => own_law(&t, sample_t)?,
+            None => own_law(&t, sample_t, sweep.as_deref())?,
         };
         let name = t
             .get("name")
@@ -220,8 +242,8 @@ impl LabConfig {
         Ok(Self {
             name,
             sample,
-            law: law.table,
-            preparation_law: law.preparation,
+            laws: law.laws,
+            calibration: sweep.is_some(),
             materials: law.names,
             power: law.power,
             steps_per_contact,
@@ -236,8 +258,7 @@ impl LabConfig {
 
 struct Law {
     experiment: Option<ExperimentConfig>,
-    table: toml::Table,
-    preparation: toml::Table,
+    laws: Vec<LabLaw>,
     names: Vec<String>,
     power: f64,
     source: MaterialSource,
@@ -296,6 +317,31 @@ fn sample_of(
     })
 }
 
+/// An engine table without its cohesion slots (default, per material, per interface): the
+/// preparation is cohesionless, as an experiment's aggregate is built, and the grains get
+/// their cohesion once packed.
+fn without_cohesion(engine: &toml::Table) -> toml::Table {
+    let mut out = engine.clone();
+    let strip = |v: Option<&mut toml::Value>| {
+        if let Some(t) = v.and_then(|v| v.as_table_mut()) {
+            t.remove("cohesion");
+        }
+    };
+    strip(out.get_mut("contact"));
+    for group in ["materials", "interfaces"] {
+        if let Some(g) = out.get_mut(group).and_then(|v| v.as_table_mut()) {
+            for (_, entry) in g.iter_mut() {
+                if group == "materials" {
+                    strip(entry.get_mut("contact"));
+                } else {
+                    strip(Some(entry));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// A law with its sliding and rolling friction replaced (for the preparation).
 fn with_friction(slots: &toml::Table, friction: f64) -> toml::Table {
     let mut out = slots.clone();
@@ -318,8 +364,67 @@ fn power_of(table: &PairTable, key: &str) -> Result<f64, ConfigError> {
     })
 }
 
-/// The lab's own `[contact]` slot tables, read as the engine reads them (missing slots: none).
-fn own_law(t: &toml::Table, sample_t: &toml::Table) -> Result<(SampleSpec, Law), ConfigError> {
+/// `[calibration] tensile_strengths = [...]`: the σ_yy values of a calibration sweep.
+fn sweep_of(t: &toml::Table) -> Result<Option<Vec<f64>>, ConfigError> {
+    let Some(v) = t.get("calibration") else {
+        return Ok(None);
+    };
+    let c = v
+        .as_table()
+        .ok_or_else(|| ConfigError::new("calibration", "expected a table"))?;
+    reject_unknown_keys(c, "calibration", &["tensile_strengths"])?;
+    let key = "calibration.tensile_strengths";
+    let list = c
+        .get("tensile_strengths")
+        .and_then(|a| a.as_array())
+        .filter(|a| a.len() >= 2)
+        .ok_or_else(|| {
+            ConfigError::new(key, "missing; an array of two or more sigma_yy values >= 0")
+        })?;
+    let values = list
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            x.as_float()
+                .or_else(|| x.as_integer().map(|i| i as f64))
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .ok_or_else(|| ConfigError::new(format!("{key}[{i}]"), "expected a number >= 0"))
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
+    if values.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(ConfigError::new(key, "must be strictly increasing"));
+    }
+    Ok(Some(values))
+}
+
+/// An engine table with the default cohesion slot's `tensile_strength` set to `sigma`.
+fn with_tensile_strength(table: &toml::Table, sigma: f64) -> Result<toml::Table, ConfigError> {
+    let mut out = table.clone();
+    let slot = out
+        .get_mut("contact")
+        .and_then(|c| c.as_table_mut())
+        .and_then(|c| c.get_mut("cohesion"))
+        .and_then(|c| c.as_table_mut())
+        .ok_or_else(|| {
+            ConfigError::new(
+                "calibration.tensile_strengths",
+                "a calibration sweeps the cohesion slot's tensile_strength: give [contact.cohesion]",
+            )
+        })?;
+    slot.insert(
+        crate::experiment::contact_spec::STRENGTH_KEY.into(),
+        toml::Value::Float(sigma),
+    );
+    Ok(out)
+}
+
+/// The lab's own `[contact]` slot tables, read as the engine reads them (missing slots: none);
+/// with a sweep, one law per σ_yy.
+fn own_law(
+    t: &toml::Table,
+    sample_t: &toml::Table,
+    sweep: Option<&[f64]>,
+) -> Result<(SampleSpec, Law), ConfigError> {
     if t.contains_key("region") {
         return Err(ConfigError::new("region", "only with `material`"));
     }
@@ -340,19 +445,43 @@ fn own_law(t: &toml::Table, sample_t: &toml::Table) -> Result<(SampleSpec, Law),
         toml::Value::Table(with_friction(contact, sample.preparation_friction)),
     );
     PairTable::from_config(&prep_t, &names)?;
+    let laws = match sweep {
+        None => vec![LabLaw {
+            tensile_strength: contact
+                .get("cohesion")
+                .and_then(|c| c.get(crate::experiment::contact_spec::STRENGTH_KEY))
+                .and_then(|x| x.as_float()),
+            law: table_t,
+            preparation: without_cohesion(&prep_t),
+        }],
+        Some(list) => list
+            .iter()
+            .map(|&sigma| {
+                let law = with_tensile_strength(&table_t, sigma)?;
+                PairTable::from_config(&law, &names)?;
+                Ok(LabLaw {
+                    tensile_strength: Some(sigma),
+                    law,
+                    preparation: without_cohesion(&prep_t),
+                })
+            })
+            .collect::<Result<_, ConfigError>>()?,
+    };
     let source = MaterialSource {
         experiment: None,
         region: "grain".into(),
-        tensile_strength: None,
+        tensile_strength: laws[0].tensile_strength.filter(|_| sweep.is_none()),
         nominal_cohesion: None,
-        strength_source: "the lab's own [contact] tables".into(),
+        strength_source: match sweep {
+            None => "the lab's own [contact] tables".into(),
+            Some(_) => "swept by [calibration] tensile_strengths".into(),
+        },
     };
     Ok((
         sample,
         Law {
             experiment: None,
-            table: table_t,
-            preparation: prep_t,
+            laws,
             names,
             power,
             source,
@@ -367,6 +496,7 @@ fn material_law(
     sample_t: &toml::Table,
     path: &Path,
     base: &Path,
+    sweep: Option<&[f64]>,
 ) -> Result<(SampleSpec, Law), ConfigError> {
     for k in ["contact", "materials", "interfaces"] {
         if t.contains_key(k) {
@@ -474,19 +604,7 @@ fn material_law(
             "aggregate.json lacks build.porosity or build.coordination",
         ));
     }
-    let phi = exp.friction_angle_deg.to_radians();
-    // normalised units: ρ_bulk = 1, R = 1, π G ρ = 1, so the stress unit is 1
-    let sigma = match exp.cohesion.mapping {
-        crate::experiment::config::CohesionMapping::Rumpf => {
-            crate::experiment::scaling::tensile_strength_for_cohesion(
-                region.material.cohesion,
-                porosity,
-                coordination,
-                phi,
-            )
-        }
-        crate::experiment::config::CohesionMapping::Direct => region.material.cohesion,
-    };
+    let sigma = material_tensile_strength(&exp, &region, (porosity, coordination))?;
     let auto = AutoInputs {
         mean_radius: d.mean_radius,
         overlap_fraction: exp.aggregate.overlap_target,
@@ -494,18 +612,12 @@ fn material_law(
         coordination: exp.aggregate.coordination_guess,
     };
     let names = vec![region.name.clone()];
-    let strengths = Strengths {
-        region: vec![sigma],
-        pair: vec![vec![sigma]],
-    };
     let sample = sample_of(
         sample_t,
         Some(d.mean_radius),
         Some(exp.aggregate.radius_ratio),
         Some(d.grain_density),
     )?;
-    let engine = exp.contact.engine_table(&names, &strengths, &auto)?;
-    let power = power_of(&PairTable::from_config(&engine, &names)?, "material")?;
     let mut prep_spec = exp.contact.clone();
     prep_spec.slots = with_friction(&prep_spec.slots, sample.preparation_friction);
     prep_spec.materials = prep_spec
@@ -513,25 +625,87 @@ fn material_law(
         .iter()
         .map(|(k, v)| (k.clone(), with_friction(v, sample.preparation_friction)))
         .collect();
-    let preparation = prep_spec.engine_table(&names, &strengths, &auto)?;
+    let law_at = |sigma: f64| -> Result<LabLaw, ConfigError> {
+        let strengths = Strengths {
+            region: vec![sigma],
+            pair: vec![vec![sigma]],
+        };
+        Ok(LabLaw {
+            tensile_strength: Some(sigma),
+            law: exp.contact.engine_table(&names, &strengths, &auto)?,
+            preparation: without_cohesion(&prep_spec.engine_table(&names, &strengths, &auto)?),
+        })
+    };
+    let laws = match sweep {
+        None => vec![law_at(sigma)?],
+        Some(list) => {
+            let laws = list
+                .iter()
+                .map(|&x| law_at(x))
+                .collect::<Result<Vec<_>, _>>()?;
+            if laws[0].law == laws[laws.len() - 1].law {
+                return Err(ConfigError::new(
+                    "calibration.tensile_strengths",
+                    format!(
+                        "the region's law does not take its strength from the sweep: its cohesion slot sets tensile_strength itself, or it has none (region {})",
+                        region.name
+                    ),
+                ));
+            }
+            laws
+        }
+    };
+    let power = power_of(&PairTable::from_config(&laws[0].law, &names)?, "material")?;
     let source = MaterialSource {
         experiment: Some(found.clone()),
         region: region.name.clone(),
-        tensile_strength: Some(sigma),
+        tensile_strength: if sweep.is_some() { None } else { Some(sigma) },
         nominal_cohesion: Some(region.material.cohesion),
-        strength_source: source.into(),
+        strength_source: if sweep.is_some() {
+            "swept by [calibration] tensile_strengths".into()
+        } else {
+            source.into()
+        },
     };
     Ok((
         sample,
         Law {
             experiment: Some(exp),
-            table: engine,
-            preparation,
+            laws,
             names,
             power,
             source,
         },
     ))
+}
+
+/// σ_yy of a region as the experiment's run maps its cohesion (normalised units: ρ_bulk = 1,
+/// R = 1, π G ρ = 1, so the stress unit is 1).
+fn material_tensile_strength(
+    exp: &ExperimentConfig,
+    region: &crate::layout::Region,
+    (porosity, coordination): (f64, f64),
+) -> Result<f64, ConfigError> {
+    use crate::experiment::config::CohesionMapping;
+    let phi = exp.friction_angle_deg.to_radians();
+    let c = region.material.cohesion;
+    Ok(match exp.cohesion.mapping {
+        CohesionMapping::Rumpf => crate::experiment::scaling::tensile_strength_for_cohesion(
+            c,
+            porosity,
+            coordination,
+            phi,
+        ),
+        CohesionMapping::Direct => c,
+        CohesionMapping::Calibrated => {
+            let cal = exp
+                .calibration
+                .as_ref()
+                .expect("a calibrated mapping has its calibration at load");
+            cal.tensile_strength_for(c)
+                .map_err(|e| ConfigError::new("material", e))?
+        }
+    })
 }
 
 fn tests_of(t: &toml::Table) -> Result<Vec<TestSpec>, ConfigError> {
@@ -594,7 +768,7 @@ fn test_of(v: &toml::Value, key: &str) -> Result<TestSpec, ConfigError> {
             ));
         }
         ("triaxial-compression", None) => 0.0,
-        _ => 1.0,
+        _ => 1.0, // triaxial-extension, tension
     };
     if !(0.0..=1.0).contains(&b) {
         return Err(ConfigError::new(

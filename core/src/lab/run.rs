@@ -25,13 +25,14 @@ const PREP_TOLERANCE: f64 = 0.01;
 const SERVO_GAIN: f64 = 1.0;
 /// Fraction of the summed stress error corrected per segment while shearing.
 const SERVO_INTEGRAL_GAIN: f64 = 0.05;
-/// Largest drift of a held stress (over p) that a test may report; beyond, it fails.
+/// Largest drift of a held stress (over max(p, |s_axial − p|)) that a test may report; beyond,
+/// it fails.
 const MAX_SERVO_ERROR: f64 = 0.05;
 
 /// One row of a test's curve. Stresses are compressive magnitudes s1 ≥ s2 ≥ s3 (stress).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CurveRow {
-    /// Axial (major) compressive strain, engineering: (L0 − L)/L0.
+    /// Axial compressive strain, engineering: (L0 − L)/L0 (negative in a tension test).
     pub axial_strain: f64,
     /// Volumetric strain, compression positive: (V0 − V)/V0.
     pub volumetric_strain: f64,
@@ -61,19 +62,25 @@ pub struct TestResult {
     pub confining: f64,
     /// b = (s2 − s3)/(s1 − s3) asked for.
     pub b: f64,
+    /// The law's interparticle tensile strength σ_yy (stress), if it has one.
+    pub tensile_strength: Option<f64>,
     /// The state of largest deviator s1 − s3.
     pub peak: StatePoint,
-    /// The mean state over the last fifth of the strain budget.
-    pub critical: StatePoint,
+    /// The mean state over the last fifth of the strain budget (null where the servo lost the
+    /// held stresses there by more than 5 % of the stress scale).
+    pub critical: Option<StatePoint>,
+    /// Largest servo error over the last fifth of the strain budget (same scale).
+    pub critical_servo_error: f64,
     /// Porosity after the isotropic compression.
     pub porosity: f64,
     /// Coordination after the isotropic compression.
     pub coordination: f64,
     /// I = ε̇ d sqrt(ρ/p) of the axial drive.
     pub inertial_number: f64,
-    /// Largest servo error of the held stresses during shearing (after 1 % strain), / p.
+    /// Largest servo error of the held stresses from 1 % strain to the peak, over the stress
+    /// scale max(p, |s_axial − p|).
     pub servo_error: f64,
-    /// Root mean square of that error over the shearing (after 1 % strain), / p.
+    /// Root mean square of that error from 1 % strain to the peak (same scale).
     pub servo_error_rms: f64,
     /// Steps taken (preparation and shearing).
     pub steps: u64,
@@ -101,7 +108,7 @@ fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
     let force = p_max * PI * d * d / (0.6 * 6.0);
     let m_eff = 0.5 * s.density * 4.0 / 3.0 * PI * min_radius.powi(3);
     let dt = cfg
-        .pair_table(false)
+        .pair_table(0, false)
         .laws
         .iter()
         .map(|law| {
@@ -188,7 +195,13 @@ fn at_rest(state: &CellState, target: f64) -> bool {
 
 /// Compress the gas isotropically to pressure p with the preparation law, then switch to the
 /// test law and settle again. Returns the steps taken.
-fn prepare(cell: &mut Cell, cfg: &LabConfig, g: &Grains, p: f64) -> Result<u64, String> {
+fn prepare(
+    cell: &mut Cell,
+    cfg: &LabConfig,
+    variant: usize,
+    g: &Grains,
+    p: f64,
+) -> Result<u64, String> {
     let rate = 1e-2 * (p / cfg.sample.density).sqrt() / g.mean_diameter;
     let mut servo = Servo::new(0.05, 0.0, rate);
     let control = [AxisControl::Stress(-p); 3];
@@ -210,7 +223,7 @@ fn prepare(cell: &mut Cell, cfg: &LabConfig, g: &Grains, p: f64) -> Result<u64, 
                 cell.sim.boundary.strain_rate = None;
                 return Ok(steps);
             }
-            cell.sim.table = cfg.pair_table(false);
+            cell.sim.table = cfg.pair_table(variant, false);
             switched = true;
             calm = 0;
         }
@@ -235,9 +248,11 @@ fn tension_positive(s: [f64; 3]) -> [f64; 3] {
     [-s[2], -s[1], -s[0]]
 }
 
-/// Run one test at one confining pressure: prepare, then shear. `progress(fraction)`.
+/// Run one test at one confining pressure with law `variant` of the config: prepare, then
+/// shear. `progress(fraction)`.
 pub fn run_test(
     cfg: &LabConfig,
+    variant: usize,
     test: &TestSpec,
     p: f64,
     progress: &dyn Fn(f64),
@@ -248,29 +263,35 @@ pub fn run_test(
         .flat_map(|t| t.confining.iter().copied())
         .fold(0.0, f64::max);
     let g = grains_of(cfg, p_max);
-    let mut cell = new_cell(cfg, &g, cfg.pair_table(true));
-    let prep_steps = prepare(&mut cell, cfg, &g, p)?;
+    let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
+    let prep_steps = prepare(&mut cell, cfg, variant, &g, p)?;
     let start = cell.measure();
     let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
     let mut servo = Servo::new(SERVO_GAIN, SERVO_INTEGRAL_GAIN, 10.0 * rate);
     let duration = SEGMENT as f64 * cell.sim.dt;
     let (l0, v0) = (cell.len, cell.volume());
     let total = (test.axial_strain / (rate * duration)).ceil() as u64;
+    let stretch = test.kind.stretches();
     let record_every = (total / 400).max(1);
     let mut curve = Vec::new();
-    let mut servo_error = 0.0f64;
-    let (mut error_sq, mut error_n) = (0.0f64, 0u64);
+    // the held stresses' error (over the stress scale) of every segment after 1 % strain, by strain
+    let mut errors: Vec<(f64, f64)> = Vec::new();
     for k in 0..=total {
         let state = cell.measure();
         let axial = (l0[2] - cell.len[2]) / l0[2];
         let s_z = -state.stress[(2, 2)];
-        let s2_target = p + test.kind.b * (s_z - p);
-        if axial > 0.01 {
-            let e_y = (-state.stress[(1, 1)] - p).abs() / p;
-            let e_x = (-state.stress[(0, 0)] - s2_target).abs() / p;
-            servo_error = servo_error.max(e_x).max(e_y);
-            error_sq += 0.5 * (e_x * e_x + e_y * e_y);
-            error_n += 1;
+        let s2_target = if stretch {
+            p
+        } else {
+            p + test.kind.b * (s_z - p)
+        };
+        if axial.abs() > 0.01 {
+            // over the state's stress scale: p, or the deviator once it is larger (a cohesive
+            // cell at low confinement reaches deviators many times p)
+            let scale = p.max((s_z - p).abs());
+            let e_y = (-state.stress[(1, 1)] - p).abs() / scale;
+            let e_x = (-state.stress[(0, 0)] - s2_target).abs() / scale;
+            errors.push((axial, e_x.max(e_y)));
         }
         if k % record_every == 0 || k == total {
             curve.push(CurveRow {
@@ -288,52 +309,60 @@ pub fn run_test(
         let control = [
             AxisControl::Stress(-s2_target),
             AxisControl::Stress(-p),
-            AxisControl::Rate(-rate),
+            AxisControl::Rate(if stretch { rate } else { -rate }),
         ];
         let rates = servo.rates(&control, &state, duration);
         cell.deform(rates, SEGMENT)
             .map_err(|e| format!("{} at p = {p}: {e}", test.kind.name))?;
     }
-    let servo = ServoErrors {
-        max: servo_error,
-        rms: (error_sq / error_n.max(1) as f64).sqrt(),
-    };
-    judge_curve(
+    let mut result = judge_curve(
         test,
         p,
         curve,
         &start,
         rate * g.mean_diameter * (cfg.sample.density / p).sqrt(),
-        servo,
+        &errors,
         prep_steps + total * SEGMENT,
-    )
+    )?;
+    result.tensile_strength = cfg.laws[variant].tensile_strength;
+    Ok(result)
 }
 
-/// How far the held stresses strayed from their targets while shearing, over p.
-struct ServoErrors {
-    max: f64,
-    rms: f64,
+/// The largest and the rms of the errors `(strain, error)` whose strain magnitude lies in
+/// `range`.
+fn servo_errors(errors: &[(f64, f64)], range: std::ops::RangeInclusive<f64>) -> (f64, f64) {
+    let within: Vec<f64> = errors
+        .iter()
+        .filter(|(a, _)| range.contains(&a.abs()))
+        .map(|e| e.1)
+        .collect();
+    let max = within.iter().copied().fold(0.0, f64::max);
+    let rms = (within.iter().map(|e| e * e).sum::<f64>() / within.len().max(1) as f64).sqrt();
+    (max, rms)
 }
 
-/// Peak, critical state and the diagnosis of a curve.
+/// Peak, critical state and the diagnosis of a curve. The servo must hold the lateral
+/// stresses up to the peak (else no peak is reported); the critical state is reported only
+/// where it held them over the last fifth of the strain too (a brittle cell that breaks
+/// faster than the servo can follow has a peak but no critical state).
 fn judge_curve(
     test: &TestSpec,
     p: f64,
     curve: Vec<CurveRow>,
     start: &CellState,
     inertial_number: f64,
-    servo: ServoErrors,
+    errors: &[(f64, f64)],
     steps: u64,
 ) -> Result<TestResult, String> {
-    let servo_error = servo.max;
     let deviator = |r: &CurveRow| r.s[0] - r.s[2];
     let (_, peak) = curve
         .iter()
         .enumerate()
         .max_by(|a, b| deviator(a.1).total_cmp(&deviator(b.1)))
         .ok_or("an empty curve")?;
+    // strains as magnitudes: a tension test stretches (negative compressive strain)
     let end = curve.last().expect("not empty").axial_strain;
-    if peak.axial_strain > 0.95 * end {
+    if peak.axial_strain.abs() > 0.95 * end.abs() {
         return Err(format!(
             "{} at p = {p}: the deviator still rises at the end of the strain budget ({:.3}); no peak to report: raise axial_strain",
             test.kind.name, end
@@ -341,34 +370,38 @@ fn judge_curve(
     }
     let tail: Vec<&CurveRow> = curve
         .iter()
-        .filter(|r| r.axial_strain >= 0.8 * end)
+        .filter(|r| r.axial_strain.abs() >= 0.8 * end.abs())
         .collect();
     let n = tail.len().max(1) as f64;
     let mean = [0, 1, 2].map(|a| tail.iter().map(|r| r.s[a]).sum::<f64>() / n);
+    let (servo_error, servo_error_rms) = servo_errors(errors, 0.0..=peak.axial_strain.abs());
     if servo_error > MAX_SERVO_ERROR {
         return Err(format!(
-            "{} at p = {p}: the servo lost the held stresses by {:.1} % of p; lower inertial_number",
+            "{} at p = {p}: the servo lost the held stresses by {:.1} % of the stress scale max(p, |s_axial - p|) before the peak; lower inertial_number",
             test.kind.name,
             100.0 * servo_error
         ));
     }
+    let (tail_error, _) = servo_errors(errors, 0.8 * end.abs()..=f64::INFINITY);
     Ok(TestResult {
         kind: test.kind.name.into(),
         confining: p,
         b: test.kind.b,
+        tensile_strength: None,
         peak: StatePoint {
             sigma: tension_positive(peak.s),
             axial_strain: peak.axial_strain,
         },
-        critical: StatePoint {
+        critical: (tail_error <= MAX_SERVO_ERROR).then_some(StatePoint {
             sigma: tension_positive(mean),
             axial_strain: end,
-        },
+        }),
+        critical_servo_error: tail_error,
         porosity: start.porosity,
         coordination: start.coordination,
         inertial_number,
         servo_error,
-        servo_error_rms: servo.rms,
+        servo_error_rms,
         steps,
         curve,
     })
