@@ -56,6 +56,8 @@ fn main() {
         speed: v,
         angle_deg: 0.0,
         dt: None,
+        spin: 0.0,
+        record: false,
     };
     let slow = collide(law(sticky), &setup(0.01)).expect("engine");
     let fast = collide(law(sticky), &setup(1.0)).expect("engine");

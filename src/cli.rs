@@ -134,9 +134,17 @@ pub enum ProbeCommand {
         /// Angle between the relative velocity and the line of centres, degrees, in [0, 90).
         #[arg(long, value_parser = finite, allow_negative_numbers = true, default_value_t = 0.0)]
         angle: f64,
-        /// Time step [default: estimated contact time / 400].
+        /// Time step [default: the contact time of an exact integration of the whole normal
+        /// law, cohesion included, / 400].
         #[arg(long, value_parser = finite, allow_negative_numbers = true)]
         dt: Option<f64>,
+        /// Initial spin of the first sphere about z (rad / time; the second gets the
+        /// opposite): the spheres roll on each other, which a rolling slot resists.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true, default_value_t = 0.0)]
+        spin: f64,
+        /// Write the impact's time series (time, overlap, closing speed, spins) to this CSV.
+        #[arg(long)]
+        series: Option<PathBuf>,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -232,9 +240,17 @@ pub fn main() -> ExitCode {
                 velocity,
                 angle,
                 dt,
+                spin,
+                series,
                 json,
             } => {
-                probe_cmd::run_collision(contact, *radius, *density, *velocity, *angle, *dt, *json)
+                let options = probe_cmd::ProbeOptions {
+                    spin: *spin,
+                    series: series.clone(),
+                };
+                probe_cmd::run_collision(
+                    contact, *radius, *density, *velocity, *angle, *dt, &options, *json,
+                )
             }
         },
         Command::Analytic { command } => match command {

@@ -69,7 +69,34 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
             ),
         )));
     }
-    run_in(ExperimentConfig::load(&cfg_path, &[])?, dir)
+    run_in(ExperimentConfig::load_stored(dir)?, dir)
+}
+
+/// Keep the run's calibration beside its config (`calibration.json`), so that a resumed run
+/// uses exactly the calibration it started with; a calibration that changed since is refused.
+fn keep_calibration(cfg: &ExperimentConfig, out: &Path) -> Result<(), CmdError> {
+    let Some(cal) = &cfg.calibration else {
+        return Ok(());
+    };
+    let copy = out.join(talus_core::experiment::config::CALIBRATION_COPY);
+    if copy == cal.source {
+        return Ok(());
+    }
+    let text = std::fs::read(&cal.source)
+        .map_err(|e| CmdError::Run(format!("{}: {e}", cal.source.display())))?;
+    if let Ok(previous) = std::fs::read(&copy)
+        && previous != text
+    {
+        return Err(CmdError::Config(ConfigError::new(
+            "cohesion.calibration",
+            format!(
+                "{} changed since this run started ({} holds the one it used); use a new --out",
+                cal.source.display(),
+                copy.display()
+            ),
+        )));
+    }
+    write_atomic(&copy, &text).map_err(|e| CmdError::Run(format!("{}: {e}", copy.display())))
 }
 
 /// `talus run CONFIG`.
@@ -116,6 +143,7 @@ fn style() -> ProgressStyle {
 }
 
 fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
+    keep_calibration(&cfg, out)?;
     let bars = MultiProgress::new();
     let build_bar = bars.add(
         ProgressBar::new(1000)
@@ -301,10 +329,7 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
                 extra.extend(measured.iter().cloned());
             }
             crate::figures::critical_spin_panel(
-                format!(
-                    "Peak spin vs analytic bounds (shell cohesion {y:.3}, {})",
-                    c.label()
-                ),
+                format!("{}: peaks vs bounds, shell c {y:.3}", c.label()),
                 &curves,
                 extra,
             )

@@ -33,7 +33,17 @@ pub fn load_law(path: &Path) -> Result<talus_core::dem::contact::ContactLaw, Con
     build_contact_law(slots, "contact").map_err(|e| e.in_file(path))
 }
 
+/// The probe's optional extras.
+#[derive(Debug, Clone, Default)]
+pub struct ProbeOptions {
+    /// Initial spin of the first sphere about z (the second gets −spin): relative rolling.
+    pub spin: f64,
+    /// Where to write the time series (CSV), if anywhere.
+    pub series: Option<std::path::PathBuf>,
+}
+
 /// Run the probe and format the result.
+#[allow(clippy::too_many_arguments)]
 pub fn run_collision(
     contact: &Path,
     radius: f64,
@@ -41,6 +51,7 @@ pub fn run_collision(
     velocity: f64,
     angle: f64,
     dt: Option<f64>,
+    options: &ProbeOptions,
     as_json: bool,
 ) -> Result<String, ConfigError> {
     let setup = CollisionSetup {
@@ -51,11 +62,16 @@ pub fn run_collision(
         dt: dt
             .map(|d| check("--dt", d, ParamKind::positive()))
             .transpose()?,
+        spin: options.spin,
+        record: options.series.is_some(),
     };
     let law = load_law(contact)?;
     let m_eff = 0.5 * density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
     let reference = (angle == 0.0).then(|| reference_head_on(&law, m_eff, 0.5 * radius, velocity));
     let r = collide(law, &setup).map_err(|e| ConfigError::new("--dt", e.to_string()))?;
+    if let Some(path) = &options.series {
+        write_series(path, &r.series)?;
+    }
     let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) if b != 0.0 => json!((a - b) / b),
         _ => serde_json::Value::Null,
@@ -67,6 +83,7 @@ pub fn run_collision(
         "separated": r.separated,
         "dt": r.dt,
         "steps": r.steps,
+        "spins_after": r.spins_after,
     });
     if let (Some(t), Some(w)) = (r.tangential_restitution, r.spin_after) {
         v["tangential"] = json!({"restitution": t, "spin_after": w});
@@ -109,4 +126,20 @@ pub fn run_collision(
         );
     }
     Ok(s)
+}
+
+/// The time series as CSV: time, overlap, closing speed, the two spins about z.
+fn write_series(
+    path: &Path,
+    rows: &[talus_core::dem::probe::SeriesRow],
+) -> Result<(), ConfigError> {
+    let mut text = String::from("time,overlap,closing_speed,spin_1,spin_2\n");
+    for r in rows {
+        text += &format!(
+            "{:e},{:e},{:e},{:e},{:e}\n",
+            r.time, r.overlap, r.closing_speed, r.spin[0], r.spin[1]
+        );
+    }
+    talus_core::io::write_atomic(path, text.as_bytes())
+        .map_err(|e| ConfigError::new("--series", format!("{}: {e}", path.display())))
 }

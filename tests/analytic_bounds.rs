@@ -105,7 +105,7 @@ fn cohesionless_homogeneous_upper_bound_has_closed_form() {
         "{:?} vs {expect}",
         c[0]
     );
-    assert!((expect - 0.986).abs() < 1e-3); // design notes §6.1 table, independently
+    assert!((expect - 0.986).abs() < 1e-3); // evaluated independently of talus
 }
 
 #[test]

@@ -27,7 +27,7 @@ fn bounds_json_contract() {
         "--json",
     ]);
     assert!(v["core"].is_null());
-    // design notes §6.2 (two independent implementations): 0.13792 and 0.30090
+    // two independent implementations: 0.13792 and 0.30090
     assert!((num(&v["shell"]["lowest_cohesion"]) - 0.13792).abs() < 1e-5);
     assert!((num(&v["shell"]["highest_cohesion"]) - 0.30090).abs() < 1e-5);
     assert!(

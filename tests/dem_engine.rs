@@ -32,6 +32,8 @@ fn setup(speed: f64) -> CollisionSetup {
         speed,
         angle_deg: 0.0,
         dt: None,
+        spin: 0.0,
+        record: false,
     }
 }
 
@@ -868,4 +870,62 @@ fn spatial_order_is_a_local_permutation() {
         mean_step(&sorted),
         mean_step(&p)
     );
+}
+
+/// A Sánchez-Scheeres pull is a constant force F_c while the spheres overlap, so an undamped
+/// impact with it conserves energy: e = 1 exactly. At V = 0.01 with σ_yy = 10 the pull's
+/// impulse in one step of contact time / 400 is about 17 % of m* V: the step that straddles
+/// touch or separation decides the outcome (measured: e between 0.85 and 0.99 for steps of
+/// 8.5e-6 to 2e-5). The default step bounds that impulse; at several speeds e = 1 within 1 %.
+#[test]
+fn a_slow_cohesive_impact_is_resolved_by_the_default_step() {
+    let cohesive = "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.cohesion]\nmodel = \"sanchez-scheeres\"\ntensile_strength = 10.0\n";
+    for v in [0.01, 0.013, 0.02] {
+        let s = setup(v);
+        let r = collide(law(cohesive), &s).unwrap();
+        assert!(r.separated, "{r:?}");
+        assert!((r.restitution - 1.0).abs() < 0.01, "v {v}: {r:?}");
+        let f = reference_head_on(&law(cohesive), m_eff(&s), 0.5 * s.radius, s.speed);
+        let t = f.contact_time.unwrap();
+        assert!(
+            (r.contact_time.unwrap() - t).abs() < 0.01 * t,
+            "{r:?} against {f:?}"
+        );
+        // the step is set by the pull, far below the elastic contact's
+        let elastic = collide(law(HERTZ_ELASTIC), &s).unwrap();
+        assert!(r.dt < 0.1 * elastic.dt, "{} against {}", r.dt, elastic.dt);
+    }
+}
+
+/// Equal and opposite spins W about z roll the spheres on each other without sliding. A
+/// rolling slot at its limit (spring-limit, Ai et al. 2011 type C) applies μ_r R* F_n to each,
+/// so over the impact each spin falls by μ_r R* J / I with J = m* (1 + e) V the normal impulse
+/// and I = (2/5) m a²: 1.25 μ_r V / a for equal elastic spheres (R* = a/2). Without a rolling
+/// slot the spins are unchanged to the bit.
+#[test]
+fn rolling_resistance_at_its_limit_removes_the_closed_form_spin() {
+    let rolling = "[contact.normal]\nmodel = \"hertz\"\nstiffness = 1.0e5\n[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.1\ndamping_ratio = 0.0\n";
+    let spin = 100.0;
+    let s = CollisionSetup {
+        spin,
+        record: true,
+        ..setup(1.0)
+    };
+    let r = collide(law(rolling), &s).unwrap();
+    let expected = 1.25 * 0.1 * s.speed / s.radius;
+    let drop = spin - r.spins_after[0];
+    assert!(
+        (drop - expected).abs() < 1e-6 * expected,
+        "{drop} against {expected}"
+    );
+    assert_eq!(r.spins_after[0], -r.spins_after[1]);
+    assert!((r.restitution - 1.0).abs() < 1e-3, "{r:?}");
+    let free = collide(law(HERTZ_ELASTIC), &s).unwrap();
+    assert_eq!(free.spins_after, [spin, -spin]);
+    // the time series: one row per step, its deepest overlap the reported one (to the peak
+    // interpolation), the spin falling monotonically while in contact
+    assert_eq!(r.series.len() as u64, r.steps);
+    let deepest = r.series.iter().map(|x| x.overlap).fold(0.0, f64::max);
+    assert!((deepest - r.max_overlap).abs() < 1e-3 * r.max_overlap);
+    assert!(r.series.windows(2).all(|w| w[1].spin[0] <= w[0].spin[0]));
 }

@@ -173,6 +173,9 @@ fn tiny_spin_up_produces_every_output_and_sane_physics() {
 fn check_validates_presets_and_rejects_bad_configs() {
     for preset in [
         "examples/paper/quick.toml",
+        "examples/paper/quick-calibrated.toml",
+        "examples/paper/quick-calibrated-repulsive.toml",
+        "examples/paper/quick-repulsive.toml",
         "examples/paper/hirabayashi2015.toml",
     ] {
         let p = format!("{}/{preset}", env!("CARGO_MANIFEST_DIR"));

@@ -13,7 +13,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 top="$(cd "$here/../.." && pwd)"
-inputs="${TALUS_LAMMPS_INPUTS:-$top/../shared/bench/lammps}"
+inputs="${TALUS_LAMMPS_INPUTS:-$here}"
 threads=1 grains=3000 runs=3 steps=5000
 while [ $# -gt 0 ]; do
   case "$1" in

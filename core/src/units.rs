@@ -46,7 +46,7 @@ mod tests {
 
     #[test]
     fn spin_unit_matches_the_seed_period_scale() {
-        // At ρ = 2000 kg/m³, Ω = 1 is a 2.70 h period (design notes §6.1; 2π / sqrt(πGρ)).
+        // At ρ = 2000 kg/m³, Ω = 1 is a 2.70 h period (2π / sqrt(πGρ)).
         let s = PhysicalScale {
             density: 2000.0,
             radius: 1000.0,

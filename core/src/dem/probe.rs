@@ -3,6 +3,12 @@
 //! coefficient, contact duration and largest overlap are measured. For head-on impacts an
 //! independent reference integrates the same force law as a 1-D ODE (RK4, 20 000 steps per
 //! contact) so that the engine's figures can be compared with an exact integration.
+//!
+//! The default time step is a fraction of the contact's real duration, taken from that
+//! reference integration of the whole normal law (elastic, damping and cohesion), and short
+//! enough that a pull which switches on at touch (constant-force cohesion) cannot change the
+//! momentum by more than 0.1 % in the step that straddles touch or separation. Equal and opposite initial spins about z (`spin`) roll the spheres on each
+//! other without sliding, which is what a rolling-resistance slot acts on.
 
 use super::boundary::Boundary;
 use super::config::PairTable;
@@ -24,8 +30,27 @@ pub struct CollisionSetup {
     pub speed: f64,
     /// Angle between the relative velocity and the line of centres at first touch, degrees.
     pub angle_deg: f64,
-    /// Time step; `None`: the estimated contact duration / [`DEFAULT_STEPS_PER_CONTACT`].
+    /// Time step; `None`: the contact duration of the reference integration (or its
+    /// linearised period where the spheres stick) / [`DEFAULT_STEPS_PER_CONTACT`].
     pub dt: Option<f64>,
+    /// Initial spin of the first sphere about z (rad / time); the second spins at −`spin`, so
+    /// that the two roll on each other without sliding at the contact point.
+    pub spin: f64,
+    /// Keep a row of the state every step (`CollisionResult::series`).
+    pub record: bool,
+}
+
+/// One step of the impact's time series.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SeriesRow {
+    /// Time since the start (first touch is at t = 0).
+    pub time: f64,
+    /// Overlap ξ (length; negative once apart).
+    pub overlap: f64,
+    /// Relative normal velocity, approaching positive.
+    pub closing_speed: f64,
+    /// Spin of the first and of the second sphere about z.
+    pub spin: [f64; 2],
 }
 
 /// What the probe measured.
@@ -43,6 +68,11 @@ pub struct CollisionResult {
     pub tangential_restitution: Option<f64>,
     /// Spin of the first sphere after the impact (about z; oblique impacts).
     pub spin_after: Option<f64>,
+    /// Spins of both spheres about z after the impact (rad / time).
+    pub spins_after: [f64; 2],
+    /// The time series, if asked for.
+    #[serde(skip)]
+    pub series: Vec<SeriesRow>,
     /// Time step used.
     pub dt: f64,
     /// Steps taken.
@@ -64,12 +94,58 @@ fn sphere_mass(radius: f64, density: f64) -> f64 {
     density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
 }
 
+/// The default time step of an impact: the real contact duration (the reference integration
+/// of the whole normal law; where the spheres stick, the half period linearised at the
+/// deepest overlap), never longer than the elastic estimate, / [`DEFAULT_STEPS_PER_CONTACT`];
+/// with a force that jumps on at touch, also short enough that the jump's impulse in one step
+/// stays below [`MAX_TOUCH_IMPULSE`] m* V.
+pub fn default_step(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> f64 {
+    let elastic = law.normal.contact_time(m_eff, r_eff, speed);
+    let r = reference_head_on(law, m_eff, r_eff, speed);
+    let real = r.contact_time.unwrap_or_else(|| {
+        let w = ContactWork::default();
+        let k = law.normal.elastic(r.max_overlap, &w).1;
+        std::f64::consts::PI * (m_eff / k).sqrt()
+    });
+    let jump = touch_force_jump(law, m_eff, r_eff);
+    let resolved = real.min(elastic) / DEFAULT_STEPS_PER_CONTACT;
+    if jump > 0.0 {
+        // a force that switches on at touch (a cohesive pull) changes the momentum by up to
+        // jump × dt in the step that straddles touch or separation: keep that below
+        // MAX_TOUCH_IMPULSE of the impact's momentum m* V
+        resolved.min(MAX_TOUCH_IMPULSE * m_eff * speed / jump)
+    } else {
+        resolved
+    }
+}
+
+/// Largest momentum error, as a fraction of m* V, that the default step allows a force
+/// switching on at touch to make in one step.
+pub const MAX_TOUCH_IMPULSE: f64 = 1.0e-3;
+
+/// The attraction a law switches on at touch: −F_n at a vanishing overlap at rest (zero for
+/// laws whose force starts from zero).
+fn touch_force_jump(law: &ContactLaw, m_eff: f64, r_eff: f64) -> f64 {
+    let mut w = ContactWork {
+        active: true,
+        overlap: 1e-12 * r_eff,
+        overlap_rate: 0.0,
+        effective_mass: m_eff,
+        effective_radius: r_eff,
+        radius_i: 2.0 * r_eff,
+        radius_j: 2.0 * r_eff,
+        ..Default::default()
+    };
+    (-law.normal_force_of(&mut w)).max(0.0)
+}
+
 /// Run the impact through the engine.
 pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, EngineError> {
     let m = sphere_mass(s.radius, s.density);
     let (m_eff, r_eff) = (0.5 * m, 0.5 * s.radius);
     let t_est = law.normal.contact_time(m_eff, r_eff, s.speed);
-    let dt = s.dt.unwrap_or(t_est / DEFAULT_STEPS_PER_CONTACT);
+    let dt =
+        s.dt.unwrap_or_else(|| default_step(&law, m_eff, r_eff, s.speed));
     let mut p = Particles::default();
     p.push(Vec3::new(-s.radius, 0.0, 0.0), s.radius, s.density, 0);
     p.push(Vec3::new(s.radius, 0.0, 0.0), s.radius, s.density, 0);
@@ -77,6 +153,8 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let v = Vec3::new(th.cos(), th.sin(), 0.0) * (0.5 * s.speed);
     p.velocity[0] = v;
     p.velocity[1] = -v;
+    p.spin[0] = Vec3::new(0.0, 0.0, s.spin);
+    p.spin[1] = Vec3::new(0.0, 0.0, -s.spin);
     let mut sim = Simulation::new(
         p,
         PairTable::single("probe", law),
@@ -93,10 +171,21 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let (mut prev, mut prev2) = (0.0f64, 0.0f64);
     let mut max_ov = 0.0f64;
     let mut end = None;
-    let limit = (50.0 * t_est / dt).ceil() as u64;
+    let limit = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil() as u64;
+    let mut series = Vec::new();
     while sim.step < limit {
         sim.advance()?;
         let ov = overlap(&sim);
+        if s.record {
+            let q = &sim.particles;
+            let n = (q.position[1] - q.position[0]).normalize();
+            series.push(SeriesRow {
+                time: sim.time,
+                overlap: ov,
+                closing_speed: (q.velocity[0] - q.velocity[1]).dot(&n),
+                spin: [q.spin[0].z, q.spin[1].z],
+            });
+        }
         if ov > max_ov {
             max_ov = ov;
         } else if prev == max_ov && prev > 0.0 {
@@ -123,7 +212,8 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let vn_before = s.speed * th.cos();
     let oblique = s.angle_deg.abs() > 1e-12;
     let (tangential_restitution, spin_after) = if oblique {
-        // contact-point relative velocity, tangential part, before (no spin) and after
+        // contact-point relative velocity, tangential part, before (rolling spins leave it
+        // zero) and after
         let vc = vrel + (p.spin[0] + p.spin[1]).cross(&n) * s.radius;
         let vt = vc - n * vc.dot(&n);
         let t_hat = Vec3::new(-n.y, n.x, 0.0);
@@ -145,6 +235,8 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
         separated: end.is_some(),
         tangential_restitution,
         spin_after,
+        spins_after: [p.spin[0].z, p.spin[1].z],
+        series,
         dt,
         steps: sim.step,
     })
@@ -152,8 +244,25 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
 
 /// Exact (RK4, 20 000 steps per contact) head-on integration of the law's normal force for
 /// effective mass `m_eff`, effective radius `r_eff` and closing speed `speed`.
+/// The step is refined once where the contact turns out much shorter than the elastic
+/// estimate (a cohesive pull deepens a slow contact and shortens it).
 pub fn reference_head_on(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> ReferenceResult {
-    let h = law.normal.contact_time(m_eff, r_eff, speed) / 20_000.0;
+    let elastic = law.normal.contact_time(m_eff, r_eff, speed);
+    let first = integrate_head_on(law, m_eff, r_eff, speed, elastic / 20_000.0);
+    match first.contact_time {
+        Some(t) if t < 0.5 * elastic => integrate_head_on(law, m_eff, r_eff, speed, t / 20_000.0),
+        _ => first,
+    }
+}
+
+/// RK4 integration of the head-on normal law with step `h`.
+fn integrate_head_on(
+    law: &ContactLaw,
+    m_eff: f64,
+    r_eff: f64,
+    speed: f64,
+    h: f64,
+) -> ReferenceResult {
     let acc = |x: f64, v: f64| {
         if x <= 0.0 {
             return 0.0;

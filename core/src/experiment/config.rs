@@ -106,6 +106,9 @@ pub struct AggregateSpec {
 
 pub use super::contact_spec::ContactSpec;
 
+/// The name under which a run keeps a copy of its calibration in its output directory.
+pub const CALIBRATION_COPY: &str = "calibration.json";
+
 /// How a material's `cohesion` becomes an interparticle tensile strength.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -281,6 +284,26 @@ impl ExperimentConfig {
         let mut cfg = Self::from_table(t).map_err(|e| e.in_file(path))?;
         cfg.load_calibration(path.parent().unwrap_or(Path::new(".")))
             .map_err(|e| e.in_file(path))?;
+        Ok(cfg)
+    }
+
+    /// Read the config a run stored in its output directory (`DIR/config.toml`), with the
+    /// calibration the run copied there (`DIR/calibration.json`, see
+    /// [`CALIBRATION_COPY`]) in place of the one its config names, so that a resumed run
+    /// uses exactly the calibration it started with, wherever it is resumed from.
+    pub fn load_stored(dir: &Path) -> Result<Self, ConfigError> {
+        let path = dir.join("config.toml");
+        let t = read_toml_file(&path)?;
+        let mut cfg = Self::from_table(t).map_err(|e| e.in_file(&path))?;
+        let copy = dir.join(CALIBRATION_COPY);
+        if cfg.cohesion.calibration.is_some() && copy.exists() {
+            let label = cfg.criteria[0].label();
+            let cal = super::calibration::Calibration::load(&copy, &label)
+                .map_err(|e| ConfigError::new("cohesion.calibration", e).in_file(&path))?;
+            cfg.calibration = Some(cal);
+            return Ok(cfg);
+        }
+        cfg.load_calibration(dir).map_err(|e| e.in_file(&path))?;
         Ok(cfg)
     }
 

@@ -37,7 +37,9 @@ pub fn hertz_stiffness_for_overlap(
 /// estimate: a cohesive contact pulls with F = π a² σ_yy (seed eq. 21, equal spheres), so the
 /// aggregate's isotropic tensile strength is σ_t = (1 − ε) Z σ_yy / 4; the MC uniaxial tensile
 /// strength is σ_t = 2 c cos φ / (1 + sin φ). Hence σ_yy = 8 c cos φ / ((1 − ε) Z (1 + sin φ)).
-/// A crude, order-unity estimate (design notes §5): calibrate against runs before trusting it.
+/// A crude, order-unity estimate: the virtual laboratory measures c(σ_yy) itself (`docs/lab.md`;
+/// for the quick preset's law it measured c ≈ 0.4 σ_yy where this estimate gives 1.3-1.4 σ_yy,
+/// `results/calibration-quick/`).
 pub fn tensile_strength_for_cohesion(
     c: f64,
     porosity: f64,
@@ -83,7 +85,7 @@ mod tests {
         let phi = 35f64.to_radians();
         let s = tensile_strength_for_cohesion(0.1, 0.35, 6.0, phi);
         assert!((cohesion_for_tensile_strength(s, 0.35, 6.0, phi) - 0.1).abs() < 1e-15);
-        // design notes §5: c ≈ (1.0–1.5) σ_yy at ε = 0.34, Z = 6
+        // the estimate itself: c ≈ (1.0–1.5) σ_yy at ε = 0.34, Z = 6
         assert!((0.6..1.6).contains(&(0.1 / s)), "{}", 0.1 / s);
     }
 

@@ -539,7 +539,12 @@ fn material_law(
     } else {
         (found.clone(), None)
     };
-    let exp = ExperimentConfig::load(&config_path, &[]).map_err(|e| {
+    let loaded = if found.is_dir() {
+        ExperimentConfig::load_stored(found)
+    } else {
+        ExperimentConfig::load(&config_path, &[])
+    };
+    let exp = loaded.map_err(|e| {
         ConfigError::new(
             "material",
             format!(

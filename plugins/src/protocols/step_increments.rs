@@ -3,9 +3,9 @@
 //!
 //! The ramp raises the spin from rest to `initial_spin` in steps of at most `ramp_increment`
 //! every `ramp_hold`. Starting near 0.9 is safe: every analytic bound of the seed's cases lies
-//! above Ω = 1.07 (lower bounds 1.078-1.120 for shell cohesion 0.1, design notes §6.3), so the
-//! aggregate only responds elastically below it, and the ramp's steps are small enough that the
-//! transient they excite is damped within a hold.
+//! above Ω = 1.07 (lower bounds 1.078-1.120 for shell cohesion 0.1, by `talus analytic
+//! critical-spin`), so the aggregate only responds elastically below it, and the ramp's steps
+//! are small enough that the transient they excite is damped within a hold.
 
 use serde::{Deserialize, Serialize};
 use talus_core::experiment::protocol::SpinProtocol;
