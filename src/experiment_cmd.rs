@@ -411,10 +411,7 @@ fn measured_shell_curves(cfg: &ExperimentConfig, runs: &[RunResult], radii: &[f6
     );
     let pick =
         |f: &dyn Fn(&talus_core::analytic::critical_spin::RegionCriticalSpins) -> Option<f64>| {
-            curves
-                .iter()
-                .map(|(rb, s)| (*rb, f(s).unwrap_or(f64::NAN)))
-                .collect::<Vec<_>>()
+            crate::figures::curve_of(&curves, f)
         };
     vec![
         Series {

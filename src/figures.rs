@@ -12,7 +12,7 @@ use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use talus_core::analytic::bounds::{averaged_demand, point_demand, seed_point};
-use talus_core::analytic::critical_spin::region_critical_spins;
+use talus_core::analytic::critical_spin::{RegionCriticalSpins, region_critical_spins};
 use talus_core::analytic::elastic::ElasticField;
 use talus_core::analytic::study::{AnalyticFile, FigureSpec};
 use talus_core::analytic::{ESCAPE_SPIN, LOFTING_SPIN, SEED_SSDEM_PEAKS};
@@ -229,6 +229,17 @@ pub fn shell_spin_curves(
         .collect()
 }
 
+/// One spin of `curves` against core radius (NaN where the bound is never reached).
+pub fn curve_of(
+    curves: &[(f64, RegionCriticalSpins)],
+    f: &dyn Fn(&RegionCriticalSpins) -> Option<f64>,
+) -> Vec<(f64, f64)> {
+    curves
+        .iter()
+        .map(|(rb, s)| (*rb, f(s).unwrap_or(f64::NAN)))
+        .collect()
+}
+
 /// The seed's Figure 4 panel: upper and lower bounds of the shell against core radius, the
 /// seed's SSDEM peaks, the lofting and escape spins, plus `extra` series (e.g. talus's peaks).
 pub fn critical_spin_panel(
@@ -239,13 +250,7 @@ pub fn critical_spin_panel(
     )],
     extra: Vec<Series>,
 ) -> Panel {
-    let pick =
-        |f: &dyn Fn(&talus_core::analytic::critical_spin::RegionCriticalSpins) -> Option<f64>| {
-            curves
-                .iter()
-                .map(|(rb, s)| (*rb, f(s).unwrap_or(f64::NAN)))
-                .collect::<Vec<_>>()
-        };
+    let pick = |f: &dyn Fn(&RegionCriticalSpins) -> Option<f64>| curve_of(curves, f);
     let flat = |w: f64| vec![(0.0, w), (1.0, w)];
     let mut series = vec![
         Series {
