@@ -165,45 +165,9 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     );
     sim.watchdog.stop_overlap = 0.9;
     sim.watchdog.warn_overlap = 1.0;
-    let overlap = |sim: &Simulation| {
-        2.0 * s.radius - (sim.particles.position[1] - sim.particles.position[0]).norm()
-    };
-    let (mut prev, mut prev2) = (0.0f64, 0.0f64);
-    let mut max_ov = 0.0f64;
-    let mut end = None;
     let limit = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil() as u64;
-    let mut series = Vec::new();
-    while sim.step < limit {
-        sim.advance()?;
-        let ov = overlap(&sim);
-        if s.record {
-            let q = &sim.particles;
-            let n = (q.position[1] - q.position[0]).normalize();
-            series.push(SeriesRow {
-                time: sim.time,
-                overlap: ov,
-                closing_speed: (q.velocity[0] - q.velocity[1]).dot(&n),
-                spin: [q.spin[0].z, q.spin[1].z],
-            });
-        }
-        if ov > max_ov {
-            max_ov = ov;
-        } else if prev == max_ov && prev > 0.0 {
-            // parabola through the three samples around the peak
-            let den = prev2 - 2.0 * prev + ov;
-            if den < 0.0 {
-                let peak = prev - 0.125 * (prev2 - ov).powi(2) / den;
-                max_ov = max_ov.max(peak);
-            }
-        }
-        if ov <= 0.0 && sim.step > 1 {
-            let t_prev = sim.time - dt;
-            end = Some(t_prev + dt * prev / (prev - ov));
-            break;
-        }
-        prev2 = prev;
-        prev = ov;
-    }
+    let track = follow_impact(&mut sim, s, limit)?;
+    let (max_ov, end, series) = (track.max_overlap, track.end, track.series);
     let p = &sim.particles;
     let d = p.position[1] - p.position[0];
     let n = d.normalize();
@@ -239,6 +203,67 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
         series,
         dt,
         steps: sim.step,
+    })
+}
+
+/// What following an impact step by step gives.
+struct Track {
+    max_overlap: f64,
+    end: Option<f64>,
+    series: Vec<SeriesRow>,
+}
+
+/// Step until the spheres separate (or `limit` steps): the deepest overlap (refined by a
+/// parabola through the samples around it), the separation time (interpolated within the
+/// step) and, if asked for, the time series.
+fn follow_impact(
+    sim: &mut Simulation,
+    s: &CollisionSetup,
+    limit: u64,
+) -> Result<Track, EngineError> {
+    let dt = sim.dt;
+    let overlap = |sim: &Simulation| {
+        2.0 * s.radius - (sim.particles.position[1] - sim.particles.position[0]).norm()
+    };
+    let (mut prev, mut prev2) = (0.0f64, 0.0f64);
+    let mut max_ov = 0.0f64;
+    let mut end = None;
+    let mut series = Vec::new();
+    while sim.step < limit {
+        sim.advance()?;
+        let ov = overlap(sim);
+        if s.record {
+            let q = &sim.particles;
+            let n = (q.position[1] - q.position[0]).normalize();
+            series.push(SeriesRow {
+                time: sim.time,
+                overlap: ov,
+                closing_speed: (q.velocity[0] - q.velocity[1]).dot(&n),
+                spin: [q.spin[0].z, q.spin[1].z],
+            });
+        }
+        if ov > max_ov {
+            max_ov = ov;
+        } else if prev == max_ov && prev > 0.0 {
+            // parabola through the three samples around the peak
+            let den = prev2 - 2.0 * prev + ov;
+            if den < 0.0 {
+                let peak = prev - 0.125 * (prev2 - ov).powi(2) / den;
+                max_ov = max_ov.max(peak);
+            }
+        }
+        if ov <= 0.0 && sim.step > 1 {
+            let t_prev = sim.time - dt;
+            end = Some(t_prev + dt * prev / (prev - ov));
+            break;
+        }
+        prev2 = prev;
+        prev = ov;
+    }
+    Ok(Track {
+        max_overlap: max_ov,
+        end,
+        series,
     })
 }
 

@@ -489,31 +489,12 @@ fn own_law(
     ))
 }
 
-/// The material of a region of an experiment: its contact law completed as a run would
-/// complete it, its grain sizes and density.
-fn material_law(
-    t: &toml::Table,
-    sample_t: &toml::Table,
+/// The experiment a lab's `material` names (a config, or a `talus run` output directory, whose
+/// stored config, calibration copy and `aggregate.json` are used), with the aggregate file.
+fn load_material(
     path: &Path,
     base: &Path,
-    sweep: Option<&[f64]>,
-) -> Result<(SampleSpec, Law), ConfigError> {
-    for k in ["contact", "materials", "interfaces"] {
-        if t.contains_key(k) {
-            return Err(ConfigError::new(
-                k,
-                "the material's own tables are used with `material`; drop this table",
-            ));
-        }
-    }
-    for k in ["radius", "radius_ratio", "density"] {
-        if sample_t.contains_key(k) {
-            return Err(ConfigError::new(
-                join_key("sample", k),
-                "set by the material's experiment; drop it",
-            ));
-        }
-    }
+) -> Result<(ExperimentConfig, Option<PathBuf>, PathBuf), ConfigError> {
     let candidates = [base.join(path), path.to_path_buf()];
     let found = candidates.iter().find(|p| p.exists()).ok_or_else(|| {
         ConfigError::new(
@@ -553,38 +534,45 @@ fn material_law(
             ),
         )
     })?;
-    let d = crate::experiment::builder::derive(&exp.aggregate, &exp.contact, &exp.time);
-    // the region by name from any case of the experiment (the first case's outermost region
-    // by default)
+    Ok((exp, aggregate, found.clone()))
+}
+
+/// The region named by `region` in any case of the experiment (default: the first case's
+/// outermost region).
+fn material_region(
+    t: &toml::Table,
+    exp: &ExperimentConfig,
+) -> Result<crate::layout::Region, ConfigError> {
     let all: Vec<crate::layout::Region> = exp.cases.iter().flat_map(|c| c.regions()).collect();
-    let region = match t.get("region") {
-        None => exp.cases[0]
+    let Some(v) = t.get("region") else {
+        return Ok(exp.cases[0]
             .regions()
             .last()
             .expect("a layout has regions")
-            .clone(),
-        Some(v) => {
-            let name = v.as_str().unwrap_or("");
-            all.iter()
-                .find(|g| g.name == name)
-                .cloned()
-                .ok_or_else(|| {
-                    let mut names: Vec<&str> = all.iter().map(|g| g.name.as_str()).collect();
-                    names.dedup();
-                    ConfigError::new(
-                        "region",
-                        format!(
-                            "got `{v}`; the material's layouts have {}",
-                            quote_list(&names)
-                        ),
-                    )
-                })?
-        }
+            .clone());
     };
-    // σ_yy as the run maps it: with the built aggregate's porosity and coordination where the
-    // material is an output directory, else with the experiment's guesses
+    let name = v.as_str().unwrap_or("");
+    all.iter().find(|g| g.name == name).cloned().ok_or_else(|| {
+        let mut names: Vec<&str> = all.iter().map(|g| g.name.as_str()).collect();
+        names.dedup();
+        ConfigError::new(
+            "region",
+            format!(
+                "got `{v}`; the material's layouts have {}",
+                quote_list(&names)
+            ),
+        )
+    })
+}
+
+/// The porosity and coordination σ_yy is mapped with, as the run maps it: the built
+/// aggregate's where the material is an output directory, else the experiment's guesses;
+/// with a sentence saying which.
+fn material_packing(
+    exp: &ExperimentConfig,
+    aggregate: Option<&Path>,
+) -> Result<(f64, f64, &'static str), ConfigError> {
     let (porosity, coordination, source) = match aggregate
-        .as_deref()
         .and_then(|p| std::fs::read_to_string(p).ok())
     {
         Some(text) => {
@@ -609,6 +597,38 @@ fn material_law(
             "aggregate.json lacks build.porosity or build.coordination",
         ));
     }
+    Ok((porosity, coordination, source))
+}
+
+/// The material of a region of an experiment: its contact law completed as a run would
+/// complete it, its grain sizes and density.
+fn material_law(
+    t: &toml::Table,
+    sample_t: &toml::Table,
+    path: &Path,
+    base: &Path,
+    sweep: Option<&[f64]>,
+) -> Result<(SampleSpec, Law), ConfigError> {
+    for k in ["contact", "materials", "interfaces"] {
+        if t.contains_key(k) {
+            return Err(ConfigError::new(
+                k,
+                "the material's own tables are used with `material`; drop this table",
+            ));
+        }
+    }
+    for k in ["radius", "radius_ratio", "density"] {
+        if sample_t.contains_key(k) {
+            return Err(ConfigError::new(
+                join_key("sample", k),
+                "set by the material's experiment; drop it",
+            ));
+        }
+    }
+    let (exp, aggregate, found) = load_material(path, base)?;
+    let d = crate::experiment::builder::derive(&exp.aggregate, &exp.contact, &exp.time);
+    let region = material_region(t, &exp)?;
+    let (porosity, coordination, source) = material_packing(&exp, aggregate.as_deref())?;
     let sigma = material_tensile_strength(&exp, &region, (porosity, coordination))?;
     let auto = AutoInputs {
         mean_radius: d.mean_radius,
@@ -623,43 +643,20 @@ fn material_law(
         Some(exp.aggregate.radius_ratio),
         Some(d.grain_density),
     )?;
-    let mut prep_spec = exp.contact.clone();
-    prep_spec.slots = with_friction(&prep_spec.slots, sample.preparation_friction);
-    prep_spec.materials = prep_spec
-        .materials
-        .iter()
-        .map(|(k, v)| (k.clone(), with_friction(v, sample.preparation_friction)))
-        .collect();
-    let law_at = |sigma: f64| -> Result<LabLaw, ConfigError> {
-        let strengths = Strengths {
-            region: vec![sigma],
-            pair: vec![vec![sigma]],
-        };
-        Ok(LabLaw {
-            tensile_strength: Some(sigma),
-            law: exp.contact.engine_table(&names, &strengths, &auto)?,
-            preparation: without_cohesion(&prep_spec.engine_table(&names, &strengths, &auto)?),
-        })
+    let strengths = match sweep {
+        None => vec![sigma],
+        Some(list) => list.to_vec(),
     };
-    let laws = match sweep {
-        None => vec![law_at(sigma)?],
-        Some(list) => {
-            let laws = list
-                .iter()
-                .map(|&x| law_at(x))
-                .collect::<Result<Vec<_>, _>>()?;
-            if laws[0].law == laws[laws.len() - 1].law {
-                return Err(ConfigError::new(
-                    "calibration.tensile_strengths",
-                    format!(
-                        "the region's law does not take its strength from the sweep: its cohesion slot sets tensile_strength itself, or it has none (region {})",
-                        region.name
-                    ),
-                ));
-            }
-            laws
-        }
-    };
+    let laws = region_laws(&exp, &names, &auto, sample.preparation_friction, &strengths)?;
+    if sweep.is_some() && laws[0].law == laws[laws.len() - 1].law {
+        return Err(ConfigError::new(
+            "calibration.tensile_strengths",
+            format!(
+                "the region's law does not take its strength from the sweep: its cohesion slot sets tensile_strength itself, or it has none (region {})",
+                region.name
+            ),
+        ));
+    }
     let power = power_of(&PairTable::from_config(&laws[0].law, &names)?, "material")?;
     let source = MaterialSource {
         experiment: Some(found.clone()),
@@ -682,6 +679,38 @@ fn material_law(
             source,
         },
     ))
+}
+
+/// The one region's law at each σ_yy of `strengths`, completed as a run completes it, with its
+/// cohesionless preparation law at `preparation_friction`.
+fn region_laws(
+    exp: &ExperimentConfig,
+    names: &[String],
+    auto: &AutoInputs,
+    preparation_friction: f64,
+    strengths: &[f64],
+) -> Result<Vec<LabLaw>, ConfigError> {
+    let mut prep_spec = exp.contact.clone();
+    prep_spec.slots = with_friction(&prep_spec.slots, preparation_friction);
+    prep_spec.materials = prep_spec
+        .materials
+        .iter()
+        .map(|(k, v)| (k.clone(), with_friction(v, preparation_friction)))
+        .collect();
+    strengths
+        .iter()
+        .map(|&sigma| {
+            let strengths = Strengths {
+                region: vec![sigma],
+                pair: vec![vec![sigma]],
+            };
+            Ok(LabLaw {
+                tensile_strength: Some(sigma),
+                law: exp.contact.engine_table(names, &strengths, auto)?,
+                preparation: without_cohesion(&prep_spec.engine_table(names, &strengths, auto)?),
+            })
+        })
+        .collect()
 }
 
 /// σ_yy of a region as the experiment's run maps its cohesion (normalised units: ρ_bulk = 1,
