@@ -301,3 +301,40 @@ fn bad_lab_configs_name_the_key_and_what_is_allowed() {
     assert_fails_with(&["lab", cfg.to_str().unwrap()], &["region", "\"shell\""]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Rolling resistance makes a packing of spheres more frictional (Ai et al. 2011; Estrada,
+/// Taboada & Radjaï 2008, PRE 78:021301, report the peak angle rising with the rolling
+/// friction): the same 300-grain cells with a spring-limit rolling slot (μ_r = 0.5) must fit
+/// a Mohr-Coulomb angle at least 3° above the cells without one (the suite's 29.0°).
+/// About 2 minutes on 2 cores: `cargo test --test lab -- --ignored`.
+#[test]
+#[ignore]
+fn rolling_resistance_raises_the_friction_angle() {
+    let d = scratch("rolling");
+    let fit_of = |name: &str, text: &str| -> f64 {
+        let cfg = d.join(format!("{name}.toml"));
+        std::fs::write(&cfg, text).unwrap();
+        let out = d.join(name);
+        let (code, t, err) = talus(&["lab", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{t}\n{err}");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        s["fit"]["Mohr-Coulomb"]["friction_angle_deg"]
+            .as_f64()
+            .unwrap()
+    };
+    let plain = fit_of("plain", LAB);
+    let rolling = fit_of(
+        "rolling",
+        &LAB.replace(
+            "[[test]]",
+            "[contact.rolling]\nmodel = \"spring-limit\"\nfriction = 0.5\ndamping_ratio = 0.3\n[[test]]",
+        ),
+    );
+    assert!(
+        rolling > plain + 3.0,
+        "phi {rolling} with rolling against {plain}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
