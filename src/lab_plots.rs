@@ -25,32 +25,27 @@ pub(crate) fn calibration_plot(path: &Path, top: &serde_json::Value) -> Result<(
             .filter_map(|p| Some((p["tensile_strength"].as_f64()?, y(p)?)))
             .collect()
     };
-    let mut cohesion: Vec<Series> = labels
-        .iter()
-        .enumerate()
-        .map(|(k, l)| Series {
-            label: l.clone(),
-            points: curve(&|p| p["fit"][l]["cohesion"].as_f64()),
-            stroke: Stroke::Markers,
-            color: k,
-        })
-        .collect();
+    // one marker series per fitted criterion of the fit's `key`
+    let per_criterion = |key: &str| -> Vec<Series> {
+        labels
+            .iter()
+            .enumerate()
+            .map(|(k, l)| Series {
+                label: l.clone(),
+                points: curve(&|p| p["fit"][l][key].as_f64()),
+                stroke: Stroke::Markers,
+                color: k,
+            })
+            .collect()
+    };
+    let mut cohesion = per_criterion("cohesion");
     cohesion.push(Series {
         label: "Rumpf estimate".into(),
         points: curve(&|p| p["rumpf_cohesion"].as_f64()),
         stroke: Stroke::Dashed,
         color: labels.len(),
     });
-    let angle: Vec<Series> = labels
-        .iter()
-        .enumerate()
-        .map(|(k, l)| Series {
-            label: l.clone(),
-            points: curve(&|p| p["fit"][l]["friction_angle_deg"].as_f64()),
-            stroke: Stroke::Markers,
-            color: k,
-        })
-        .collect();
+    let angle = per_criterion("friction_angle_deg");
     write_figure(
         path,
         &[

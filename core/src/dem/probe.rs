@@ -126,17 +126,23 @@ pub const MAX_TOUCH_IMPULSE: f64 = 1.0e-3;
 /// The attraction a law switches on at touch: −F_n at a vanishing overlap at rest (zero for
 /// laws whose force starts from zero).
 fn touch_force_jump(law: &ContactLaw, m_eff: f64, r_eff: f64) -> f64 {
+    (-head_on_force(law, 1e-12 * r_eff, 0.0, m_eff, r_eff)).max(0.0)
+}
+
+/// The law's signed normal force (repulsive positive) between two equal spheres of effective
+/// mass `m_eff` and radius `r_eff` at overlap `x` closing at rate `v`.
+fn head_on_force(law: &ContactLaw, x: f64, v: f64, m_eff: f64, r_eff: f64) -> f64 {
     let mut w = ContactWork {
         active: true,
-        overlap: 1e-12 * r_eff,
-        overlap_rate: 0.0,
+        overlap: x,
+        overlap_rate: v,
         effective_mass: m_eff,
         effective_radius: r_eff,
         radius_i: 2.0 * r_eff,
         radius_j: 2.0 * r_eff,
         ..Default::default()
     };
-    (-law.normal_force_of(&mut w)).max(0.0)
+    law.normal_force_of(&mut w)
 }
 
 /// Run the impact through the engine.
@@ -292,17 +298,7 @@ fn integrate_head_on(
         if x <= 0.0 {
             return 0.0;
         }
-        let mut w = ContactWork {
-            active: true,
-            overlap: x,
-            overlap_rate: v,
-            effective_mass: m_eff,
-            effective_radius: r_eff,
-            radius_i: 2.0 * r_eff,
-            radius_j: 2.0 * r_eff,
-            ..Default::default()
-        };
-        -law.normal_force_of(&mut w) / m_eff
+        -head_on_force(law, x, v, m_eff, r_eff) / m_eff
     };
     let (mut x, mut v, mut t) = (0.0f64, speed, 0.0f64);
     let mut max_x = 0.0f64;

@@ -629,7 +629,15 @@ fn material_law(
     let d = crate::experiment::builder::derive(&exp.aggregate, &exp.contact, &exp.time);
     let region = material_region(t, &exp)?;
     let (porosity, coordination, source) = material_packing(&exp, aggregate.as_deref())?;
-    let sigma = material_tensile_strength(&exp, &region, (porosity, coordination))?;
+    // the region's own σ_yy, as its run maps it; a sweep replaces it and needs none
+    let sigma = match sweep {
+        None => Some(material_tensile_strength(
+            &exp,
+            &region,
+            (porosity, coordination),
+        )?),
+        Some(_) => None,
+    };
     let auto = AutoInputs {
         mean_radius: d.mean_radius,
         overlap_fraction: exp.aggregate.overlap_target,
@@ -643,9 +651,9 @@ fn material_law(
         Some(exp.aggregate.radius_ratio),
         Some(d.grain_density),
     )?;
-    let strengths = match sweep {
-        None => vec![sigma],
+    let strengths: Vec<f64> = match sweep {
         Some(list) => list.to_vec(),
+        None => sigma.into_iter().collect(),
     };
     let laws = region_laws(&exp, &names, &auto, sample.preparation_friction, &strengths)?;
     if sweep.is_some() && laws[0].law == laws[laws.len() - 1].law {
@@ -661,7 +669,7 @@ fn material_law(
     let source = MaterialSource {
         experiment: Some(found.clone()),
         region: region.name.clone(),
-        tensile_strength: if sweep.is_some() { None } else { Some(sigma) },
+        tensile_strength: sigma,
         nominal_cohesion: Some(region.material.cohesion),
         strength_source: if sweep.is_some() {
             "swept by [calibration] tensile_strengths".into()
