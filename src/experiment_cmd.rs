@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use talus_core::error::ConfigError;
 use talus_core::experiment::builder::derive;
 use talus_core::experiment::config::ExperimentConfig;
+use talus_core::experiment::preflight::preflight;
 use talus_core::experiment::run::{RunResult, prepare_aggregate, run_case, run_dir};
-use talus_core::io::write_atomic;
+use talus_core::io::{OutputLock, write_atomic};
 
 /// A failed command: bad input (exit 2) or a run that could not finish (exit 1).
 #[derive(Debug)]
@@ -38,11 +39,13 @@ impl From<ConfigError> for CmdError {
 /// `talus check`.
 pub fn check(config: &Path, sets: &[String]) -> Result<String, CmdError> {
     let cfg = ExperimentConfig::load(config, sets)?;
+    let pre = preflight(&cfg).map_err(|e| e.in_file(config))?;
     let d = derive(&cfg.aggregate, &cfg.contact, &cfg.time);
     let t = cfg.spinup.max_time();
     Ok(format!(
         "{}: valid. {} case(s); {} grains, radii {:.4}-{:.4}, grain density {:.4}\n\
-         k_n {:.4e}, k_t {:.4e}, time step {:.4e}; at most {:.0} time units = {:.3e} steps per run",
+         k_n {:.4e}, k_t {:.4e}, time step {:.4e}; at most {:.0} time units = {:.3e} steps per run; \
+         about {:.0} MiB per run",
         config.display(),
         cfg.cases.len(),
         cfg.aggregate.particles,
@@ -51,9 +54,10 @@ pub fn check(config: &Path, sets: &[String]) -> Result<String, CmdError> {
         d.grain_density,
         d.k_n,
         d.k_t,
-        d.dt,
+        pre.case_dt.iter().copied().fold(f64::INFINITY, f64::min),
         t,
-        t / d.dt
+        pre.max_steps,
+        pre.memory_bytes / 2f64.powi(20)
     ))
 }
 
@@ -69,7 +73,11 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
             ),
         )));
     }
-    run_in(ExperimentConfig::load_stored(dir)?, dir)
+    let cfg = ExperimentConfig::load_stored(dir)?;
+    preflight(&cfg).map_err(|e| e.in_file(dir.join("config.toml")))?;
+    let _lock =
+        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))?;
+    run_in(cfg, dir)
 }
 
 /// Keep the run's calibration beside its config (`calibration.json`), so that a resumed run
@@ -102,7 +110,8 @@ fn keep_calibration(cfg: &ExperimentConfig, out: &Path) -> Result<(), CmdError> 
 /// `talus run CONFIG`.
 pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String, CmdError> {
     let cfg = ExperimentConfig::load(config, sets)?;
-    let out = claim_output(out, &cfg.name, &cfg.table, |dir| {
+    preflight(&cfg).map_err(|e| e.in_file(config))?;
+    let (out, _lock) = claim_output(out, &cfg.name, &cfg.table, |dir| {
         format!(
             "{dir} already holds an experiment with a different config; its results would be reused. \
              Use a new --out, delete the directory, or `talus resume {dir}` to continue it"
@@ -113,27 +122,51 @@ pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String,
 
 /// The output directory of a command (`out`, else `out/NAME`), created, with the validated
 /// config stored as `config.toml`. A directory that already holds another config is refused
-/// (`refusal(dir)` says why and what to do): its results would otherwise be mixed or reused.
+/// (`refusal(dir)` says why and what to do): its results would otherwise be mixed or reused;
+/// so is a directory holding files but no config, and one another run holds locked. The
+/// lock lasts as long as the returned guard.
 pub fn claim_output(
     out: Option<&Path>,
     name: &str,
     table: &toml::Table,
     refusal: impl Fn(&str) -> String,
-) -> Result<PathBuf, CmdError> {
+) -> Result<(PathBuf, OutputLock), CmdError> {
     let out: PathBuf = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("out").join(name));
     std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
+    let lock =
+        OutputLock::acquire(&out).map_err(|e| CmdError::Config(ConfigError::new("--out", e)))?;
     let text = toml::to_string(table).map_err(|e| CmdError::Run(e.to_string()))?;
     let stored = out.join("config.toml");
-    if let Ok(previous) = std::fs::read_to_string(&stored)
-        && previous != text
-    {
-        let dir = out.display().to_string();
-        return Err(CmdError::Config(ConfigError::new("--out", refusal(&dir))));
+    let dir = out.display().to_string();
+    match std::fs::read_to_string(&stored) {
+        Ok(previous) if previous != text => {
+            return Err(CmdError::Config(ConfigError::new("--out", refusal(&dir))));
+        }
+        Ok(_) => {}
+        Err(_) if holds_files(&out) => {
+            return Err(CmdError::Config(ConfigError::new(
+                "--out",
+                format!(
+                    "{dir} already holds files but no config.toml of a talus run: they would be \
+                     mixed with this run's or overwritten; use a new or empty directory"
+                ),
+            )));
+        }
+        Err(_) => {}
     }
     write_atomic(&stored, text.as_bytes()).map_err(|e| CmdError::Run(e.to_string()))?;
-    Ok(out)
+    Ok((out, lock))
+}
+
+/// Whether a directory holds anything besides the output lock.
+fn holds_files(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .any(|e| e.file_name() != std::ffi::OsStr::new(OutputLock::FILE))
+    })
 }
 
 fn style() -> ProgressStyle {
@@ -186,10 +219,14 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
     });
     let mut ok = Vec::new();
     let mut errors = Vec::new();
-    for r in results {
+    let mut failed = Vec::new();
+    for (k, r) in results.into_iter().enumerate() {
         match r {
             Ok(v) => ok.push(v),
-            Err(e) => errors.push(e),
+            Err(e) => {
+                failed.push(json!({ "case": k, "error": e }));
+                errors.push(format!("run {k} failed: {e}"));
+            }
         }
     }
     let runs_json: Vec<serde_json::Value> =
@@ -201,16 +238,22 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
         "machine": machine(),
         "normalisation": "spin / sqrt(pi G rho_bulk); cohesion / (pi rho_bulk^2 G R^2); time / (1/sqrt(pi G rho_bulk))",
         "runs": runs_json,
+        "failed": failed,
     });
     let sp = out.join("summary.json");
-    write_atomic(
+    let written = write_atomic(
         &sp,
         serde_json::to_string_pretty(&summary)
             .expect("json")
             .as_bytes(),
     )
-    .map_err(|e| CmdError::Run(e.to_string()))?;
-    plots(&cfg, out, &ok).map_err(CmdError::Run)?;
+    .map_err(|e| e.to_string())
+    .and_then(|()| plots(&cfg, out, &ok));
+    if let Err(e) = written {
+        // the cases' own errors are reported beside the output's
+        errors.push(e);
+        return Err(CmdError::Run(errors.join("\n")));
+    }
     let mut text = format!("wrote {}\n", sp.display());
     for r in &ok {
         text += &format!(

@@ -19,11 +19,16 @@ pub fn run(
     json_out: bool,
 ) -> Result<String, CmdError> {
     let cfg = LabConfig::load(config, sets)?;
-    let out = crate::experiment_cmd::claim_output(out, &cfg.name, &cfg.table_toml, |dir| {
-        format!(
-            "{dir} already holds a lab run with a different config; use a new --out or delete it"
-        )
-    })?;
+    let (out, _lock) = crate::experiment_cmd::claim_output(
+        out,
+        &cfg.name,
+        &cfg.table_toml,
+        |dir| {
+            format!(
+                "{dir} already holds a lab run with a different config; use a new --out or delete it"
+            )
+        },
+    )?;
     let jobs: Vec<Job> = (0..cfg.laws.len())
         .flat_map(|v| {
             cfg.tests.iter().enumerate().flat_map(move |(k, t)| {

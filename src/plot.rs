@@ -218,15 +218,37 @@ where
     root.present().map_err(|e| e.to_string())
 }
 
-/// Write `stem.svg` and `stem.png` with the panels side by side (each 560×440 px).
+/// Write `stem.svg` and `stem.png` with the panels side by side (each 560×440 px), each
+/// atomically: drawn to a temporary sibling (same extension, which picks the encoder), then
+/// renamed; a failed drawing leaves neither a partial figure nor the temporary.
 pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
     register_font();
     let size = (560 * panels.len().max(1) as u32, 440);
     let svg = stem.with_extension("svg");
-    draw_all(SVGBackend::new(&svg, size).into_drawing_area(), panels)
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
+    atomically(&svg, |tmp| {
+        draw_all(SVGBackend::new(tmp, size).into_drawing_area(), panels)
+    })?;
     let png = stem.with_extension("png");
-    draw_all(BitMapBackend::new(&png, size).into_drawing_area(), panels)
-        .map_err(|e| format!("{}: {e}", png.display()))?;
-    Ok(())
+    atomically(&png, |tmp| {
+        draw_all(BitMapBackend::new(tmp, size).into_drawing_area(), panels)
+    })
+}
+
+/// Run `draw` on a temporary sibling of `path` with the same extension, then rename it over
+/// `path`; errors name `path`, and the temporary is removed on failure.
+fn atomically(path: &Path, draw: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), String> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}.{ext}", std::process::id()));
+    let result = draw(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: {e}", path.display())
+    })
 }

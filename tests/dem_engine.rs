@@ -499,15 +499,29 @@ fn a_reordered_pair_list_resumes_identically() {
     );
 }
 
+/// The engine's own watchdog (the probe refuses such an impact before it starts): a spring
+/// this soft lets the spheres overlap by far more than its stop threshold.
 #[test]
 fn watchdog_stops_an_unresolved_impact_with_a_diagnosis() {
-    let s = setup(10.0); // a spring this soft lets the spheres overlap by far more than 90 %
-    let err = collide(
-        law("[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0\n"),
-        &s,
-    )
-    .unwrap_err()
-    .to_string();
+    let s = setup(10.0);
+    let mut p = Particles::default();
+    p.push(Vec3::new(-s.radius, 0.0, 0.0), s.radius, s.density, 0);
+    p.push(Vec3::new(s.radius, 0.0, 0.0), s.radius, s.density, 0);
+    p.velocity[0] = Vec3::new(0.5 * s.speed, 0.0, 0.0);
+    p.velocity[1] = -p.velocity[0];
+    let soft = law("[contact.normal]\nmodel = \"hooke\"\nstiffness = 1.0\n");
+    let mut sim = Simulation::new(
+        p,
+        PairTable::single("g", soft),
+        Vec::new(),
+        Boundary::default(),
+        1e-4,
+        0.01,
+    );
+    let err = (0..10_000)
+        .find_map(|_| sim.advance().err())
+        .expect("the watchdog stops the run")
+        .to_string();
     assert!(
         err.contains("grains 0 and 1") && err.contains("time step of at most"),
         "{err}"
@@ -928,4 +942,98 @@ fn rolling_resistance_at_its_limit_removes_the_closed_form_spin() {
     let deepest = r.series.iter().map(|x| x.overlap).fold(0.0, f64::max);
     assert!((deepest - r.max_overlap).abs() < 1e-3 * r.max_overlap);
     assert!(r.series.windows(2).all(|w| w[1].spin[0] <= w[0].spin[0]));
+}
+
+/// The step limits of a linear spring-dashpot are the central-difference stability bound
+/// 2/ω (√(1+ζ²) − ζ) × STABILITY_FRACTION, with ω = √(k/m*) for the normal spring and
+/// √(k_t/(2/7 m*)) for the tangential one; the contact limit is the half period π/ω / 5.
+#[test]
+fn step_limits_are_the_stability_bounds_of_the_springs() {
+    use talus::core::dem::step_limit::{
+        MIN_STEPS_PER_CONTACT, PairScale, STABILITY_FRACTION, StepLimits,
+    };
+    let (k, c, k_t) = (1.0e3, 0.3, 400.0);
+    let law = law(&format!(
+        "{HOOKE_DASHPOT}[contact.tangential]\nmodel = \"linear-spring\"\nstiffness = {k_t}\nfriction = 0.5\n"
+    ));
+    let pair = PairScale::equal_spheres(0.05, 1.5, 0.1, 1e-4);
+    let lim = StepLimits::of(&law, &pair);
+    let m = pair.mass;
+    let bound = |k: f64, c: f64, m: f64| {
+        let (w, z) = ((k / m).sqrt(), c / (2.0 * (k * m).sqrt()));
+        STABILITY_FRACTION * 2.0 / w * ((1.0 + z * z).sqrt() - z)
+    };
+    assert!((lim.normal / bound(k, c, m) - 1.0).abs() < 1e-6, "{lim:?}");
+    assert!(
+        (lim.tangential / bound(k_t, 0.0, 2.0 / 7.0 * m) - 1.0).abs() < 1e-6,
+        "{lim:?}"
+    );
+    assert!(lim.rolling.is_infinite());
+    let half_period = std::f64::consts::PI * (m / k).sqrt();
+    assert!(
+        (lim.contact * MIN_STEPS_PER_CONTACT / half_period - 1.0).abs() < 0.05,
+        "{lim:?}"
+    );
+    assert!(lim.check(0.9 * lim.binding().0).is_ok());
+    let e = lim.check(1.1 * lim.binding().0).unwrap_err();
+    assert!(e.contains("does not resolve"), "{e}");
+}
+
+/// The probe refuses what it cannot resolve instead of printing it (issue: restitution 2.05
+/// at radius 1e-3, spheres passing through each other at 1e6, NaN at dt 1e-300): a user step
+/// beyond the law's limits, a step so small that the impact would take more than
+/// `MAX_PROBE_STEPS`, and any impact that creates energy.
+#[test]
+fn the_probe_refuses_unresolved_impacts() {
+    use talus::core::dem::step_limit::{PairScale, StepLimits};
+    let s = setup(0.1);
+    let hd = law(HERTZ_DASHPOT);
+    let deepest = reference_head_on(&hd, m_eff(&s), 0.5 * s.radius, s.speed).max_overlap;
+    let pair = PairScale::equal_spheres(s.radius, s.density, s.speed, deepest);
+    let limit = StepLimits::of(&hd, &pair).binding().0;
+    let too_long = collide(
+        law(HERTZ_DASHPOT),
+        &CollisionSetup {
+            dt: Some(3.0 * limit),
+            ..s
+        },
+    );
+    let e = too_long.expect_err("an unresolved step").to_string();
+    assert!(e.contains("does not resolve"), "{e}");
+    let tiny = collide(
+        law(HERTZ_DASHPOT),
+        &CollisionSetup {
+            dt: Some(1e-300),
+            ..s
+        },
+    );
+    let e = tiny.expect_err("a step too small to finish").to_string();
+    assert!(e.contains("steps"), "{e}");
+    // a micron grain on this dashpot is damped on a time 1e8 times shorter than its contact
+    let micron = collide(
+        law(HERTZ_DASHPOT),
+        &CollisionSetup {
+            radius: 1e-6,
+            speed: 1.0,
+            ..s
+        },
+    );
+    let e = micron.expect_err("an overdamped micron grain").to_string();
+    assert!(e.contains("normal spring-dashpot"), "{e}");
+    // at 1e6 the exact Hertz overlap is hundreds of radii: no soft-sphere impact at all
+    let fast = collide(law(HERTZ_DASHPOT), &CollisionSetup { speed: 1e6, ..s });
+    let e = fast
+        .expect_err("an impact deeper than the spheres")
+        .to_string();
+    assert!(e.contains("radii"), "{e}");
+    // the default step resolves small grains and fast impacts alike
+    for (radius, speed) in [(1e-3, 1.0), (0.05, 10.0)] {
+        let r = collide(law(HERTZ_DASHPOT), &CollisionSetup { radius, speed, ..s })
+            .unwrap_or_else(|e| panic!("radius {radius}, speed {speed}: {e}"));
+        assert!(
+            r.restitution.is_finite() && r.restitution <= 1.0 + 1e-9,
+            "radius {radius}, speed {speed}: {r:?}"
+        );
+        assert!(r.max_overlap > 0.0, "{r:?}");
+    }
 }

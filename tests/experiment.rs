@@ -108,6 +108,120 @@ fn interrupted_run_resumes_bit_identically() {
     let _ = std::fs::remove_dir_all(&b);
 }
 
+/// The result of run 0 of an output directory, without its wall times.
+fn result_of(out: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("run_0/result.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    strip_wall(&mut v);
+    v
+}
+
+/// A case killed before its first checkpoint (only the aggregate written) resumes to the
+/// uninterrupted result bit for bit: the packing keeps every grain's mass as written.
+/// A checkpoint that is damaged, of another run, or that vouches for series rows that are
+/// gone is refused with the file named, never a panic or a silent loss.
+#[test]
+fn resume_is_exact_before_the_first_checkpoint_and_bad_checkpoints_are_refused() {
+    let d = scratch("ckpt");
+    let cfg = write_config(&d, TINY);
+    let whole = d.join("whole");
+    let (code, _, err) = talus(&["run", &cfg, "--out", whole.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    // killed as soon as the aggregate existed: no run directory, no summary
+    let early = d.join("early");
+    let (code, _, err) = talus(&["run", &cfg, "--out", early.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    std::fs::remove_dir_all(early.join("run_0")).unwrap();
+    std::fs::remove_file(early.join("summary.json")).unwrap();
+    let (code, _, err) = talus(&["resume", early.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(result_of(&whole), result_of(&early));
+
+    // a halted run leaves a checkpoint; damage it in three ways
+    let halted = d.join("halted");
+    let (code, _, _) = talus(&[
+        "run",
+        &cfg,
+        "--out",
+        halted.to_str().unwrap(),
+        "--set",
+        "output.halt_after_steps=700",
+    ]);
+    assert_eq!(code, 1);
+    let stored = halted.join("config.toml");
+    let text = std::fs::read_to_string(&stored)
+        .unwrap()
+        .replace("halt_after_steps = 700", "");
+    std::fs::write(&stored, text).unwrap();
+    let ckpt = halted.join("run_0/checkpoint.json");
+    let series = halted.join("run_0/series.csv");
+    let (good_ckpt, good_series) = (
+        std::fs::read_to_string(&ckpt).unwrap(),
+        std::fs::read_to_string(&series).unwrap(),
+    );
+    let (head, body) = good_ckpt.split_once('\n').unwrap();
+    let digit = body.find(|c: char| c.is_ascii_digit() && c != '9').unwrap();
+    let mut edited = body.to_string();
+    let next = (edited.as_bytes()[digit] + 1) as char;
+    edited.replace_range(digit..digit + 1, &next.to_string());
+    let damaged = [
+        (format!("{head}\n{edited}"), good_series.clone(), "checksum"),
+        (
+            good_ckpt.replacen("\"grains\":80", "\"grains\":120", 1),
+            good_series.clone(),
+            "120 grains",
+        ),
+        (
+            good_ckpt.clone(),
+            good_series.lines().next().unwrap().to_string() + "\n",
+            "rows were lost",
+        ),
+    ];
+    for (c, s, says) in damaged {
+        std::fs::write(&ckpt, c).unwrap();
+        std::fs::write(&series, s).unwrap();
+        let (code, _, err) = talus(&["resume", halted.to_str().unwrap()]);
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains(says) && err.contains("run_0"),
+            "`{says}` not in: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    std::fs::write(&ckpt, good_ckpt).unwrap();
+    std::fs::write(&series, good_series).unwrap();
+    let (code, _, err) = talus(&["resume", halted.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(result_of(&whole), result_of(&halted));
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// An output directory holding someone else's files, or locked by a live run, is refused
+/// before anything is written.
+#[test]
+fn output_directories_are_not_mixed_or_shared() {
+    let d = scratch("outdir");
+    let cfg = write_config(&d, TINY);
+    let foreign = d.join("foreign");
+    std::fs::create_dir_all(foreign.join("run_0")).unwrap();
+    std::fs::write(foreign.join("summary.json"), "{}").unwrap();
+    let (code, _, err) = talus(&["run", &cfg, "--out", foreign.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("already holds files"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("summary.json")).unwrap(),
+        "{}"
+    );
+    let locked = d.join("locked");
+    std::fs::create_dir_all(&locked).unwrap();
+    // held by this (live) test process
+    std::fs::write(locked.join(".talus.lock"), std::process::id().to_string()).unwrap();
+    let (code, _, err) = talus(&["run", &cfg, "--out", locked.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("in use by another talus process"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 #[test]
 fn tiny_spin_up_produces_every_output_and_sane_physics() {
     let d = scratch("phys");

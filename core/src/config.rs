@@ -12,10 +12,33 @@ use std::path::Path;
 
 /// Read and parse a TOML file. Errors name the file.
 pub fn read_toml_file(path: &Path) -> Result<toml::Table, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError::new("", format!("cannot read the file: {e}")).in_file(path))?;
+    let text = read_text_file(path, MAX_CONFIG_BYTES)
+        .map_err(|e| ConfigError::new("", e).in_file(path))?;
     text.parse::<toml::Table>()
         .map_err(|e| ConfigError::new("", format!("malformed TOML: {e}")).in_file(path))
+}
+
+/// Largest config file read (bytes): a config is a few kilobytes; anything beyond this is
+/// not one (e.g. `/dev/zero`).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 22;
+
+/// Read a text file of at most `limit` bytes; the error says what is wrong with it (not a
+/// regular file, too large, unreadable, not UTF-8).
+pub fn read_text_file(path: &Path, limit: u64) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    if !meta.is_file() {
+        return Err("not a regular file".to_string());
+    }
+    let mut text = String::new();
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot read the file: {e}"))?;
+    file.take(limit + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| format!("cannot read the file: {e}"))?;
+    if text.len() as u64 > limit {
+        return Err(format!("larger than {limit} bytes: not a config file"));
+    }
+    Ok(text)
 }
 
 /// Check a plugin table (`{ model = "...", ... }`) at `key` against the registry: the model

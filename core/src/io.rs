@@ -16,16 +16,106 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    {
+    let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    written.map_err(|e| {
+        // never leave the partial temporary behind (a full disk, a vanished directory)
+        let _ = std::fs::remove_file(&tmp);
+        std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
+    })
+}
+
+/// A lock on an output directory for the life of a run: the file `.talus.lock` holding the
+/// process id, created exclusively. A second run into the same directory is refused while
+/// the first is alive; a lock left by a process that no longer exists (a kill -9) is taken
+/// over. Dropping the lock removes the file.
+#[derive(Debug)]
+pub struct OutputLock {
+    path: std::path::PathBuf,
+}
+
+impl OutputLock {
+    /// The lock file's name.
+    pub const FILE: &'static str = ".talus.lock";
+
+    /// Lock `dir`; the error says who holds it.
+    pub fn acquire(dir: &Path) -> Result<Self, String> {
+        let path = dir.join(Self::FILE);
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    write!(f, "{}", std::process::id())
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    return Ok(Self { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                    let pid = holder.trim().parse::<u32>().ok();
+                    if pid.is_some_and(process_alive) {
+                        return Err(format!(
+                            "{} is in use by another talus process (pid {}); wait for it, or \
+                             use another --out",
+                            dir.display(),
+                            holder.trim()
+                        ));
+                    }
+                    // stale: its process is gone
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(format!("{}: {e}", path.display())),
+            }
+        }
+        Err(format!("{}: cannot take the lock", path.display()))
     }
-    std::fs::rename(&tmp, path)
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Whether a process with this id exists (Linux: `/proc/PID`; elsewhere every holder is
+/// taken as alive, so a stale lock must be removed by hand).
+fn process_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if Path::new("/proc/self").exists() {
+        Path::new(&format!("/proc/{pid}")).exists()
+    } else {
+        true
+    }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::OutputLock;
+
+    #[test]
+    fn a_lock_refuses_a_second_holder_and_a_stale_one_is_taken_over() {
+        let dir = std::env::temp_dir().join(format!("talus-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let first = OutputLock::acquire(&dir).unwrap();
+        let e = OutputLock::acquire(&dir).unwrap_err();
+        assert!(e.contains("in use by another talus process"), "{e}");
+        drop(first);
+        assert!(!dir.join(OutputLock::FILE).exists());
+        // a lock whose process is gone (pid beyond the kernel's maximum)
+        std::fs::write(dir.join(OutputLock::FILE), "4294967295").unwrap();
+        let taken = OutputLock::acquire(&dir).unwrap();
+        drop(taken);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {
         let dir = std::env::temp_dir().join(format!("talus-io-{}", std::process::id()));

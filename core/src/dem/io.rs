@@ -2,7 +2,9 @@
 //!
 //! LAMMPS `atom_style sphere` Atoms lines are `id type diameter density x y z [ix iy iz]`;
 //! the Velocities section is `id vx vy vz wx wy wz`. Types map to material indices (type − 1).
-//! CSV columns: `x,y,z,radius,density,vx,vy,vz[,wx,wy,wz[,material]]`, one header line.
+//! CSV columns: `x,y,z,radius,density,vx,vy,vz[,wx,wy,wz[,material[,mass]]]`, one header line;
+//! numbers are written in the shortest form that reads back to the same bits, and the mass
+//! column (when present) is taken as written, so a packing written and read is exact.
 
 use super::particles::{Particles, Vec3};
 use std::fmt::Write as _;
@@ -181,12 +183,12 @@ pub fn lammps_data_string(pk: &Packing, title: &str) -> String {
 
 /// CSV text of a packing.
 pub fn csv_string(p: &Particles) -> String {
-    let mut s = String::from("x,y,z,radius,density,vx,vy,vz,wx,wy,wz,material\n");
+    let mut s = String::from("x,y,z,radius,density,vx,vy,vz,wx,wy,wz,material,mass\n");
     for i in 0..p.len() {
         let (x, v, w) = (p.position[i], p.velocity[i], p.spin[i]);
         let _ = writeln!(
             s,
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",
             x.x,
             x.y,
             x.z,
@@ -198,7 +200,8 @@ pub fn csv_string(p: &Particles) -> String {
             w.x,
             w.y,
             w.z,
-            p.material[i]
+            p.material[i],
+            p.mass[i]
         );
     }
     s
@@ -235,6 +238,13 @@ pub fn read_csv(path: &Path) -> Result<Particles, String> {
         p.velocity[k] = Vec3::new(f[5], f[6], f[7]);
         if f.len() >= 11 {
             p.spin[k] = Vec3::new(f[8], f[9], f[10]);
+        }
+        if let Some(&m) = f.get(12) {
+            // the mass as written (density × volume would not give it back to the bit)
+            if m <= 0.0 {
+                return Err(err(path, ln + 1, "the mass must be positive"));
+            }
+            p.mass[k] = m;
         }
     }
     Ok(p)

@@ -29,4 +29,5 @@ pub mod neighbor;
 pub mod particles;
 pub mod probe;
 pub mod simulation;
+pub mod step_limit;
 pub mod team;

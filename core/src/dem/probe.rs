@@ -15,6 +15,7 @@ use super::config::PairTable;
 use super::contact::{ContactLaw, ContactWork};
 use super::particles::{Particles, Vec3};
 use super::simulation::{EngineError, Simulation};
+use super::step_limit::{MIN_STEPS_PER_CONTACT, PairScale, StepLimits};
 
 /// Default number of steps per (estimated) contact duration.
 pub const DEFAULT_STEPS_PER_CONTACT: f64 = 400.0;
@@ -108,7 +109,13 @@ pub fn default_step(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> f64
         std::f64::consts::PI * (m_eff / k).sqrt()
     });
     let jump = touch_force_jump(law, m_eff, r_eff);
-    let resolved = real.min(elastic) / DEFAULT_STEPS_PER_CONTACT;
+    // never more than a tenth of the law's stability and contact limits (an overdamped
+    // dashpot on a light grain binds before the contact duration does)
+    let stable = StepLimits::of(law, &impact_pair(m_eff, r_eff, speed, &r))
+        .binding()
+        .0
+        / 10.0;
+    let resolved = (real.min(elastic) / DEFAULT_STEPS_PER_CONTACT).min(stable);
     if jump > 0.0 {
         // a force that switches on at touch (a cohesive pull) changes the momentum by up to
         // jump × dt in the step that straddles touch or separation: keep that below
@@ -116,6 +123,21 @@ pub fn default_step(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> f64
         resolved.min(MAX_TOUCH_IMPULSE * m_eff * speed / jump)
     } else {
         resolved
+    }
+}
+
+/// The probe's pair (two equal solid spheres of effective mass `m_eff` and radius `r_eff`)
+/// as the step limits see it, at the deepest overlap of the reference impact `r`.
+fn impact_pair(m_eff: f64, r_eff: f64, speed: f64, r: &ReferenceResult) -> PairScale {
+    let a = 2.0 * r_eff;
+    PairScale {
+        mass: m_eff,
+        radius: r_eff,
+        grain_radius: a,
+        // I_r = (I + m a²) / 2 with I = (2/5) m a², m = 2 m*
+        rolling_inertia: 0.7 * 2.0 * m_eff * a * a,
+        speed,
+        overlap: r.max_overlap.max(1e-12 * a),
     }
 }
 
@@ -146,12 +168,48 @@ fn head_on_force(law: &ContactLaw, x: f64, v: f64, m_eff: f64, r_eff: f64) -> f6
 }
 
 /// Run the impact through the engine.
+///
+/// Refused with [`EngineError::Unresolved`]: a given step beyond the law's
+/// [`StepLimits`], an impact that would take more than [`MAX_PROBE_STEPS`], and a result the
+/// step did not resolve (see [`check_resolved`]).
 pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, EngineError> {
     let m = sphere_mass(s.radius, s.density);
     let (m_eff, r_eff) = (0.5 * m, 0.5 * s.radius);
     let t_est = law.normal.contact_time(m_eff, r_eff, s.speed);
+    let reference = reference_head_on(&law, m_eff, r_eff, s.speed);
+    if reference.max_overlap > MAX_PROBE_OVERLAP * s.radius {
+        return Err(EngineError::Unresolved(format!(
+            "at closing speed {:e} the law's exact head-on integration overlaps the spheres by \
+             {:.3e} radii: far beyond the few per cent a soft-sphere contact stands for (the \
+             probe follows impacts up to {MAX_PROBE_OVERLAP} radii)",
+            s.speed,
+            reference.max_overlap / s.radius
+        )));
+    }
+    if let Some(dt) = s.dt {
+        StepLimits::of(&law, &impact_pair(m_eff, r_eff, s.speed, &reference))
+            .check(dt)
+            .map_err(EngineError::Unresolved)?;
+    }
     let dt =
         s.dt.unwrap_or_else(|| default_step(&law, m_eff, r_eff, s.speed));
+    let budget = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil();
+    if budget.is_nan() || budget > MAX_PROBE_STEPS as f64 {
+        let advice = if s.dt.is_some() {
+            "leave --dt out for the default step".to_string()
+        } else {
+            let (_, what) =
+                StepLimits::of(&law, &impact_pair(m_eff, r_eff, s.speed, &reference)).binding();
+            format!(
+                "the default step is bound by {what}: the law is too stiff or too strongly damped \
+                 for these grains to be followed step by step"
+            )
+        };
+        return Err(EngineError::Unresolved(format!(
+            "the time step {dt:.3e} would take about {budget:.3e} steps to follow the impact \
+             (at most {MAX_PROBE_STEPS}), which lasts about {t_est:.3e}; {advice}"
+        )));
+    }
     let mut p = Particles::default();
     p.push(Vec3::new(-s.radius, 0.0, 0.0), s.radius, s.density, 0);
     p.push(Vec3::new(s.radius, 0.0, 0.0), s.radius, s.density, 0);
@@ -171,7 +229,7 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     );
     sim.watchdog.stop_overlap = 0.9;
     sim.watchdog.warn_overlap = 1.0;
-    let limit = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil() as u64;
+    let limit = budget as u64;
     let track = follow_impact(&mut sim, s, limit)?;
     let (max_ov, end, series) = (track.max_overlap, track.end, track.series);
     let p = &sim.particles;
@@ -194,7 +252,7 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     } else {
         (None, None)
     };
-    Ok(CollisionResult {
+    let result = CollisionResult {
         restitution: if end.is_some() {
             -vn_after / vn_before
         } else {
@@ -209,7 +267,59 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
         series,
         dt,
         steps: sim.step,
-    })
+    };
+    check_resolved(&result, n.x * th.cos() + n.y * th.sin())?;
+    Ok(result)
+}
+
+/// Deepest overlap, in radii, of an impact the probe follows (the exact integration of the
+/// law decides before any step is taken).
+pub const MAX_PROBE_OVERLAP: f64 = 0.5;
+
+/// Largest number of steps the probe takes for one impact.
+pub const MAX_PROBE_STEPS: u64 = 100_000_000;
+
+/// Largest restitution accepted from laws without an energy source (integration error of a
+/// resolved elastic impact is far below this).
+pub const MAX_RESTITUTION: f64 = 1.01;
+
+/// Refuse a result that the step did not resolve: a non-finite figure, a contact shorter
+/// than [`MIN_STEPS_PER_CONTACT`] steps, a restitution above [`MAX_RESTITUTION`] (energy
+/// created), or spheres that passed through each other (`alignment`: the line of centres at
+/// the end projected on the approach direction, negative when they swapped sides).
+pub fn check_resolved(r: &CollisionResult, alignment: f64) -> Result<(), EngineError> {
+    let unresolved = |what: String| {
+        Err(EngineError::Unresolved(format!(
+            "{what} with the time step {:.3e}; try a smaller --dt or leave it out for the default",
+            r.dt
+        )))
+    };
+    if !(r.restitution.is_finite() && r.max_overlap.is_finite())
+        || r.contact_time.is_some_and(|t| !t.is_finite())
+    {
+        return unresolved(format!(
+            "the impact gave non-finite figures (restitution {}, contact time {:?})",
+            r.restitution, r.contact_time
+        ));
+    }
+    if alignment < 0.0 || r.max_overlap <= 0.0 {
+        return unresolved("the spheres passed through each other (tunnelling)".to_string());
+    }
+    if let Some(t) = r.contact_time
+        && t < MIN_STEPS_PER_CONTACT * r.dt
+    {
+        return unresolved(format!(
+            "the contact lasted {:.1} steps (at least {MIN_STEPS_PER_CONTACT} are needed)",
+            t / r.dt
+        ));
+    }
+    if r.restitution > MAX_RESTITUTION {
+        return unresolved(format!(
+            "the restitution {:.4} exceeds 1: the integration created energy",
+            r.restitution
+        ));
+    }
+    Ok(())
 }
 
 /// What following an impact step by step gives.

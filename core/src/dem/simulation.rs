@@ -85,6 +85,10 @@ pub enum EngineError {
         /// A time step resolving this impact with 50 steps.
         suggested_dt: f64,
     },
+    /// The time step cannot resolve the contact law, or a result shows it did not (energy
+    /// created, grains passing through each other); the text says which and what to try.
+    #[error("unresolved: {0}")]
+    Unresolved(String),
     /// A position, velocity or spin became NaN or infinite.
     #[error(
         "grain {i} has a non-finite state at step {step}, time {time:.6e}; the run diverged: try a smaller time step (now {dt:.3e})"
@@ -138,6 +142,68 @@ pub struct SimulationState {
     pub stats: StepStats,
     /// Whether the forces match the state (false before the first evaluation).
     pub forces_current: bool,
+}
+
+impl SimulationState {
+    /// Whether the state fits a simulation of `grains` grains and `materials` materials:
+    /// every per-grain array of that length, every pair's grains and every per-pair array
+    /// consistent with the list, every grain's material known, every number finite. The
+    /// error says what does not fit (a checkpoint of another run, or a damaged one).
+    pub fn check(&self, grains: usize, materials: usize) -> Result<(), String> {
+        let p = &self.particles;
+        let lengths = [
+            ("positions", p.position.len()),
+            ("velocities", p.velocity.len()),
+            ("spins", p.spin.len()),
+            ("radii", p.radius.len()),
+            ("masses", p.mass.len()),
+            ("materials", p.material.len()),
+            ("forces", self.force.len()),
+            ("torques", self.torque.len()),
+        ];
+        if let Some((what, n)) = lengths.iter().find(|(_, n)| *n != grains) {
+            return Err(format!("it holds {n} {what} for a run of {grains} grains"));
+        }
+        let pairs = self.neighbors.pairs.len();
+        if self.history.len() != pairs || self.pair_forces.len() != pairs {
+            return Err(format!(
+                "its pair list has {pairs} pairs but {} histories and {} pair forces",
+                self.history.len(),
+                self.pair_forces.len()
+            ));
+        }
+        if let Some(&(i, j)) = self
+            .neighbors
+            .pairs
+            .iter()
+            .find(|&&(i, j)| i as usize >= grains || j as usize >= grains)
+        {
+            return Err(format!(
+                "its pair list names grains {i} and {j} of {grains}"
+            ));
+        }
+        if let Some(m) = p.material.iter().find(|&&m| m as usize >= materials) {
+            return Err(format!("a grain has material {m} of {materials}"));
+        }
+        let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
+        let all_finite = p
+            .position
+            .iter()
+            .chain(&p.velocity)
+            .chain(&p.spin)
+            .all(finite)
+            && p.radius
+                .iter()
+                .chain(&p.mass)
+                .all(|x| x.is_finite() && *x > 0.0)
+            && self.time.is_finite()
+            && self.dt.is_finite()
+            && self.dt > 0.0;
+        if !all_finite {
+            return Err("it holds a non-finite or non-positive number".to_string());
+        }
+        Ok(())
+    }
 }
 
 /// A DEM simulation: state, models and scratch buffers.

@@ -91,6 +91,66 @@ pub fn law_time_step(
         / time.steps_per_contact
 }
 
+/// Check `dt` against the step limits of every law of `table`
+/// ([`crate::dem::step_limit::StepLimits`]) for two of the smallest grains meeting at
+/// `time.impact_speed`, pressed at the target overlap. The error says which law and limit
+/// bind and the `steps_per_contact` that would pass.
+pub fn check_time_step(
+    table: &PairTable,
+    d: &Derived,
+    auto: &super::contact_spec::AutoInputs,
+    time: &TimeSpec,
+    dt: f64,
+) -> Result<(), String> {
+    use crate::dem::step_limit::{PairScale, StepLimits};
+    let pair = PairScale::equal_spheres(
+        d.min_radius,
+        d.grain_density,
+        time.impact_speed,
+        auto.overlap_fraction * d.mean_radius,
+    );
+    for (k, law) in table.laws.iter().enumerate() {
+        let limits = StepLimits::of(law, &pair);
+        if let Err(e) = limits.check(dt) {
+            let (limit, _) = limits.binding();
+            let steps = time.steps_per_contact * dt / limit;
+            return Err(format!(
+                "the law of {}: {e}; time.steps_per_contact = {} or more would resolve it{}",
+                law_users(table, k),
+                if steps < 1e6 {
+                    format!("{}", steps.ceil())
+                } else {
+                    format!("{steps:.3e}")
+                },
+                if steps > 1e4 {
+                    " (a stiffness that far out of scale is more likely a typo)"
+                } else {
+                    ""
+                }
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The material pairs that use law `k` of `table` ("shell", "core-shell", ...).
+fn law_users(table: &PairTable, k: usize) -> String {
+    let n = table.materials.len();
+    let mut users = Vec::new();
+    for a in 0..n {
+        for b in a..n {
+            if table.law_of(a as u16, b as u16) as usize == k {
+                users.push(if a == b {
+                    table.materials[a].clone()
+                } else {
+                    format!("{}-{}", table.materials[a], table.materials[b])
+                });
+            }
+        }
+    }
+    users.join(", ")
+}
+
 /// What the build produced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BuildReport {

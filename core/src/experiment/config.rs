@@ -5,6 +5,7 @@
 //! before validation (the value is read as TOML, else as a string).
 
 use super::protocol::SpinProtocol;
+use super::sections::{self, section};
 use crate::config::{build_plugin, read_toml_file};
 use crate::dem::field::Field;
 use crate::error::ConfigError;
@@ -248,12 +249,27 @@ pub fn apply_overrides(t: &mut toml::Table, sets: &[String]) -> Result<(), Confi
         let (k, v) = s
             .split_once('=')
             .ok_or_else(|| ConfigError::new("--set", format!("`{s}` is not key=value")))?;
+        if v.contains('\n') || v.contains('\r') {
+            return Err(ConfigError::new(
+                "--set",
+                format!("`{s}`: a value must be on one line"),
+            ));
+        }
         let value: toml::Value = format!("x = {v}")
             .parse::<toml::Table>()
             .ok()
+            .filter(|t| t.len() == 1)
             .and_then(|mut t| t.remove("x"))
             .unwrap_or_else(|| toml::Value::String(v.to_string()));
         let parts: Vec<&str> = k.trim().split('.').collect();
+        if parts.iter().any(|p| p.trim().is_empty()) {
+            return Err(ConfigError::new(
+                "--set",
+                format!(
+                    "`{s}`: the key before `=` must be a dotted key such as time.steps_per_contact"
+                ),
+            ));
+        }
         let mut cur = &mut *t;
         for p in &parts[..parts.len() - 1] {
             cur = cur
@@ -265,15 +281,6 @@ pub fn apply_overrides(t: &mut toml::Table, sets: &[String]) -> Result<(), Confi
         cur.insert(parts[parts.len() - 1].to_string(), value);
     }
     Ok(())
-}
-
-fn section<T: serde::de::DeserializeOwned>(t: &toml::Table, key: &str) -> Result<T, ConfigError> {
-    let v = t
-        .get(key)
-        .cloned()
-        .unwrap_or(toml::Value::Table(toml::Table::new()));
-    v.try_into()
-        .map_err(|e: toml::de::Error| ConfigError::new(key, e.message().to_string()))
 }
 
 impl ExperimentConfig {
@@ -356,47 +363,26 @@ impl ExperimentConfig {
                     "missing; an [aggregate] table with `particles` is needed",
                 )
             })
-            .and_then(|_| section(&t, "aggregate"))?;
-        if aggregate.particles < 2 {
-            return Err(ConfigError::new(
-                "aggregate.particles",
-                "at least 2 grains are needed",
-            ));
-        }
-        let pos = |k: &str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(ConfigError::new(
-                    k,
-                    format!("got {x}; a positive finite number is needed"),
-                ))
-            }
-        };
-        pos("aggregate.overlap_target", aggregate.overlap_target)?;
-        if !(aggregate.radius_ratio > 0.0 && aggregate.radius_ratio <= 1.0) {
-            return Err(ConfigError::new(
-                "aggregate.radius_ratio",
-                "must lie in (0, 1]",
-            ));
-        }
+            .and_then(|_| section(&t, "aggregate", sections::AGGREGATE))?;
         let contact = ContactSpec::from_experiment(&t)?;
         let criteria = criteria_of(&t)?;
-        let cohesion: CohesionSpec = section(&t, "cohesion")?;
-        let time: TimeSpec = section(&t, "time")?;
-        pos("time.steps_per_contact", time.steps_per_contact)?;
-        let output: OutputSpec = section(&t, "output")?;
-        pos("output.series_every", output.series_every)?;
+        let cohesion: CohesionSpec = section(&t, "cohesion", sections::COHESION)?;
+        let time: TimeSpec = section(&t, "time", sections::TIME)?;
+        let output: OutputSpec = section(&t, "output", sections::OUTPUT)?;
         let spinup = t.get("spinup").ok_or_else(|| {
             ConfigError::new("spinup", "missing; a [spinup] protocol table is needed")
         })?;
         let spinup = build_plugin::<dyn SpinProtocol>(Category::SpinProtocol, spinup, "spinup")?;
+        spinup
+            .validate()
+            .map_err(|m| ConfigError::new("spinup", m))?;
         let mut gravity_t = t
             .get("gravity")
             .cloned()
             .unwrap_or_else(|| toml::Value::Table(toml::toml! { model = "tree" }));
         if let Some(g) = gravity_t.as_table_mut()
             && !g.contains_key("gravitational_constant")
+            && takes_gravitational_constant(g)
         {
             g.insert(
                 "gravitational_constant".into(),
@@ -421,6 +407,12 @@ impl ExperimentConfig {
                         "expected an array of numbers in [0, 1)",
                     )
                 })?;
+                if arr.is_empty() && t.get("case").is_none() {
+                    return Err(ConfigError::new(
+                        "sweep.core_radius",
+                        "empty, and no [[case]] either: the experiment would run nothing",
+                    ));
+                }
                 for (i, r) in arr.iter().enumerate() {
                     let r = r
                         .as_float()
@@ -451,6 +443,10 @@ impl ExperimentConfig {
                 ConfigError::new("case", "expected [[case]] tables with a `layout`")
             })?;
             for (i, c) in arr.iter().enumerate() {
+                let case = c.as_table().ok_or_else(|| {
+                    ConfigError::new(format!("case[{i}]"), "expected a table with a `layout`")
+                })?;
+                crate::config::reject_unknown_keys(case, &format!("case[{i}]"), &["layout"])?;
                 let key = format!("case[{i}].layout");
                 let l = c
                     .get("layout")
@@ -462,6 +458,12 @@ impl ExperimentConfig {
                 )?);
             }
         }
+        if cases.is_empty() {
+            return Err(ConfigError::new(
+                "case",
+                "the experiment runs no case: give [sweep] core_radius values or [[case]] tables",
+            ));
+        }
         let region_names: Vec<Vec<String>> = cases
             .iter()
             .map(|c| c.regions().into_iter().map(|g| g.name).collect())
@@ -471,11 +473,16 @@ impl ExperimentConfig {
             .and_then(|c| c.get("tangential_ratio"))
             .is_some();
         contact.validate(&region_names, explicit_ratio)?;
-        let name = t
-            .get("name")
-            .and_then(|v| v.as_str())
-            .unwrap_or("experiment")
-            .to_string();
+        let name = match t.get("name") {
+            None => "experiment".to_string(),
+            Some(toml::Value::String(s)) => safe_name(s)?,
+            Some(other) => {
+                return Err(ConfigError::new(
+                    "name",
+                    format!("got `{other}`; expected a string"),
+                ));
+            }
+        };
         Ok(Self {
             name,
             friction_angle_deg,
@@ -500,6 +507,37 @@ impl ExperimentConfig {
         build_plugin::<dyn Field>(Category::Field, &self.gravity_table, "gravity")
             .expect("validated at load")
     }
+}
+
+/// An experiment's name, which names its default output directory `out/NAME`: one path
+/// component of letters, digits, `-`, `_` and `.`, not `.` or `..`, so that it cannot point
+/// outside `out/`.
+fn safe_name(name: &str) -> Result<String, ConfigError> {
+    let ok = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+    if ok {
+        Ok(name.to_string())
+    } else {
+        Err(ConfigError::new(
+            "name",
+            format!(
+                "\"{name}\" cannot name an output directory: use letters, digits, '-', '_' and '.' only"
+            ),
+        ))
+    }
+}
+
+/// Whether the gravity model a table names declares `gravitational_constant` (the experiment
+/// then sets it to the normalised G = 1/π unless the table does).
+fn takes_gravitational_constant(g: &toml::Table) -> bool {
+    g.get("model")
+        .and_then(|m| m.as_str())
+        .and_then(|m| crate::registry::find(Category::Field, m))
+        .is_some_and(|d| d.params.iter().any(|p| p.name == "gravitational_constant"))
 }
 
 /// The criteria judged side by side: `criteria = [{ model = ... }, ...]`, by default

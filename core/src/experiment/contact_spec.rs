@@ -253,7 +253,12 @@ impl ContactSpec {
                 "unused: no tangential slot has stiffness = \"auto\"",
             ));
         }
-        let all: Vec<&str> = region_names.iter().flatten().map(String::as_str).collect();
+        let mut all: Vec<&str> = Vec::new();
+        for name in region_names.iter().flatten() {
+            if !all.contains(&name.as_str()) {
+                all.push(name);
+            }
+        }
         let regions = || crate::registry::quote_list(&all);
         if let Some(m) = self.materials.keys().find(|m| !all.contains(&m.as_str())) {
             return Err(ConfigError::new(

@@ -11,6 +11,7 @@
 //! - [`calibration`]: a lab-measured c(σ_yy), φ(σ_yy) for `[cohesion] mapping = "calibrated"`
 //!   and for judging runs with the measured strength.
 //! - [`judge`]: the configured yield criteria side by side (demands, analytic bounds).
+//! - [`preflight`]: the checks `check` and `run` share, before any work starts.
 //! - [`config`], [`contact_spec`], [`run`]: an experiment from TOML (its contact law as slot
 //!   tables or their shorthand), its runs, checkpoints and outputs.
 
@@ -20,6 +21,8 @@ pub mod config;
 pub mod contact_spec;
 pub mod judge;
 pub mod measure;
+pub mod preflight;
 pub mod protocol;
 pub mod run;
 pub mod scaling;
+pub mod sections;

@@ -22,4 +22,10 @@ pub trait SpinProtocol: Send + Sync + Debug {
 
     /// Hard stop time.
     fn max_time(&self) -> f64;
+
+    /// Checks across parameters beyond the registry's ranges (e.g. a maximum spin above the
+    /// initial one); the message names the keys.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
 }

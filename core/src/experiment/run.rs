@@ -263,6 +263,77 @@ struct Checkpoint {
     tracker: Tracker,
 }
 
+/// The first line of a checkpoint file: what the body (the second line, the JSON of the
+/// [`Checkpoint`]) must be checked against before it is trusted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CheckpointHeader {
+    /// Grains of the run.
+    grains: usize,
+    /// Rows of `series.csv` it vouches for.
+    rows: u64,
+    /// FNV-1a (64 bit) of the body's bytes, hex.
+    checksum: String,
+}
+
+/// FNV-1a, 64 bit: enough to tell a damaged or edited checkpoint from the one written.
+fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// A checkpoint as written: its header line, then its body.
+fn checkpoint_text(ck: &Checkpoint) -> String {
+    let body = serde_json::to_string(ck).expect("json");
+    let header = CheckpointHeader {
+        grains: ck.sim.particles.len(),
+        rows: ck.tracker.rows,
+        checksum: fnv1a(body.as_bytes()),
+    };
+    format!("{}\n{body}", serde_json::to_string(&header).expect("json"))
+}
+
+/// Read a checkpoint and check it against its checksum and against the run `sim` is set up
+/// for (grain count, materials, consistency of its arrays); every mismatch is an error that
+/// names the file.
+fn read_checkpoint(path: &Path, sim: &Simulation) -> Result<Checkpoint, String> {
+    let bad = |why: String| {
+        format!(
+            "{}: {why}; it is not a checkpoint of this run (delete it, and the case's series, to \
+             run the case again)",
+            path.display()
+        )
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
+    let (head, body) = text
+        .split_once('\n')
+        .ok_or_else(|| bad("no header line".to_string()))?;
+    let header: CheckpointHeader =
+        serde_json::from_str(head).map_err(|e| bad(format!("unreadable header ({e})")))?;
+    if fnv1a(body.as_bytes()) != header.checksum {
+        return Err(bad("its checksum does not match its contents".to_string()));
+    }
+    let ck: Checkpoint =
+        serde_json::from_str(body).map_err(|e| bad(format!("unreadable body ({e})")))?;
+    let grains = sim.particles.len();
+    if header.grains != grains || header.rows != ck.tracker.rows {
+        return Err(bad(format!(
+            "it is of a run of {} grains, this one has {grains}",
+            header.grains
+        )));
+    }
+    ck.sim
+        .check(grains, sim.table.materials.len())
+        .map_err(bad)?;
+    if ck.tracker.initial.len() != grains {
+        return Err(bad("its initial positions are not this run's".to_string()));
+    }
+    Ok(ck)
+}
+
 /// Progress of a run, for progress bars.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
@@ -298,14 +369,16 @@ fn stress_unit(prep: &Prepared) -> f64 {
 
 /// σ_yy of each region and of each pair of regions (the interface takes `interface_factor`
 /// times the weaker of the two), by the configured mapping.
-fn strengths(
+///
+/// `unit` is the stress unit π ρ_b² G R², `(eps, z)` the porosity and coordination number the
+/// Rumpf mapping uses.
+pub(super) fn strengths(
     cfg: &ExperimentConfig,
     regions: &[Region],
-    prep: &Prepared,
+    unit: f64,
+    (eps, z): (f64, f64),
 ) -> Result<Strengths, String> {
     let phi = cfg.friction_angle_deg.to_radians();
-    let unit = stress_unit(prep);
-    let (eps, z) = (prep.build.porosity, prep.build.coordination);
     let sigma = |c: f64| match cfg.cohesion.mapping {
         CohesionMapping::Rumpf => Ok(tensile_strength_for_cohesion(c * unit, eps, z, phi)),
         CohesionMapping::Direct => Ok(c * unit),
@@ -343,7 +416,13 @@ fn assemble(
         .iter()
         .map(|x| layout.region_index(x.norm() / r_body) as u16)
         .collect();
-    let s = strengths(cfg, &regions, prep)?;
+    let build = &prep.build;
+    let s = strengths(
+        cfg,
+        &regions,
+        stress_unit(prep),
+        (build.porosity, build.coordination),
+    )?;
     let d = &prep.derived;
     let auto = AutoInputs {
         mean_radius: d.mean_radius,
@@ -367,6 +446,7 @@ fn assemble(
         }
     }
     let dt = super::builder::law_time_step(&table, d, &auto, &cfg.time);
+    super::builder::check_time_step(&table, d, &auto, &cfg.time, dt)?;
     Ok((
         Assembled {
             regions,
@@ -574,11 +654,21 @@ pub fn run_case(
     let ckpt_path = dir.join("checkpoint.json");
     let series_path = dir.join("series.csv");
     let mut tracker = if ckpt_path.exists() {
-        let text = std::fs::read_to_string(&ckpt_path).map_err(|e| io_err(&ckpt_path, e))?;
-        let ck: Checkpoint = serde_json::from_str(&text).map_err(|e| io_err(&ckpt_path, e))?;
+        let ck = read_checkpoint(&ckpt_path, &sim)?;
         sim.import_state(ck.sim);
         // keep the header and the rows the checkpoint vouches for
         let text = std::fs::read_to_string(&series_path).map_err(|e| io_err(&series_path, e))?;
+        let lines = text.split_inclusive('\n').count();
+        if lines < 1 + ck.tracker.rows as usize {
+            return Err(format!(
+                "{}: {} rows, but {} vouches for {}: rows were lost; delete {} to run the case again",
+                series_path.display(),
+                lines.saturating_sub(1),
+                ckpt_path.display(),
+                ck.tracker.rows,
+                dir.display()
+            ));
+        }
         let keep: String = text
             .split_inclusive('\n')
             .take(1 + ck.tracker.rows as usize)
@@ -630,11 +720,8 @@ pub fn run_case(
                 sim: sim.export_state(),
                 tracker: tracker.clone(),
             };
-            write_atomic(
-                &ckpt_path,
-                serde_json::to_string(&ck).expect("json").as_bytes(),
-            )
-            .map_err(|e| io_err(&ckpt_path, e))
+            write_atomic(&ckpt_path, checkpoint_text(&ck).as_bytes())
+                .map_err(|e| io_err(&ckpt_path, e))
         };
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {

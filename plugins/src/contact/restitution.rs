@@ -73,24 +73,46 @@ impl DampingModel for Restitution {
         if !(e > 0.0 && e <= 1.0) {
             return Err(format!("coefficient must lie in (0, 1], got {e}"));
         }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        while dimensionless_restitution(p, hi) > e {
-            hi *= 2.0;
-            if hi > 1e3 {
-                return Err(format!("restitution {e} is too small to reach"));
-            }
-        }
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if dimensionless_restitution(p, mid) > e {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        self.damping_factor = 0.5 * (lo + hi);
+        self.damping_factor = damping_factor_for(p, e)?;
         Ok(())
     }
+}
+
+/// The dimensionless damping c whose impact restitution is `e` for exponent `p`, by
+/// bisection on [`dimensionless_restitution`]; remembered per (p, e) for the life of the
+/// process (a pure function, so the memo changes no result: every law of every case of an
+/// experiment prepares the same few pairs).
+fn damping_factor_for(p: f64, e: f64) -> Result<f64, String> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static MEMO: OnceLock<Mutex<HashMap<(u64, u64), f64>>> = OnceLock::new();
+    let memo = MEMO.get_or_init(Default::default);
+    let key = (p.to_bits(), e.to_bits());
+    if let Some(&c) = memo.lock().expect("memo").get(&key) {
+        return Ok(c);
+    }
+    let c = solve_damping_factor(p, e)?;
+    memo.lock().expect("memo").insert(key, c);
+    Ok(c)
+}
+
+fn solve_damping_factor(p: f64, e: f64) -> Result<f64, String> {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while dimensionless_restitution(p, hi) > e {
+        hi *= 2.0;
+        if hi > 1e3 {
+            return Err(format!("restitution {e} is too small to reach"));
+        }
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if dimensionless_restitution(p, mid) > e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
 }
 
 inventory::submit! {

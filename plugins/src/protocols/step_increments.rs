@@ -92,6 +92,16 @@ impl SpinProtocol for StepIncrements {
             + self.hold * ((self.max_spin - self.initial_spin) / self.increment).max(0.0)
             + self.stop_after_peak
     }
+
+    fn validate(&self) -> Result<(), String> {
+        if self.max_spin <= self.initial_spin {
+            return Err(format!(
+                "max_spin {} must exceed initial_spin {}: no increment would be applied",
+                self.max_spin, self.initial_spin
+            ));
+        }
+        Ok(())
+    }
 }
 
 inventory::submit! {
