@@ -11,7 +11,7 @@ use talus_core::analytic::study::{
 };
 use talus_core::config::build_plugin_by_name;
 use talus_core::error::ConfigError;
-use talus_core::layout::{BodyLayout, Region};
+use talus_core::layout::{BodyLayout, Material, Region};
 use talus_core::registry::{Category, ParamKind};
 use talus_core::units::PhysicalScale;
 use talus_core::yield_criterion::YieldCriterion;
@@ -117,6 +117,19 @@ pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
             ));
         }
     };
+    if let Some(u) = &units {
+        let (spin, stress) = (u.spin_unit(), u.stress_unit());
+        if !(spin.is_finite() && stress.is_finite() && spin > 0.0 && stress > 0.0) {
+            return Err(ConfigError::new(
+                "--density",
+                format!(
+                    "density {:e} kg/m^3 and radius {:e} m give a spin unit of {spin:e} rad/s and a \
+                     stress unit of {stress:e} Pa: not finite; give a physical body",
+                    u.density, u.radius
+                ),
+            ));
+        }
+    }
     Ok(Resolved {
         study: LimitStudy {
             friction_angle: phi.to_radians(),
@@ -265,6 +278,19 @@ pub fn run_critical_spin(
             "--cohesion",
             "missing; give the shell cohesion (normalised, >= 0) or a --config file whose layout has materials",
         ));
+    }
+    let mut r = r;
+    if let (false, Some(c)) = (has_file_layout, cohesion) {
+        // the layout built from flags carries the cohesions used, so that the JSON's
+        // `layout` says what was computed
+        let core_radius = args.core_radius.unwrap_or(0.0);
+        r.study.layout = Box::new(CoreShell {
+            core_radius,
+            core: Material {
+                cohesion: core_cohesion.unwrap_or(c),
+            },
+            shell: Material { cohesion: c },
+        });
     }
     let regions = r.study.layout.regions();
     let n = regions.len();

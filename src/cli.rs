@@ -84,7 +84,7 @@ pub enum AnalyticCommand {
     /// Lower and upper bounds of the cohesion at failure, at a given spin.
     Bounds {
         /// Normalised spin Ω = ω / sqrt(π G ρ).
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         spin: Option<f64>,
         /// Shared options.
         #[command(flatten)]
@@ -93,10 +93,10 @@ pub enum AnalyticCommand {
     /// Smallest spin at which each bound is reached, for a given cohesion.
     CriticalSpin {
         /// Shell cohesion, normalised by π ρ² G R².
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         cohesion: Option<f64>,
         /// Core cohesion, normalised (default: the config's core material, else --cohesion).
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         core_cohesion: Option<f64>,
         /// Shared options.
         #[command(flatten)]
@@ -123,24 +123,24 @@ pub enum ProbeCommand {
         #[arg(long)]
         contact: PathBuf,
         /// Sphere radius (length).
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         radius: f64,
         /// Sphere density (mass / length^3).
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         density: f64,
         /// Closing speed (length / time); each sphere moves at half of it.
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         velocity: f64,
         /// Angle between the relative velocity and the line of centres, degrees, in [0, 90).
-        #[arg(long, value_parser = finite, allow_negative_numbers = true, default_value_t = 0.0)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true, default_value_t = 0.0)]
         angle: f64,
         /// Time step [default: the contact time of an exact integration of the whole normal
         /// law, cohesion included, / 400].
-        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         dt: Option<f64>,
         /// Initial spin of the first sphere about z (rad / time; the second gets the
         /// opposite): the spheres roll on each other, which a rolling slot resists.
-        #[arg(long, value_parser = finite, allow_negative_numbers = true, default_value_t = 0.0)]
+        #[arg(long, value_parser = finite, allow_hyphen_values = true, default_value_t = 0.0)]
         spin: f64,
         /// Write the impact's time series (time, overlap, closing speed, spins) to this CSV.
         #[arg(long)]
@@ -155,13 +155,13 @@ pub enum ProbeCommand {
 #[derive(Debug, Args)]
 pub struct CommonArgs {
     /// Core radius as a fraction of the body radius, in [0, 1) (0: no core).
-    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub core_radius: Option<f64>,
     /// Friction angle in degrees, in (0, 90) [default: 35].
-    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub friction_angle: Option<f64>,
     /// Poisson's ratio, in (-1, 0.5) [default: 0.25].
-    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub poisson: Option<f64>,
     /// Yield criterion: a registered name, or an inline TOML table with its parameters, e.g.
     /// '{ model = "drucker-prager", fit = "extension" }' [default: mohr-coulomb].
@@ -171,10 +171,10 @@ pub struct CommonArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Bulk density in kg/m^3, to add SI values (needs --radius).
-    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub density: Option<f64>,
     /// Body radius in m, to add SI values (needs --density).
-    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     pub radius: Option<f64>,
     /// Print JSON instead of text.
     #[arg(long)]

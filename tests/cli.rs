@@ -513,3 +513,109 @@ fn probe_collision_contract_and_errors() {
     assert!(err.contains("--radius"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Hostile command lines of the reliability review, each a clear error (or, for the
+/// critical-spin JSON, the honest layout) instead of garbage with exit 0.
+#[test]
+fn hostile_command_lines_give_clear_errors() {
+    assert_fails_with(
+        &[
+            "analytic",
+            "bounds",
+            "--spin",
+            "1.2",
+            "--core-radius",
+            "0",
+            "--density",
+            "1e308",
+            "--radius",
+            "1e308",
+        ],
+        &["--density", "not finite"],
+    );
+    assert_fails_with(
+        &["check", "/dev/zero"],
+        &["/dev/zero", "not a regular file"],
+    );
+    let dir = std::env::temp_dir().join(format!("talus-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("figures.toml");
+    std::fs::write(&f, "[figures]\nspins = []\n").unwrap();
+    assert_fails_with(
+        &[
+            "analytic",
+            "figures",
+            "--config",
+            f.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        &["figures.spins", "at least one spin"],
+    );
+    assert!(!dir.join("out").join("fig2a.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+    // the probe refuses what it cannot resolve, with exit 1
+    let law = "examples/contact/hertz_dashpot.toml";
+    for (radius, velocity, says) in [("0.05", "1e6", "radii"), ("1e-6", "1", "steps")] {
+        let (code, _, err) = talus(&[
+            "probe",
+            "collision",
+            "--contact",
+            law,
+            "--radius",
+            radius,
+            "--density",
+            "1.5",
+            "--velocity",
+            velocity,
+        ]);
+        assert_ne!(code, 0, "{radius} {velocity}");
+        assert!(err.contains(says) && !err.contains("panicked"), "{err}");
+    }
+    let (code, _, err) = talus(&[
+        "probe",
+        "collision",
+        "--contact",
+        law,
+        "--radius",
+        "0.05",
+        "--density",
+        "1.5",
+        "--velocity",
+        "0.1",
+        "--dt",
+        "1e-300",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("steps"), "{err}");
+    // flags take negative numbers
+    let (code, _, err) = talus(&[
+        "probe",
+        "collision",
+        "--contact",
+        law,
+        "--radius",
+        "0.05",
+        "--density",
+        "1.5",
+        "--velocity",
+        "0.1",
+        "--spin",
+        "-1e-5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // critical-spin reports the cohesions it used
+    let v = json(&[
+        "analytic",
+        "critical-spin",
+        "--cohesion",
+        "0.1",
+        "--core-radius",
+        "0.5",
+        "--json",
+    ]);
+    assert_eq!(
+        v["layout"]["core"]["cohesion"], v["core"]["cohesion"],
+        "{v}"
+    );
+}

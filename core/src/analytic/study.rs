@@ -210,6 +210,12 @@ fn parse_figures(v: &toml::Value) -> Result<FigureSpec, ConfigError> {
                 format!("expected an array of numbers, each {SPIN_RANGE}"),
             )
         })?;
+        if arr.is_empty() {
+            return Err(ConfigError::new(
+                "figures.spins",
+                format!("empty: the figures need at least one spin, each {SPIN_RANGE}"),
+            ));
+        }
         spec.spins.clear();
         for (i, x) in arr.iter().enumerate() {
             let x = x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
