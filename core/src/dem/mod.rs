@@ -23,6 +23,7 @@ pub mod config;
 pub mod contact;
 pub mod contact_pass;
 pub mod field;
+pub mod hertz_closed_form;
 pub mod io;
 mod lanes_update;
 pub mod neighbor;

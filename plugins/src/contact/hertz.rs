@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{ContactChunk, ContactWork, NormalModel};
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
-pub use talus_core::experiment::scaling::HERTZ_TIME_INTEGRAL;
-use talus_core::experiment::scaling::hertz_impact;
+pub use talus_core::dem::hertz_closed_form::HERTZ_TIME_INTEGRAL;
+use talus_core::dem::hertz_closed_form::hertz_impact;
 
 /// Hertz normal spring.
 #[derive(Debug, Clone, Serialize, Deserialize)]
