@@ -493,6 +493,44 @@ struct Sample {
     members: Vec<bool>,
 }
 
+/// Fraction of the main body that may leave it between two samples before the run is taken
+/// to have blown up (rotational shedding and fission leave far more behind).
+const MAX_LOSS_PER_SAMPLE: f64 = 0.8;
+
+/// Largest displacement per step, in grain radii, before a step is taken to tunnel.
+const MAX_STEP_DISPLACEMENT: f64 = 0.5;
+
+/// The physics guards at every sample: no grain moves more than [`MAX_STEP_DISPLACEMENT`] of
+/// its radius per step (contacts would be jumped over), the main body did not lose most of its
+/// grains since the last sample (`previous`), the spin is finite. Errors are diagnoses with a
+/// step to try; they stop the run rather than let it report a result.
+fn check_sample(sim: &Simulation, s: &Sample, previous: Option<usize>) -> Result<(), String> {
+    let p = &sim.particles;
+    let (worst, grain) = (0..p.len())
+        .map(|i| (p.velocity[i].norm() * sim.dt / p.radius[i], i))
+        .fold((0.0f64, 0), |a, b| if b.0 > a.0 { b } else { a });
+    if worst > MAX_STEP_DISPLACEMENT {
+        return Err(format!(
+            "grain {grain} moves {worst:.2} radii per step at time {:.4}: contacts are jumped \
+             over (tunnelling), the run is not resolved; raise time.steps_per_contact",
+            sim.time
+        ));
+    }
+    if let Some(before) = previous
+        && (s.body.grains as f64) < (1.0 - MAX_LOSS_PER_SAMPLE) * before as f64
+    {
+        return Err(format!(
+            "the main body fell from {before} to {} grains within one sample interval at time \
+             {:.4}: a blow-up, not a failure; raise time.steps_per_contact",
+            s.body.grains, sim.time
+        ));
+    }
+    if !s.spin.is_finite() {
+        return Err(format!("the spin is not finite at time {:.4}", sim.time));
+    }
+    Ok(())
+}
+
 fn sample(
     sim: &Simulation,
     asm: &Assembled,
@@ -711,6 +749,7 @@ pub fn run_case(
     let (ramp_end, max_time, stop_after) =
         (proto.ramp_end(), proto.max_time(), proto.stop_after_peak());
     let mut last_spin = 0.0;
+    let mut last_grains = None;
     let mut steps_this_session = 0u64;
     let checkpoint =
         |sim: &Simulation, tracker: &Tracker, series: &mut std::fs::File| -> Result<(), String> {
@@ -726,6 +765,8 @@ pub fn run_case(
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {
             let s = sample(&sim, &asm, r_body, crit, phi, unit);
+            check_sample(&sim, &s, last_grains)?;
+            last_grains = Some(s.body.grains);
             series
                 .write_all(series_row(sim.time, &s, sim.stats.contacts).as_bytes())
                 .map_err(|e| io_err(&series_path, e))?;
