@@ -91,6 +91,7 @@ pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
         }
         (Some(r), None) => Box::new(CoreShell::new(r)),
         (None, Some(l)) => l,
+        (None, None) if file.shape.is_some() => Box::new(CoreShell::new(0.0)),
         (None, None) => {
             return Err(ConfigError::new(
                 "--core-radius",
@@ -155,7 +156,8 @@ pub fn region_key(regions: &[Region], index: usize) -> String {
     }
 }
 
-fn header(r: &Resolved) -> serde_json::Map<String, Value> {
+/// The keys every analytic JSON output starts with.
+pub fn header(r: &Resolved) -> serde_json::Map<String, Value> {
     let mut m = serde_json::Map::new();
     m.insert(
         "friction_angle_deg".into(),
@@ -255,6 +257,9 @@ pub fn run_bounds(spin: Option<f64>, args: &CommonArgs) -> Result<String, Config
                 format!("missing; give a normalised spin, {SPIN_RANGE}"),
             )
         })?;
+    if let Some(shape) = &r.file.shape {
+        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, args.json);
+    }
     let bounds = r.study.bounds(spin);
     Ok(if args.json {
         serde_json::to_string_pretty(&bounds_json(&r, spin, &bounds)).expect("json")
@@ -273,6 +278,10 @@ pub fn run_critical_spin(
     let r = resolve(args)?;
     let cohesion = check("--cohesion", cohesion, COHESION_RANGE)?;
     let core_cohesion = check("--core-cohesion", core_cohesion, COHESION_RANGE)?;
+    if let Some(shape) = &r.file.shape {
+        let c = cohesion.unwrap_or_else(|| r.study.layout.regions()[0].material.cohesion);
+        return crate::shape_cmd::critical_spin(&r, shape.as_ref(), c, args.json);
+    }
     if cohesion.is_none() && !has_file_layout {
         return Err(ConfigError::new(
             "--cohesion",

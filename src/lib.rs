@@ -25,3 +25,4 @@ pub mod lab_plots;
 pub mod plot;
 pub mod plugins_cmd;
 pub mod probe_cmd;
+pub mod shape_cmd;

@@ -24,6 +24,7 @@ pub mod lab;
 pub mod layout;
 pub mod registry;
 pub mod registry_check;
+pub mod shape;
 pub mod stress;
 pub mod units;
 pub mod yield_criterion;

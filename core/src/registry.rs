@@ -35,6 +35,8 @@ pub enum Category {
     Field,
     /// A spin-up protocol ([`crate::experiment::protocol::SpinProtocol`]).
     SpinProtocol,
+    /// A body shape for limit analysis ([`crate::shape::Shape`]).
+    Shape,
 }
 
 impl Category {
@@ -49,6 +51,7 @@ impl Category {
         Category::ContactRolling,
         Category::Field,
         Category::SpinProtocol,
+        Category::Shape,
     ];
 
     /// The kebab-case name used in listings and messages.
@@ -63,6 +66,7 @@ impl Category {
             Category::ContactRolling => "contact-rolling",
             Category::Field => "field",
             Category::SpinProtocol => "spin-protocol",
+            Category::Shape => "shape",
         }
     }
 }

@@ -32,6 +32,7 @@ pub fn round_trip(category: Category, table: &toml::Value) -> Result<toml::Table
         Category::ContactRolling => through::<dyn RollingModel>(table),
         Category::Field => through::<dyn Field>(table),
         Category::SpinProtocol => through::<dyn SpinProtocol>(table),
+        Category::Shape => through::<dyn crate::shape::Shape>(table),
     }
 }
 

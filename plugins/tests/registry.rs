@@ -160,6 +160,7 @@ fn descriptors_match_their_implementations() {
             Category::ContactRolling => roundtrip!(dyn RollingModel),
             Category::Field => roundtrip!(dyn Field),
             Category::SpinProtocol => roundtrip!(dyn SpinProtocol),
+            Category::Shape => roundtrip!(dyn talus_core::shape::Shape),
         };
         assert_eq!(
             serialised.get("model").and_then(|m| m.as_str()),

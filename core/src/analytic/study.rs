@@ -121,6 +121,8 @@ pub struct AnalyticFile {
     pub units: Option<PhysicalScale>,
     /// `figures`.
     pub figures: FigureSpec,
+    /// `shape` (absent: the sphere of the elastic analysis).
+    pub shape: Option<Box<dyn crate::shape::Shape>>,
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -132,6 +134,7 @@ const TOP_KEYS: &[&str] = &[
     "layout",
     "units",
     "figures",
+    "shape",
 ];
 
 impl AnalyticFile {
@@ -186,6 +189,12 @@ impl AnalyticFile {
         }
         if let Some(v) = t.get("figures") {
             out.figures = parse_figures(v)?;
+        }
+        if let Some(v) = t.get("shape") {
+            let shape =
+                config::build_plugin::<dyn crate::shape::Shape>(Category::Shape, v, "shape")?;
+            shape.validate().map_err(|m| ConfigError::new("shape", m))?;
+            out.shape = Some(shape);
         }
         Ok(out)
     }

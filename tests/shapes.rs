@@ -1,0 +1,170 @@
+//! Shapes in the limit analysis: the ellipsoid's closed forms against the classical results
+//! they must reproduce, and the sphere shape against the elastic analysis of the sphere.
+
+use serde_json::Value;
+use talus::core::shape::{ellipsoid_averaged_stress, gravity_coefficients};
+mod common;
+use common::{assert_fails_with, talus};
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = talus(args);
+    assert_eq!(code, 0, "talus {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+fn study(dir: &std::path::Path, name: &str, text: &str) -> String {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+/// A Maclaurin spheroid (a = b, c = a √(1 − e²)) is a fluid figure of equilibrium: its
+/// averaged stress is isotropic (no deviator), which fixes Ω² = 2 (A_x − A_z c²/a²); the
+/// classical closed form is Ω²/(π G ρ) = 2 √(1−e²) (3 − 2e²) asin(e) / e³ − 6 (1 − e²)/e²
+/// (Chandrasekhar 1969, §32).
+#[test]
+fn a_maclaurin_spheroid_is_in_fluid_equilibrium_at_its_classical_spin() {
+    for e in [0.3f64, 0.6, 0.8, 0.95] {
+        let q = (1.0 - e * e).sqrt();
+        let classical =
+            2.0 * q * (3.0 - 2.0 * e * e) * e.asin() / e.powi(3) - 6.0 * (1.0 - e * e) / (e * e);
+        let axes = [1.0, 1.0, q].map(|x| x / q.cbrt());
+        let s = ellipsoid_averaged_stress(axes, classical.sqrt());
+        assert!(
+            (s[0] - s[2]).abs() < 1e-12 && (s[0] - s[1]).abs() < 1e-12,
+            "e {e}: {s:?}"
+        );
+        let a = gravity_coefficients(axes);
+        let w2 = 2.0 * (a[0] - a[2] * axes[2].powi(2) / axes[0].powi(2));
+        assert!((w2 - classical).abs() < 1e-12, "e {e}: {w2} vs {classical}");
+    }
+}
+
+/// The sphere as a shape: its closed-form averaged stress and upper bound are those of the
+/// elastic analysis of a homogeneous sphere (a check of both: the virial average holds for
+/// any constitutive law), and its lower bound is the elastic one.
+#[test]
+fn the_sphere_shape_reproduces_the_elastic_analysis() {
+    let dir = std::env::temp_dir().join(format!("talus-shapes-{}", std::process::id()));
+    let cfg = study(
+        &dir,
+        "sphere.toml",
+        "[shape]\nmodel = \"sphere\"\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n",
+    );
+    let shape = json(&[
+        "analytic", "bounds", "--config", &cfg, "--spin", "1.2", "--json",
+    ]);
+    let sphere = json(&[
+        "analytic",
+        "bounds",
+        "--core-radius",
+        "0",
+        "--spin",
+        "1.2",
+        "--json",
+    ]);
+    let sorted = |v: &Value| {
+        let mut s: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        s
+    };
+    let (a, b) = (
+        sorted(&shape["shell"]["average_principal_stress"]),
+        sorted(&sphere["shell"]["average_principal_stress"]),
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-9, "{a:?} vs {b:?}");
+    }
+    for k in [
+        "lowest_cohesion",
+        "highest_cohesion",
+        "highest_cohesion_global",
+    ] {
+        let (x, y) = (
+            shape["shell"][k].as_f64().unwrap(),
+            sphere["shell"][k].as_f64().unwrap(),
+        );
+        assert!((x - y).abs() < 1e-9, "{k}: {x} vs {y}");
+    }
+    let shape = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);
+    let sphere = json(&[
+        "analytic",
+        "critical-spin",
+        "--core-radius",
+        "0",
+        "--cohesion",
+        "0.1",
+        "--json",
+    ]);
+    for k in ["upper_bound_spin", "lower_bound_spin"] {
+        let (x, y) = (
+            shape["shell"][k].as_f64().unwrap(),
+            sphere["shell"][k].as_f64().unwrap(),
+        );
+        assert!((x - y).abs() < 1e-9, "{k}: {x} vs {y}");
+    }
+    // an elongated body of the same volume and strength fails earlier by the upper bound
+    let cfg = study(
+        &dir,
+        "ellipsoid.toml",
+        "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.7, 0.6]\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n",
+    );
+    let ell = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);
+    let w = ell["shell"]["upper_bound_spin"].as_f64().unwrap();
+    assert!(
+        w < sphere["shell"]["upper_bound_spin"].as_f64().unwrap(),
+        "{ell}"
+    );
+    assert!(
+        ell["shell"]["lower_bound_spin"].is_null() && ell["shape"].is_string(),
+        "{ell}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_shapes_are_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("talus-badshapes-{}", std::process::id()));
+    for (text, needles) in [
+        (
+            "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.0, 0.5]\n",
+            vec!["shape", "positive"],
+        ),
+        (
+            "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 1e-5, 1.0]\n",
+            vec!["shape", "degenerate"],
+        ),
+        (
+            "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.5]\n",
+            vec!["shape.axes"],
+        ),
+        (
+            "[shape]\nmodel = \"torus\"\n",
+            vec!["shape.model", "\"ellipsoid\""],
+        ),
+        (
+            "[shape]\nmodel = \"sphere\"\n[layout]\nmodel = \"core-shell\"\ncore_radius = 0.5\n",
+            vec!["layout", "finite-element"],
+        ),
+    ] {
+        let cfg = study(&dir, "bad.toml", text);
+        assert_fails_with(
+            &[
+                "analytic",
+                "critical-spin",
+                "--config",
+                &cfg,
+                "--cohesion",
+                "0.1",
+            ],
+            &needles,
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
