@@ -555,54 +555,33 @@ fn hostile_command_lines_give_clear_errors() {
     assert!(!dir.join("out").join("fig2a.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
     // the probe refuses what it cannot resolve, with exit 1
-    let law = "examples/contact/hertz_dashpot.toml";
-    for (radius, velocity, says) in [("0.05", "1e6", "radii"), ("1e-6", "1", "steps")] {
-        let (code, _, err) = talus(&[
+    let probe = |radius: &str, velocity: &str, extra: &[&str]| {
+        let mut args = vec![
             "probe",
             "collision",
             "--contact",
-            law,
+            "examples/contact/hertz_dashpot.toml",
             "--radius",
             radius,
             "--density",
             "1.5",
             "--velocity",
             velocity,
-        ]);
-        assert_ne!(code, 0, "{radius} {velocity}");
+        ];
+        args.extend_from_slice(extra);
+        talus(&args)
+    };
+    for (radius, velocity, extra, says) in [
+        ("0.05", "1e6", &[][..], "radii"),
+        ("1e-6", "1", &[][..], "steps"),
+        ("0.05", "0.1", &["--dt", "1e-300"][..], "steps"),
+    ] {
+        let (code, _, err) = probe(radius, velocity, extra);
+        assert_ne!(code, 0, "{radius} {velocity} {extra:?}");
         assert!(err.contains(says) && !err.contains("panicked"), "{err}");
     }
-    let (code, _, err) = talus(&[
-        "probe",
-        "collision",
-        "--contact",
-        law,
-        "--radius",
-        "0.05",
-        "--density",
-        "1.5",
-        "--velocity",
-        "0.1",
-        "--dt",
-        "1e-300",
-    ]);
-    assert_ne!(code, 0);
-    assert!(err.contains("steps"), "{err}");
     // flags take negative numbers
-    let (code, _, err) = talus(&[
-        "probe",
-        "collision",
-        "--contact",
-        law,
-        "--radius",
-        "0.05",
-        "--density",
-        "1.5",
-        "--velocity",
-        "0.1",
-        "--spin",
-        "-1e-5",
-    ]);
+    let (code, _, err) = probe("0.05", "0.1", &["--spin", "-1e-5"]);
     assert_eq!(code, 0, "{err}");
     // critical-spin reports the cohesions it used
     let v = json(&[
