@@ -140,3 +140,35 @@ fn random_mutations_give_an_error_or_a_valid_config_never_a_panic() {
         "refused {refused}, accepted {accepted}"
     );
 }
+
+/// The validation is not stricter than the physics: legitimate variants of the quick preset
+/// pass it (a uniform field in place of self-gravity, slot tables in place of the shorthand,
+/// a layered body, another criterion list, long checkpoints, a seed of 2^63).
+#[test]
+fn legitimate_variants_are_accepted() {
+    let variants: &[&[&str]] = &[
+        &["gravity={model=\"uniform\",acceleration=[0,0,-1]}"],
+        &["gravity={model=\"direct\",refresh_every=1}"],
+        &["criteria=[{model=\"drucker-prager\",fit=\"inscribed\"},{model=\"mohr-coulomb\"}]"],
+        &[
+            "layout={model=\"layers\",radii=[0.4,0.7],materials=[{cohesion=0.5},{cohesion=0.3},{cohesion=0.1}],names=[\"core\",\"mantle\",\"shell\"]}",
+            "sweep={}",
+        ],
+        &[
+            "sweep.core_radius=[]",
+            "case=[{layout={model=\"homogeneous\",body={cohesion=0.2}}}]",
+        ],
+        &[
+            "output.checkpoint_seconds=1e9",
+            "aggregate.seed=9223372036854775807",
+        ],
+        &["time.steps_per_contact=5"],
+        &["name=\"quick-2.b_c\""],
+    ];
+    for sets in variants {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        if let Err(e) = validate(Path::new(BASE), &sets) {
+            panic!("{sets:?} refused: {e}");
+        }
+    }
+}

@@ -434,6 +434,9 @@ impl ExperimentConfig {
                         "layout",
                     )?);
                 }
+            } else {
+                // a [sweep] table that sweeps nothing: the [layout] is the one case
+                cases.push(base);
             }
         } else {
             cases.push(base);
