@@ -288,6 +288,17 @@ fn bad_lab_configs_name_the_key_and_what_is_allowed() {
             &needles,
         );
     }
+    // a tangential spring too stiff for the cell's step: refused before any grain moves
+    std::fs::write(&cfg, LAB.replace("stiffness = 2000.0", "stiffness = 1.0e9")).unwrap();
+    assert_fails_with(
+        &[
+            "lab",
+            cfg.to_str().unwrap(),
+            "--out",
+            d.join("stiff").to_str().unwrap(),
+        ],
+        &["time.steps_per_contact", "tangential spring's stability"],
+    );
     // a material's region that its experiment does not have
     let exp = format!("{}/examples/paper/quick.toml", env!("CARGO_MANIFEST_DIR"));
     std::fs::write(

@@ -128,6 +128,34 @@ fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
     }
 }
 
+/// The cell's step against the step limits of every law of the variant
+/// ([`crate::dem::step_limit`]) for two of the smallest grains pressed as at the largest
+/// pressure, meeting at the speed a grain reaches under that pressure's force over a radius.
+fn check_step(cfg: &LabConfig, variant: usize, g: &Grains, p_max: f64) -> Result<(), String> {
+    use crate::dem::step_limit::{PairScale, StepLimits};
+    let d = g.mean_diameter;
+    let force = p_max * PI * d * d / (0.6 * 6.0);
+    let pair = PairScale::equal_spheres(g.min_radius, cfg.sample.density, 1.0, 0.0);
+    let speed = (force * g.min_radius / pair.mass).sqrt();
+    let (prepare, shear) = (
+        cfg.pair_table(variant, true),
+        cfg.pair_table(variant, false),
+    );
+    for law in prepare.laws.iter().chain(&shear.laws) {
+        let w = crate::dem::contact::ContactWork::default();
+        let overlap = (force / law.normal.elastic(1.0, &w).0).powf(1.0 / cfg.power);
+        let pair = PairScale {
+            speed,
+            overlap,
+            ..pair
+        };
+        StepLimits::of(law, &pair)
+            .check(g.dt)
+            .map_err(|e| format!("time.steps_per_contact: {e}; raise it"))?;
+    }
+    Ok(())
+}
+
 /// A random gas of non-overlapping grains in a cube at solid fraction [`GAS_SOLID_FRACTION`].
 fn gas(cfg: &LabConfig, g: &Grains) -> (Particles, f64) {
     let s = &cfg.sample;
@@ -263,6 +291,7 @@ pub fn run_test(
         .flat_map(|t| t.confining.iter().copied())
         .fold(0.0, f64::max);
     let g = grains_of(cfg, p_max);
+    check_step(cfg, variant, &g, p_max)?;
     let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
     let prep_steps = prepare(&mut cell, cfg, variant, &g, p)?;
     let start = cell.measure();
