@@ -101,8 +101,19 @@ fn sphere_mass(radius: f64, density: f64) -> f64 {
 /// with a force that jumps on at touch, also short enough that the jump's impulse in one step
 /// stays below [`MAX_TOUCH_IMPULSE`] m* V.
 pub fn default_step(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> f64 {
-    let elastic = law.normal.contact_time(m_eff, r_eff, speed);
     let r = reference_head_on(law, m_eff, r_eff, speed);
+    let limits = StepLimits::of(law, &impact_pair(m_eff, r_eff, speed, &r));
+    step_for(law, (m_eff, r_eff, speed), &r, &limits)
+}
+
+/// [`default_step`] from the impact's reference integration `r` and the law's step limits.
+fn step_for(
+    law: &ContactLaw,
+    (m_eff, r_eff, speed): (f64, f64, f64),
+    r: &ReferenceResult,
+    limits: &StepLimits,
+) -> f64 {
+    let elastic = law.normal.contact_time(m_eff, r_eff, speed);
     let real = r.contact_time.unwrap_or_else(|| {
         let w = ContactWork::default();
         let k = law.normal.elastic(r.max_overlap, &w).1;
@@ -111,10 +122,7 @@ pub fn default_step(law: &ContactLaw, m_eff: f64, r_eff: f64, speed: f64) -> f64
     let jump = touch_force_jump(law, m_eff, r_eff);
     // never more than a tenth of the law's stability and contact limits (an overdamped
     // dashpot on a light grain binds before the contact duration does)
-    let stable = StepLimits::of(law, &impact_pair(m_eff, r_eff, speed, &r))
-        .binding()
-        .0
-        / 10.0;
+    let stable = limits.binding().0 / 10.0;
     let resolved = (real.min(elastic) / DEFAULT_STEPS_PER_CONTACT).min(stable);
     if jump > 0.0 {
         // a force that switches on at touch (a cohesive pull) changes the momentum by up to
@@ -186,20 +194,18 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
             reference.max_overlap / s.radius
         )));
     }
+    let limits = StepLimits::of(&law, &impact_pair(m_eff, r_eff, s.speed, &reference));
     if let Some(dt) = s.dt {
-        StepLimits::of(&law, &impact_pair(m_eff, r_eff, s.speed, &reference))
-            .check(dt)
-            .map_err(EngineError::Unresolved)?;
+        limits.check(dt).map_err(EngineError::Unresolved)?;
     }
     let dt =
-        s.dt.unwrap_or_else(|| default_step(&law, m_eff, r_eff, s.speed));
+        s.dt.unwrap_or_else(|| step_for(&law, (m_eff, r_eff, s.speed), &reference, &limits));
     let budget = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil();
     if budget.is_nan() || budget > MAX_PROBE_STEPS as f64 {
         let advice = if s.dt.is_some() {
             "leave --dt out for the default step".to_string()
         } else {
-            let (_, what) =
-                StepLimits::of(&law, &impact_pair(m_eff, r_eff, s.speed, &reference)).binding();
+            let (_, what) = limits.binding();
             format!(
                 "the default step is bound by {what}: the law is too stiff or too strongly damped \
                  for these grains to be followed step by step"

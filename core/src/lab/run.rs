@@ -102,10 +102,8 @@ fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
     let q = s.radius_ratio;
     let max_radius = 2.0 * s.radius / (1.0 + q);
     let min_radius = q * max_radius;
-    // the stiffest contact expected: the Rumpf force at the largest pressure (porosity 0.4,
-    // six contacts), on the law's power-law spring
     let d = 2.0 * s.radius;
-    let force = p_max * PI * d * d / (0.6 * 6.0);
+    let force = largest_contact_force(p_max, d);
     let m_eff = 0.5 * s.density * 4.0 / 3.0 * PI * min_radius.powi(3);
     let dt = cfg
         .pair_table(0, false)
@@ -113,9 +111,7 @@ fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
         .iter()
         .map(|law| {
             let w = crate::dem::contact::ContactWork::default();
-            let k = law.normal.elastic(1.0, &w).0;
-            let overlap = (force / k).powf(1.0 / cfg.power);
-            let k_lin = law.normal.elastic(overlap, &w).1;
+            let k_lin = law.normal.elastic(pressed_overlap(cfg, law, force), &w).1;
             PI * (m_eff / k_lin).sqrt()
         })
         .fold(f64::INFINITY, f64::min)
@@ -128,13 +124,24 @@ fn grains_of(cfg: &LabConfig, p_max: f64) -> Grains {
     }
 }
 
+/// The stiffest contact force expected: the Rumpf force at the largest pressure `p_max`
+/// (porosity 0.4, six contacts) between grains of diameter `d`.
+fn largest_contact_force(p_max: f64, d: f64) -> f64 {
+    p_max * PI * d * d / (0.6 * 6.0)
+}
+
+/// The overlap at which the law's power-law spring carries `force`.
+fn pressed_overlap(cfg: &LabConfig, law: &crate::dem::contact::ContactLaw, force: f64) -> f64 {
+    let w = crate::dem::contact::ContactWork::default();
+    (force / law.normal.elastic(1.0, &w).0).powf(1.0 / cfg.power)
+}
+
 /// The cell's step against the step limits of every law of the variant
 /// ([`crate::dem::step_limit`]) for two of the smallest grains pressed as at the largest
 /// pressure, meeting at the speed a grain reaches under that pressure's force over a radius.
 fn check_step(cfg: &LabConfig, variant: usize, g: &Grains, p_max: f64) -> Result<(), String> {
     use crate::dem::step_limit::{PairScale, StepLimits};
-    let d = g.mean_diameter;
-    let force = p_max * PI * d * d / (0.6 * 6.0);
+    let force = largest_contact_force(p_max, g.mean_diameter);
     let pair = PairScale::equal_spheres(g.min_radius, cfg.sample.density, 1.0, 0.0);
     let speed = (force * g.min_radius / pair.mass).sqrt();
     let (prepare, shear) = (
@@ -142,11 +149,9 @@ fn check_step(cfg: &LabConfig, variant: usize, g: &Grains, p_max: f64) -> Result
         cfg.pair_table(variant, false),
     );
     for law in prepare.laws.iter().chain(&shear.laws) {
-        let w = crate::dem::contact::ContactWork::default();
-        let overlap = (force / law.normal.elastic(1.0, &w).0).powf(1.0 / cfg.power);
         let pair = PairScale {
             speed,
-            overlap,
+            overlap: pressed_overlap(cfg, law, force),
             ..pair
         };
         StepLimits::of(law, &pair)
