@@ -9,6 +9,7 @@ use talus::core::dem::field::Field;
 use talus::core::dem::particles::Vec3;
 use talus::core::dem::team::Team;
 use talus::plugins::fields::direct::Direct;
+use talus::plugins::fields::fmm::Fmm;
 use talus::plugins::fields::tree::Tree;
 
 fn contact_kernel(c: &mut Criterion) {
@@ -74,6 +75,10 @@ fn gravity(c: &mut Criterion) {
     });
     c.bench_function("gravity_tree_3000", |b| {
         b.iter(|| tree.accelerations(black_box(&bed), &mut acc))
+    });
+    let fmm = Fmm::new(1.0);
+    c.bench_function("gravity_fmm_3000", |b| {
+        b.iter(|| fmm.accelerations(black_box(&bed), &mut acc))
     });
 }
 

@@ -1,0 +1,646 @@
+//! Fast multipole self-gravity (Greengard & Rokhlin 1987) in the form of Dehnen (2000, 2002,
+//! falcON): an octree with Cartesian multipoles about each cell's centre of mass, a mutual
+//! dual-tree walk (each cell-cell interaction feeds both cells, so Newton's third law holds
+//! pair by pair and linear momentum is conserved to rounding), local Taylor expansions passed
+//! down the tree, and direct sums between nearby leaves. Cost O(N).
+//!
+//! Two cells A, B interact through their expansions when r_A + r_B < θ |z_A − z_B|, with r the
+//! radius of the smallest sphere about the centre of mass that holds every grain of the cell;
+//! the relative force error then falls roughly as θ^p with the order p. The walk, the
+//! expansions and every sum run in one fixed order on one thread, so the result does not
+//! depend on the number of threads.
+
+use super::cartesian::Tables;
+use super::direct::Sources;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use talus_core::dem::field::Field;
+use talus_core::dem::particles::{Particles, Vec3};
+use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+
+/// Fast multipole self-gravity.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fmm {
+    /// G in the config's units.
+    pub gravitational_constant: f64,
+    /// Expansion order p (multipoles and local expansions to degree p).
+    #[serde(default = "default_order")]
+    pub order: usize,
+    /// Opening parameter θ: cells interact by expansion when r_A + r_B < θ·distance.
+    #[serde(default = "default_theta")]
+    pub opening_angle: f64,
+    /// Grains per leaf cell at most.
+    #[serde(default = "default_leaf")]
+    pub leaf_size: usize,
+    /// Plummer softening of the direct (near) sums, length.
+    #[serde(default)]
+    pub softening: f64,
+    /// Recompute every this many steps.
+    #[serde(default = "one")]
+    pub refresh_every: u64,
+}
+
+fn default_order() -> usize {
+    4
+}
+fn default_theta() -> f64 {
+    0.5
+}
+fn default_leaf() -> usize {
+    16
+}
+fn one() -> u64 {
+    1
+}
+
+impl Fmm {
+    /// The defaults: order 4, θ = 0.5, 16 grains per leaf, no softening, every step.
+    pub fn new(gravitational_constant: f64) -> Self {
+        Self {
+            gravitational_constant,
+            order: default_order(),
+            opening_angle: default_theta(),
+            leaf_size: default_leaf(),
+            softening: 0.0,
+            refresh_every: 1,
+        }
+    }
+}
+
+/// One cell of the octree: its grains are `start..end` of the tree order.
+#[derive(Debug, Clone)]
+struct Cell {
+    centre: [f64; 3],
+    radius: f64,
+    start: usize,
+    end: usize,
+    /// children: `first_child..first_child + child_count` of the cell list
+    first_child: usize,
+    child_count: usize,
+}
+
+impl Cell {
+    fn is_leaf(&self) -> bool {
+        self.child_count == 0
+    }
+    fn children(&self) -> std::ops::Range<usize> {
+        self.first_child..self.first_child + self.child_count
+    }
+}
+
+/// The octree with children stored contiguously (breadth-first per parent), the grains in
+/// tree order, and the multipole and local coefficients of every cell.
+struct Octree {
+    cells: Vec<Cell>,
+    order: Vec<usize>,
+    src: Sources,
+    multipoles: Vec<f64>,
+    locals: Vec<f64>,
+}
+
+/// Octant of `x` about `c`, 0..8.
+fn octant(x: &Vec3, c: &Vec3) -> usize {
+    ((x.x >= c.x) as usize) | (((x.y >= c.y) as usize) << 1) | (((x.z >= c.z) as usize) << 2)
+}
+
+impl Octree {
+    /// Sort the grains into cells of at most `leaf` grains (a stable counting sort per level,
+    /// so the order depends only on the positions).
+    fn build(p: &Particles, leaf: usize, terms: usize) -> Self {
+        let (lo, hi) = p.bounding_box();
+        let size = (hi - lo).max() * 1.000_001 + 1e-300;
+        let mut t = Octree {
+            cells: vec![Cell {
+                centre: [0.0; 3],
+                radius: 0.0,
+                start: 0,
+                end: p.len(),
+                first_child: 0,
+                child_count: 0,
+            }],
+            order: (0..p.len()).collect(),
+            src: Sources::default(),
+            multipoles: Vec::new(),
+            locals: Vec::new(),
+        };
+        let mut boxes = vec![((lo + hi) * 0.5, size, 0u32)];
+        let mut next = 0;
+        while next < t.cells.len() {
+            let (centre, size, depth) = boxes[next];
+            let (start, end) = (t.cells[next].start, t.cells[next].end);
+            if end - start > leaf && depth < 40 {
+                t.split(p, next, centre, size, depth, &mut boxes);
+            }
+            next += 1;
+        }
+        t.src = Sources::gather(p, t.order.iter().copied());
+        t.multipoles = vec![0.0; t.cells.len() * terms];
+        t.locals = vec![0.0; t.cells.len() * terms];
+        t.measure_cells();
+        t
+    }
+
+    fn split(
+        &mut self,
+        p: &Particles,
+        id: usize,
+        centre: Vec3,
+        size: f64,
+        depth: u32,
+        boxes: &mut Vec<(Vec3, f64, u32)>,
+    ) {
+        let (start, end) = (self.cells[id].start, self.cells[id].end);
+        let mut buckets: [Vec<usize>; 8] = Default::default();
+        for &k in &self.order[start..end] {
+            buckets[octant(&p.position[k], &centre)].push(k);
+        }
+        let first_child = self.cells.len();
+        let mut pos = start;
+        for (o, bucket) in buckets.iter().enumerate() {
+            if bucket.is_empty() {
+                continue;
+            }
+            self.order[pos..pos + bucket.len()].copy_from_slice(bucket);
+            let sign = |bit: usize| if o & bit != 0 { 0.25 } else { -0.25 };
+            let child_centre = centre + Vec3::new(sign(1), sign(2), sign(4)) * size;
+            self.cells.push(Cell {
+                centre: [0.0; 3],
+                radius: 0.0,
+                start: pos,
+                end: pos + bucket.len(),
+                first_child: 0,
+                child_count: 0,
+            });
+            boxes.push((child_centre, 0.5 * size, depth + 1));
+            pos += bucket.len();
+        }
+        self.cells[id].first_child = first_child;
+        self.cells[id].child_count = self.cells.len() - first_child;
+    }
+
+    /// Centre of mass and enclosing radius of every cell, from its grains.
+    fn measure_cells(&mut self) {
+        let s = &self.src;
+        for c in &mut self.cells {
+            let r = c.start..c.end;
+            let mass: f64 = s.m[r.clone()].iter().sum();
+            let moment = |v: &[f64]| -> f64 {
+                v[r.clone()]
+                    .iter()
+                    .zip(&s.m[r.clone()])
+                    .map(|(x, m)| x * m)
+                    .sum::<f64>()
+            };
+            let inv = if mass > 0.0 { 1.0 / mass } else { 0.0 };
+            c.centre = [moment(&s.x) * inv, moment(&s.y) * inv, moment(&s.z) * inv];
+            c.radius = r
+                .map(|k| {
+                    let d = [
+                        s.x[k] - c.centre[0],
+                        s.y[k] - c.centre[1],
+                        s.z[k] - c.centre[2],
+                    ];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                })
+                .fold(0.0, f64::max);
+        }
+    }
+
+    /// Multipoles of the leaves from their grains, then of every parent from its children
+    /// (cells are stored parents first, so a reverse sweep sees children before parents).
+    fn upward(&mut self, tab: &Tables) {
+        let n = tab.len();
+        let mut scratch = vec![0.0; n];
+        let mut m = vec![0.0; n];
+        for id in (0..self.cells.len()).rev() {
+            let c = self.cells[id].clone();
+            m.fill(0.0);
+            if c.is_leaf() {
+                for k in c.start..c.end {
+                    let s = &self.src;
+                    let d = [
+                        s.x[k] - c.centre[0],
+                        s.y[k] - c.centre[1],
+                        s.z[k] - c.centre[2],
+                    ];
+                    tab.add_point(s.m[k], d, &mut scratch, &mut m);
+                }
+            } else {
+                for ch in c.children() {
+                    let z = self.cells[ch].centre;
+                    let t = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
+                    tab.shift(
+                        &self.multipoles[ch * n..(ch + 1) * n],
+                        t,
+                        false,
+                        &mut scratch,
+                        &mut m,
+                    );
+                }
+            }
+            self.multipoles[id * n..(id + 1) * n].copy_from_slice(&m);
+        }
+    }
+}
+
+/// The dual-tree walk, for one evaluation: cell pairs far enough apart exchange expansions
+/// at once (serially, in a fixed order); the others are listed for the direct near field.
+struct Walk<'a> {
+    tree: &'a mut Octree,
+    tab: &'a Tables,
+    theta: f64,
+    /// cell pairs (a, b) whose grains interact directly, (a, a) for a leaf with itself
+    near: Vec<(u32, u32)>,
+    derivatives: Vec<f64>,
+    taylor: Vec<f64>,
+}
+
+impl Walk<'_> {
+    /// Every pair of cells, from the root's self-interaction down (an explicit stack keeps
+    /// the order fixed and the depth unbounded).
+    fn run(&mut self) {
+        enum Job {
+            Itself(usize),
+            Pair(usize, usize),
+        }
+        let mut stack = vec![Job::Itself(0)];
+        while let Some(job) = stack.pop() {
+            match job {
+                Job::Itself(a) => {
+                    let kids = self.tree.cells[a].children();
+                    if kids.is_empty() {
+                        self.near.push((a as u32, a as u32));
+                        continue;
+                    }
+                    for x in kids.clone().rev() {
+                        for y in (x + 1..kids.end).rev() {
+                            stack.push(Job::Pair(x, y));
+                        }
+                        stack.push(Job::Itself(x));
+                    }
+                }
+                Job::Pair(a, b) => {
+                    let (ca, cb) = (&self.tree.cells[a], &self.tree.cells[b]);
+                    let r = [
+                        ca.centre[0] - cb.centre[0],
+                        ca.centre[1] - cb.centre[1],
+                        ca.centre[2] - cb.centre[2],
+                    ];
+                    let dist = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                    let (na, nb) = (ca.end - ca.start, cb.end - cb.start);
+                    let separated = ca.radius + cb.radius < self.theta * dist;
+                    if separated && na * nb > 2 * self.tab.len() {
+                        self.expansion(a, b, r);
+                    } else if separated || (ca.is_leaf() && cb.is_leaf()) {
+                        // few grains: the exact sum is cheaper than the expansions
+                        self.near.push((a as u32, b as u32));
+                    } else {
+                        // open the larger cell (or the one that can be opened)
+                        let open_a = !ca.is_leaf() && (cb.is_leaf() || ca.radius >= cb.radius);
+                        let (split, other) = if open_a { (a, b) } else { (b, a) };
+                        for ch in self.tree.cells[split].children().rev() {
+                            stack.push(Job::Pair(ch, other));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn expansion(&mut self, a: usize, b: usize, r: [f64; 3]) {
+        let n = self.tab.len();
+        self.tab
+            .derivatives(r, &mut self.taylor, &mut self.derivatives);
+        let t = &mut *self.tree;
+        let (lo, hi, swap) = if a < b { (a, b, false) } else { (b, a, true) };
+        let (l_lo, l_hi) = t.locals.split_at_mut(hi * n);
+        let l_lo = &mut l_lo[lo * n..(lo + 1) * n];
+        let l_hi = &mut l_hi[..n];
+        let (m_lo, m_hi) = (
+            &t.multipoles[lo * n..(lo + 1) * n],
+            &t.multipoles[hi * n..(hi + 1) * n],
+        );
+        if swap {
+            self.tab
+                .m2l_mutual(&self.derivatives, (m_hi, l_hi), (m_lo, l_lo));
+        } else {
+            self.tab
+                .m2l_mutual(&self.derivatives, (m_lo, l_lo), (m_hi, l_hi));
+        }
+    }
+}
+
+impl Octree {
+    /// Local expansions passed down to the leaves and evaluated at their grains: the far-field
+    /// ∇ψ and ψ per grain, in tree order.
+    fn downward(&mut self, tab: &Tables) -> Vec<[f64; 4]> {
+        let n = tab.len();
+        let mut scratch = vec![0.0; n];
+        let mut out = vec![[0.0; 4]; self.order.len()];
+        for id in 0..self.cells.len() {
+            let c = self.cells[id].clone();
+            if c.is_leaf() {
+                let l = &self.locals[id * n..(id + 1) * n];
+                for (k, slot) in out.iter_mut().enumerate().take(c.end).skip(c.start) {
+                    let s = &self.src;
+                    let e = [
+                        s.x[k] - c.centre[0],
+                        s.y[k] - c.centre[1],
+                        s.z[k] - c.centre[2],
+                    ];
+                    let (grad, psi) = tab.evaluate(l, e, &mut scratch);
+                    *slot = [grad[0], grad[1], grad[2], psi];
+                }
+                continue;
+            }
+            for ch in c.children() {
+                let z = self.cells[ch].centre;
+                let shift = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
+                let (parent, child) = self.locals.split_at_mut(ch * n);
+                tab.shift(
+                    &parent[id * n..(id + 1) * n],
+                    shift,
+                    true,
+                    &mut scratch,
+                    &mut child[..n],
+                );
+            }
+        }
+        out
+    }
+
+    /// The near field: for every cell with direct partners, the sums over their grains for
+    /// each of its own grains (cells in parallel; each cell's sums in a fixed order, so the
+    /// result does not depend on the number of threads), added to `out` in cell order.
+    fn near_field(&self, near: &[(u32, u32)], eps2: f64, out: &mut [[f64; 4]]) {
+        let mut partners: Vec<Vec<u32>> = vec![Vec::new(); self.cells.len()];
+        for &(a, b) in near {
+            partners[a as usize].push(b);
+            if a != b {
+                partners[b as usize].push(a);
+            }
+        }
+        let sinks: Vec<usize> = (0..self.cells.len())
+            .filter(|&c| !partners[c].is_empty())
+            .collect();
+        let sums: Vec<Vec<[f64; 4]>> = sinks
+            .par_iter()
+            .map_init(Sources::default, |buffer, &c| {
+                buffer.clear();
+                for &b in &partners[c] {
+                    let cb = &self.cells[b as usize];
+                    buffer.extend_from(&self.src, cb.start..cb.end);
+                }
+                let cell = &self.cells[c];
+                (cell.start..cell.end)
+                    .map(|i| near_sum(buffer, [self.src.x[i], self.src.y[i], self.src.z[i]], eps2))
+                    .collect()
+            })
+            .collect();
+        for (&c, sum) in sinks.iter().zip(sums) {
+            for (o, v) in out[self.cells[c].start..].iter_mut().zip(sum) {
+                for (a, b) in o.iter_mut().zip(v) {
+                    *a += b;
+                }
+            }
+        }
+    }
+}
+
+/// SIMD width of the near sums (eight f64 lanes fill an AVX-512 register).
+const LANES: usize = 8;
+
+/// Σ_j m_j d_j / (r_j² + ε²)^{3/2} and Σ_j m_j / (r_j² + ε²)^{1/2} over the sources, d_j =
+/// x_j − x, skipping a source at exactly `x` (the grain itself). A hot kernel: fixed lanes of
+/// accumulators, so that the loop vectorises and its summation order is fixed.
+/// Uses the AVX-512 kernel ([`avx512::near_sum`]) where the CPU has it, the portable one
+/// otherwise.
+#[inline]
+fn near_sum(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { avx512::near_sum(s, x, eps2) };
+    }
+    near_sum_portable(s, x, eps2)
+}
+
+/// The portable near sum (see [`near_sum`]): plain f64 arithmetic with a square root and a
+/// division per pair.
+#[inline]
+fn near_sum_portable(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
+    let n = s.x.len();
+    let (xs, ys, zs, ms) = (&s.x[..n], &s.y[..n], &s.z[..n], &s.m[..n]);
+    let mut acc = [[0.0f64; LANES]; 4];
+    let full = n / LANES * LANES;
+    for c in (0..full).step_by(LANES) {
+        let w = c..c + LANES;
+        let (px, py, pz, pm): (&[f64; LANES], &[f64; LANES], &[f64; LANES], &[f64; LANES]) = (
+            xs[w.clone()].try_into().unwrap(),
+            ys[w.clone()].try_into().unwrap(),
+            zs[w.clone()].try_into().unwrap(),
+            ms[w].try_into().unwrap(),
+        );
+        for l in 0..LANES {
+            let t = pair_term([px[l], py[l], pz[l]], x, eps2);
+            acc[0][l] += t[0] * pm[l];
+            acc[1][l] += t[1] * pm[l];
+            acc[2][l] += t[2] * pm[l];
+            acc[3][l] += t[3] * pm[l];
+        }
+    }
+    let mut out = acc.map(|lanes| lanes.iter().sum::<f64>());
+    for j in full..n {
+        let t = pair_term([xs[j], ys[j], zs[j]], x, eps2);
+        for (o, v) in out.iter_mut().zip(t) {
+            *o += v * ms[j];
+        }
+    }
+    out
+}
+
+/// The near sum in AVX-512 intrinsics: 1/r from the hardware estimate (`vrsqrt14pd`,
+/// relative error below 2⁻¹⁴) refined by two Newton steps y ← y (3/2 − r² y²/2), which
+/// leaves an error of a few units in the last place at a fraction of the cost of a square
+/// root and a division. Eight sources per step, the tail by masked loads; the lanes are
+/// reduced in a fixed order, so the result does not depend on threads.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::Sources;
+    use std::arch::x86_64::*;
+
+    /// See [`super::near_sum`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn near_sum(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
+        let n = s.x.len();
+        assert!(s.y.len() == n && s.z.len() == n && s.m.len() == n);
+        let (x0, y0, z0) = (
+            _mm512_set1_pd(x[0]),
+            _mm512_set1_pd(x[1]),
+            _mm512_set1_pd(x[2]),
+        );
+        let (soft, tiny) = (_mm512_set1_pd(eps2), _mm512_set1_pd(1e-300));
+        let (half, three_halves) = (_mm512_set1_pd(0.5), _mm512_set1_pd(1.5));
+        let zero = _mm512_setzero_pd();
+        let (mut ax, mut ay, mut az, mut ap) = (zero, zero, zero, zero);
+        let mut c = 0;
+        while c < n {
+            let lanes: __mmask8 = if n - c >= 8 {
+                0xff
+            } else {
+                (1u8 << (n - c)) - 1
+            };
+            // SAFETY: the mask covers only indices c..n of slices of length n.
+            let (px, py, pz, pm) = unsafe {
+                (
+                    _mm512_maskz_loadu_pd(lanes, s.x.as_ptr().add(c)),
+                    _mm512_maskz_loadu_pd(lanes, s.y.as_ptr().add(c)),
+                    _mm512_maskz_loadu_pd(lanes, s.z.as_ptr().add(c)),
+                    _mm512_maskz_loadu_pd(lanes, s.m.as_ptr().add(c)),
+                )
+            };
+            let (dx, dy, dz) = (
+                _mm512_sub_pd(px, x0),
+                _mm512_sub_pd(py, y0),
+                _mm512_sub_pd(pz, z0),
+            );
+            let d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+            let r2 = _mm512_max_pd(_mm512_add_pd(d2, soft), tiny);
+            let h = _mm512_mul_pd(half, r2);
+            let mut inv = _mm512_rsqrt14_pd(r2);
+            for _ in 0..2 {
+                let t = _mm512_fnmadd_pd(h, _mm512_mul_pd(inv, inv), three_halves);
+                inv = _mm512_mul_pd(inv, t);
+            }
+            // a source at the grain itself (and the masked tail) contributes nothing
+            let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, zero) & lanes;
+            let inv = _mm512_maskz_mov_pd(apart, inv);
+            let um = _mm512_mul_pd(inv, pm);
+            let w = _mm512_mul_pd(_mm512_mul_pd(inv, inv), um);
+            ax = _mm512_fmadd_pd(dx, w, ax);
+            ay = _mm512_fmadd_pd(dy, w, ay);
+            az = _mm512_fmadd_pd(dz, w, az);
+            ap = _mm512_add_pd(ap, um);
+            c += 8;
+        }
+        [
+            _mm512_reduce_add_pd(ax),
+            _mm512_reduce_add_pd(ay),
+            _mm512_reduce_add_pd(az),
+            _mm512_reduce_add_pd(ap),
+        ]
+    }
+}
+
+/// d/r³ and 1/r (softened) for the source at `y` seen from `x`; zero for `y = x`.
+#[inline(always)]
+fn pair_term(y: [f64; 3], x: [f64; 3], eps2: f64) -> [f64; 4] {
+    let (dx, dy, dz) = (y[0] - x[0], y[1] - x[1], y[2] - x[2]);
+    let d2 = dx * dx + dy * dy + dz * dz;
+    let inv = 1.0 / (d2 + eps2).max(1e-300).sqrt();
+    let inv = if d2 > 0.0 { inv } else { 0.0 };
+    let inv3 = inv * inv * inv;
+    [dx * inv3, dy * inv3, dz * inv3, inv]
+}
+
+impl Fmm {
+    /// The acceleration a = G ∇ψ and the potential φ = −G ψ of every grain, in input order.
+    pub fn evaluate(&self, p: &Particles) -> (Vec<Vec3>, Vec<f64>) {
+        if p.is_empty() {
+            return (Vec::new(), Vec::new());
+        }
+        let tab = Tables::new(self.order.max(1));
+        let mut tree = Octree::build(p, self.leaf_size.max(1), tab.len());
+        tree.upward(&tab);
+        let mut walk = Walk {
+            tree: &mut tree,
+            tab: &tab,
+            theta: self.opening_angle,
+            near: Vec::new(),
+            derivatives: vec![0.0; tab.len()],
+            taylor: vec![0.0; tab.len() + 1],
+        };
+        walk.run();
+        let near = std::mem::take(&mut walk.near);
+        let mut sums = tree.downward(&tab);
+        tree.near_field(&near, self.softening * self.softening, &mut sums);
+        let g = self.gravitational_constant;
+        let (mut acc, mut phi) = (vec![Vec3::zeros(); p.len()], vec![0.0; p.len()]);
+        for (&k, s) in tree.order.iter().zip(&sums) {
+            acc[k] = Vec3::new(s[0], s[1], s[2]) * g;
+            phi[k] = -g * s[3];
+        }
+        (acc, phi)
+    }
+}
+
+#[typetag::serde(name = "fmm")]
+impl Field for Fmm {
+    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+        let (a, _) = self.evaluate(p);
+        acc.copy_from_slice(&a);
+    }
+
+    fn refresh_interval(&self) -> u64 {
+        self.refresh_every
+    }
+
+    fn potential_energy(&self, p: &Particles) -> Option<f64> {
+        let (_, phi) = self.evaluate(p);
+        Some(0.5 * phi.iter().zip(&p.mass).map(|(f, m)| f * m).sum::<f64>())
+    }
+}
+
+inventory::submit! {
+    PluginDescriptor {
+        category: Category::Field,
+        name: "fmm",
+        summary: "fast multipole self-gravity (Cartesian expansions, mutual dual-tree walk), O(N)",
+        params: &[
+            ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
+            ParamSpec { name: "order", unit: "", default: Some("4"), kind: ParamKind::closed(1.0, 10.0), description: "expansion order p" },
+            ParamSpec { name: "opening_angle", unit: "", default: Some("0.5"), kind: ParamKind::Number { min: 0.0, max: 1.0, min_inclusive: false, max_inclusive: false }, description: "cells interact by expansion when r_A + r_B < theta * distance" },
+            ParamSpec { name: "leaf_size", unit: "grains", default: Some("16"), kind: ParamKind::closed(1.0, 1.0e6), description: "grains per leaf cell at most" },
+            ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening of the near sums" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
+        ],
+        example: "model = \"fmm\"\ngravitational_constant = 0.3183098861837907\norder = 4\nopening_angle = 0.5\nleaf_size = 16\nsoftening = 0.0\nrefresh_every = 1",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dispatched near sum (AVX-512 where the CPU has it) equals the portable one to a
+    /// few units in the last place, skips the grain itself, and handles every tail length.
+    #[test]
+    fn near_sum_kernels_agree() {
+        for n in [0, 1, 7, 8, 9, 23] {
+            let mut s = Sources::default();
+            for k in 0..n {
+                let f = k as f64;
+                s.x.push((1.3 * f).sin());
+                s.y.push((0.7 * f).cos());
+                s.z.push((2.9 * f).sin());
+                s.m.push(1.0 + 0.1 * f);
+            }
+            let x = if n > 0 {
+                [s.x[0], s.y[0], s.z[0]]
+            } else {
+                [0.1; 3]
+            };
+            for eps2 in [0.0, 1e-4] {
+                let (fast, slow) = (near_sum(&s, x, eps2), near_sum_portable(&s, x, eps2));
+                for (a, b) in fast.iter().zip(slow) {
+                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{n}: {a} vs {b}");
+                    assert!(a.is_finite());
+                }
+            }
+        }
+    }
+}
