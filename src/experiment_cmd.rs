@@ -269,6 +269,9 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
             r.escaped,
             r.wall_seconds
         );
+        if let Some(t) = &r.timing {
+            text += &format!("       time by stage: {}\n", t.shares());
+        }
         if let Some(m) = &r.analytic.measured {
             text += &format!(
                 "       measured shell (phi {:.1}, c {:.4}) bounds {:.4}-{:.4}\n",

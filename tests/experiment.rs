@@ -45,8 +45,10 @@ fn write_config(dir: &Path, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// Remove what depends on the machine's speed: the wall time and its breakdown by stage.
 fn strip_wall(v: &mut serde_json::Value) {
     v.as_object_mut().unwrap().remove("wall_seconds");
+    v.as_object_mut().unwrap().remove("timing");
 }
 
 #[test]
@@ -222,16 +224,50 @@ fn output_directories_are_not_mixed_or_shared() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// The stage timers of a run: one force evaluation per step (and the first), gravity every
+/// second step as configured, every stage non-negative and their sum within the wall time;
+/// the run's report prints the shares.
+fn check_stage_timing(run: &serde_json::Value, stdout: &str) {
+    let t = &run["timing"];
+    let e = &t["engine"];
+    let steps = run["steps"].as_u64().unwrap();
+    let evaluations = e["evaluations"].as_u64().unwrap();
+    assert!(
+        (steps..=steps + 2).contains(&evaluations),
+        "{evaluations} evaluations, {steps} steps"
+    );
+    let fields = e["field_evaluations"].as_u64().unwrap();
+    assert!(
+        fields.abs_diff(steps / 2) <= 2,
+        "{fields} field evaluations in {steps} steps"
+    );
+    assert!(e["list_build_count"].as_u64().unwrap() >= 1);
+    let seconds = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    let parts = ["list_builds", "fields", "contacts", "gather", "drift"]
+        .iter()
+        .map(|k| seconds(e, k))
+        .chain(["measurements", "output"].iter().map(|k| seconds(t, k)))
+        .collect::<Vec<_>>();
+    assert!(parts.iter().all(|&p| p >= 0.0), "{t}");
+    let total = seconds(t, "total");
+    assert!(
+        parts.iter().sum::<f64>() <= total * 1.01 + 1e-3,
+        "stages exceed the total: {t}"
+    );
+    assert!(stdout.contains("time by stage: list builds"), "{stdout}");
+}
+
 #[test]
 fn tiny_spin_up_produces_every_output_and_sane_physics() {
     let d = scratch("phys");
     let cfg = write_config(&d, TINY);
     let out = d.join("out");
-    let (code, _, err) = talus(&["run", &cfg, "--out", out.to_str().unwrap()]);
+    let (code, stdout, err) = talus(&["run", &cfg, "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let run = &s["runs"][0];
+    check_stage_timing(run, &stdout);
     for k in [
         "core_radius",
         "shell_cohesion",

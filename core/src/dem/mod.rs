@@ -13,6 +13,7 @@
 //!   does which grain block: `block_schedule`).
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe.
+//! - [`stage_times`]: wall time per engine stage.
 //!
 //! Units are whatever the user's config uses consistently (SI or normalised); the engine never
 //! assumes one. Forces on particle i from a contact with j use n̂ = (x_j − x_i)/|x_j − x_i|.
@@ -30,5 +31,6 @@ pub mod neighbor;
 pub mod particles;
 pub mod probe;
 pub mod simulation;
+pub mod stage_times;
 pub mod step_limit;
 pub mod team;

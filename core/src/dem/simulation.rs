@@ -13,9 +13,11 @@ use super::field::Field;
 use super::lanes_update::{self, Axes, Drive, Next, Now, flat};
 use super::neighbor::{NeighborList, block_grains};
 use super::particles::{Particles, Vec3};
+use super::stage_times::{StageTimes, since};
 use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
 
 /// Contacts per work chunk (one [`ContactChunk`](super::contact::ContactChunk)).
 const CHUNK: usize = LANES;
@@ -229,6 +231,9 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     /// Statistics of the last force evaluation.
     pub stats: StepStats,
+    /// Wall time per stage since the simulation was made (not part of the state: a resumed
+    /// run starts a fresh tally).
+    pub timers: StageTimes,
     /// per pair: (force on i, torque on i, torque on j) at the last evaluation of the last
     /// `run`/`advance`/`compute_forces` call (the force on j is the opposite); the evaluations
     /// in between leave it alone (nothing reads it there), valid where `touching` is set
@@ -338,6 +343,7 @@ impl Simulation {
             watchdog: Watchdog::default(),
             neighbors: NeighborList::new(skin),
             stats: StepStats::default(),
+            timers: StageTimes::default(),
             pair_out: Vec::new(),
             cross_out: Vec::new(),
             normal_force: Vec::new(),
@@ -507,6 +513,13 @@ impl Simulation {
 
     /// The opening half kick and the drift of a step; returns whether the Verlet list is stale.
     fn drift(&mut self) -> bool {
+        let started = Instant::now();
+        let moved = self.drift_all();
+        self.timers.drift += since(started);
+        moved
+    }
+
+    fn drift_all(&mut self) -> bool {
         self.ensure_team();
         let (h, dt) = (0.5 * self.dt, self.dt);
         let n = self.particles.len();
@@ -638,6 +651,7 @@ impl Simulation {
             self.chunk_state_known = false;
         }
         if rebuild {
+            let started = Instant::now();
             self.history = self.neighbors.build_on(
                 &self.particles,
                 &self.boundary,
@@ -646,6 +660,8 @@ impl Simulation {
                 self.team.as_ref(),
             );
             self.clear_pair_records();
+            self.timers.list_builds += since(started);
+            self.timers.list_build_count += 1;
         }
         // fields first (they may use the rayon pool themselves), by impulse multiple time
         // stepping: a field with refresh interval n acts as n times its force on every n-th
@@ -663,8 +679,11 @@ impl Simulation {
                     if let Some(team) = &self.team {
                         team.rest();
                     }
+                    let started = Instant::now();
                     self.field_acc[k].resize(n, Vec3::zeros());
                     field.accelerations(&self.particles, &mut self.field_acc[k]);
+                    self.timers.fields += since(started);
+                    self.timers.field_evaluations += 1;
                 }
                 due.push((k, same, every as f64));
             }
@@ -757,7 +776,9 @@ impl Simulation {
         let axes = Axes::of(b);
         let contact_tally = Mutex::new(ChunkTally::default());
         let grain_tally = Mutex::new(GrainTally::default());
+        let (contact_ns, gather_ns) = (AtomicU64::new(0), AtomicU64::new(0));
         on_team(&self.team, |member| {
+            let started = Instant::now();
             // 1. contacts: each member works through a contiguous run of grain blocks of about
             //    equal cost (those others wait for first), then helps with what is left of the
             //    others; a block's pairs (those whose i lies in it) are evaluated in list order
@@ -812,6 +833,8 @@ impl Simulation {
                 let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
                 *total = total.merge(mine);
             }
+            let contacts_done = started.elapsed();
+            contact_ns.fetch_add(contacts_done.as_nanos() as u64, Ordering::Relaxed);
             // 2. per grain: the block's own sum, then the forces of the pairs from earlier
             //    blocks in list order (a fixed order: identical results for any team size),
             //    then walls, then fields; the finiteness watchdog; and the closing half kick
@@ -902,7 +925,12 @@ impl Simulation {
             if far {
                 moved.store(true, Ordering::Relaxed);
             }
+            let rest = started.elapsed().saturating_sub(contacts_done);
+            gather_ns.fetch_add(rest.as_nanos() as u64, Ordering::Relaxed);
         });
+        self.timers.contacts += contact_ns.into_inner() as f64 * 1e-9 / members as f64;
+        self.timers.gather += gather_ns.into_inner() as f64 * 1e-9 / members as f64;
+        self.timers.evaluations += 1;
         let p = &mut self.particles;
         std::mem::swap(&mut p.position, &mut self.next_state[0]);
         std::mem::swap(&mut p.velocity, &mut self.next_state[1]);

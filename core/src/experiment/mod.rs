@@ -26,3 +26,4 @@ pub mod protocol;
 pub mod run;
 pub mod scaling;
 pub mod sections;
+pub mod timing;

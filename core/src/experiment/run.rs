@@ -14,6 +14,7 @@ use super::contact_spec::{AutoInputs, Strengths};
 use super::judge::{RegionSpins, bounds_by_criterion, column_names, keyed_demands};
 use super::measure::{BodyState, body_state, escaped, love_weber_stress, main_body};
 use super::scaling::{G_NORMALISED, cohesion_for_tensile_strength, tensile_strength_for_cohesion};
+use super::timing::RunTiming;
 use crate::dem::boundary::Boundary;
 use crate::dem::config::PairTable;
 use crate::dem::io::{PointData, csv_string, read_csv, vtu_string};
@@ -227,6 +228,10 @@ pub struct RunResult {
     /// this was recorded).
     #[serde(default)]
     pub overlap_warning_steps: Option<u64>,
+    /// Where the wall time went, by stage (`null` in results written before this was
+    /// recorded).
+    #[serde(default)]
+    pub timing: Option<RunTiming>,
 }
 
 /// One region of a run's layout.
@@ -255,6 +260,9 @@ struct Tracker {
     peak_demands: Vec<Vec<f64>>,
     initial: Vec<Vec3>,
     wall_seconds: f64,
+    /// the stage timing of the sessions before this one
+    #[serde(default)]
+    timing: RunTiming,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -736,6 +744,7 @@ pub fn run_case(
             peak_demands: Vec::new(),
             initial: prep.packing.position.clone(),
             wall_seconds: 0.0,
+            timing: RunTiming::default(),
         }
     };
     let mut series = std::fs::OpenOptions::new()
@@ -744,6 +753,8 @@ pub fn run_case(
         .map_err(|e| io_err(&series_path, e))?;
     let start = Instant::now();
     let wall0 = tracker.wall_seconds;
+    let prior_timing = tracker.timing.clone();
+    let (mut measure_s, mut output_s) = (0.0, 0.0);
     let mut last_ckpt = Instant::now();
     let proto = cfg.spinup.as_ref();
     let (ramp_end, max_time, stop_after) =
@@ -764,12 +775,16 @@ pub fn run_case(
         };
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {
+            let measuring = Instant::now();
             let s = sample(&sim, &asm, r_body, crit, phi, unit);
             check_sample(&sim, &s, last_grains)?;
             last_grains = Some(s.body.grains);
+            let writing = Instant::now();
+            measure_s += (writing - measuring).as_secs_f64();
             series
                 .write_all(series_row(sim.time, &s, sim.stats.contacts).as_bytes())
                 .map_err(|e| io_err(&series_path, e))?;
+            output_s += writing.elapsed().as_secs_f64();
             tracker.rows += 1;
             tracker.next_sample += cfg.output.series_every;
             last_spin = s.spin;
@@ -824,8 +839,12 @@ pub fn run_case(
             .checkpoint_steps
             .is_some_and(|n| sim.step.is_multiple_of(n));
         if by_steps || last_ckpt.elapsed().as_secs_f64() > cfg.output.checkpoint_seconds {
+            let writing = Instant::now();
             tracker.wall_seconds = wall0 + start.elapsed().as_secs_f64();
+            let session = start.elapsed().as_secs_f64();
+            tracker.timing = prior_timing.plus_session(&sim.timers, measure_s, output_s, session);
             checkpoint(&sim, &tracker, &mut series)?;
+            output_s += writing.elapsed().as_secs_f64();
             last_ckpt = Instant::now();
         }
         if cfg
@@ -834,6 +853,8 @@ pub fn run_case(
             .is_some_and(|n| steps_this_session >= n)
         {
             tracker.wall_seconds = wall0 + start.elapsed().as_secs_f64();
+            let session = start.elapsed().as_secs_f64();
+            tracker.timing = prior_timing.plus_session(&sim.timers, measure_s, output_s, session);
             checkpoint(&sim, &tracker, &mut series)?;
             return Err(format!(
                 "case {case}: halted after {steps_this_session} steps as configured (output.halt_after_steps); resume to continue"
@@ -842,6 +863,7 @@ pub fn run_case(
     };
     series.flush().map_err(|e| io_err(&series_path, e))?;
     // final measurements
+    let measuring = Instant::now();
     let s = sample(&sim, &asm, r_body, crit, phi, unit);
     let x: Vec<Vec3> = sim.particles.position.clone();
     // the rigid motion is fitted to the core where there is one (the part expected to stay
@@ -868,6 +890,9 @@ pub fn run_case(
     let shell_idx = (nreg - 1) as u16;
     let core = if nreg >= 2 { stats(0) } else { None };
     let shell = stats(shell_idx).unwrap_or((f64::NAN, f64::NAN));
+    let judged = judge_run(cfg, &asm, prep, &tracker.peak_demands);
+    let writing = Instant::now();
+    measure_s += (writing - measuring).as_secs_f64();
     if cfg.output.snapshots {
         if let Some(pk) = &tracker.peak_state {
             snapshot(&dir.join("peak.vtu"), pk, &asm, &Vec3::zeros(), None)?;
@@ -887,7 +912,9 @@ pub fn run_case(
         &asm.region_of,
         &s.members,
     )?;
-    let judged = judge_run(cfg, &asm, prep, &tracker.peak_demands);
+    output_s += writing.elapsed().as_secs_f64();
+    let session = start.elapsed().as_secs_f64();
+    let timing = prior_timing.plus_session(&sim.timers, measure_s, output_s, session);
     let result = RunResult {
         case,
         layout: serde_json::to_value(layout).unwrap_or_default(),
@@ -932,6 +959,7 @@ pub fn run_case(
         dt: sim.dt,
         wall_seconds: wall0 + start.elapsed().as_secs_f64(),
         overlap_warning_steps: Some(sim.stats.overlap_warnings),
+        timing: Some(timing),
     };
     write_atomic(
         &result_path,
