@@ -1,0 +1,111 @@
+//! The gravity bed of `benches/gravity/compare.sh`: N bodies uniform in the unit ball (total
+//! mass 1, G = 1), written to a CSV for the peers, and talus's fields timed on them.
+//!
+//! `cargo run --release --example gravity_bed -- --grains 3000 --write bodies.csv`
+//!
+//! Prints `talus_<field>_ms_per_eval` (best of several repetitions) and
+//! `talus_<field>_rms_error` (rms relative force error against direct summation, on every
+//! body up to 30 000 and on 2 000 sampled bodies above) for `direct` (up to 30 000 bodies),
+//! `tree` and `fmm` at their defaults.
+
+use std::io::Write;
+use std::time::Instant;
+use talus::core::dem::field::Field;
+use talus::core::dem::particles::{Particles, Vec3};
+use talus::plugins::fields::{direct::Direct, direct::Sources, fmm::Fmm, tree::Tree};
+
+/// Largest N at which every body's direct sum is computed.
+const FULL_DIRECT: usize = 30_000;
+
+fn uniform_ball(n: usize) -> Particles {
+    let mut s = 12345u64;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut p = Particles::default();
+    while p.len() < n {
+        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
+        if x.norm() < 1.0 {
+            p.push(x, 0.01, 1.0, 0);
+        }
+    }
+    let m = 1.0 / n as f64;
+    p.mass.iter_mut().for_each(|v| *v = m);
+    p
+}
+
+/// Direct accelerations of the bodies `sinks` (G = 1).
+fn direct_at(p: &Particles, sinks: &[usize]) -> Vec<Vec3> {
+    let src = Sources::gather(p, 0..p.len());
+    sinks
+        .iter()
+        .map(|&i| {
+            talus::plugins::fields::direct::pair_sum(&src, 0..p.len(), &p.position[i], 1.0, 0.0)
+        })
+        .collect()
+}
+
+/// Best wall time of one evaluation, ms, over repetitions filling about a second.
+fn time_field(f: &dyn Field, p: &Particles) -> (f64, Vec<Vec3>) {
+    let mut a = vec![Vec3::zeros(); p.len()];
+    let mut best = f64::INFINITY;
+    let started = Instant::now();
+    let mut reps = 0;
+    while reps < 3 || (started.elapsed().as_secs_f64() < 1.0 && reps < 50) {
+        let t = Instant::now();
+        f.accelerations(p, &mut a);
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        reps += 1;
+    }
+    (best, a)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|k| args.get(k + 1))
+    };
+    let n: usize = value("--grains").map_or(3000, |v| v.parse().expect("--grains N"));
+    let p = uniform_ball(n);
+    if let Some(path) = value("--write") {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("bodies file"));
+        writeln!(f, "m,x,y,z").unwrap();
+        for k in 0..n {
+            let x = p.position[k];
+            writeln!(f, "{:e},{:e},{:e},{:e}", p.mass[k], x.x, x.y, x.z).unwrap();
+        }
+    }
+    let sinks: Vec<usize> = if n <= FULL_DIRECT {
+        (0..n).collect()
+    } else {
+        (0..2000).map(|k| k * (n / 2000)).collect()
+    };
+    let reference = direct_at(&p, &sinks);
+    let mut fields: Vec<(&str, Box<dyn Field>)> = vec![
+        ("tree", Box::new(Tree::new(1.0))),
+        ("fmm", Box::new(Fmm::new(1.0))),
+    ];
+    if n <= FULL_DIRECT {
+        fields.insert(0, ("direct", Box::new(Direct::new(1.0))));
+    }
+    println!("grains {n}");
+    println!("threads {}", rayon::current_num_threads());
+    for (name, f) in &fields {
+        let (ms, a) = time_field(f.as_ref(), &p);
+        let err: f64 = sinks
+            .iter()
+            .zip(&reference)
+            .map(|(&i, d)| (a[i] - d).norm_squared() / d.norm_squared())
+            .sum::<f64>();
+        println!("talus_{name}_ms_per_eval {ms:.3}");
+        println!(
+            "talus_{name}_rms_error {:.2e}",
+            (err / sinks.len() as f64).sqrt()
+        );
+    }
+}
