@@ -8,6 +8,9 @@ use std::fmt::Write as _;
 include!("src/fields/multi_index.rs");
 
 const MAX_ORDER: usize = 8;
+/// Highest order of the eight-lane kernels: their straight-line bodies grow as p⁶, and at
+/// orders 5-6 they add minutes to the build (higher orders run the scalar table loop).
+const MAX_LANE_ORDER: usize = 4;
 
 fn factorial(n: usize) -> f64 {
     (1..=n).map(|k| k as f64).product()
@@ -71,58 +74,93 @@ fn m2l(order: usize, out: &mut String) {
 }
 
 /// The derivatives D_n(R) = ∂^n (1/|R|) of `order` by the Taylor-coefficient recurrence.
+/// The derivatives D_n(R) = ∂^n (1/|R|) of `order` by the Taylor-coefficient recurrence,
+/// generic over the lane type (f64, or eight f64 lanes).
 fn derivatives(order: usize, out: &mut String) {
     let terms = multi_indices(order);
     let len = terms.len();
+    let mut body = String::new();
+    writeln!(
+        body,
+        "    let out: &mut [T; {len}] = out.try_into().unwrap();"
+    )
+    .unwrap();
+    writeln!(
+        body,
+        "    let inv_r2 = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).recip();"
+    )
+    .unwrap();
+    writeln!(body, "    let t0 = inv_r2.sqrt();").unwrap();
+    for (k, n) in terms.iter().enumerate().skip(1) {
+        let degree = (n[0] + n[1] + n[2]) as f64;
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        for axis in 0..3 {
+            let mut m = *n;
+            if n[axis] >= 1 {
+                m[axis] -= 1;
+                first.push(format!("r[{axis}] * t{}", term_position(m)));
+            }
+            if n[axis] >= 2 {
+                m[axis] -= 1;
+                second.push(format!("t{}", term_position(m)));
+            }
+        }
+        let c1 = -(2.0 * degree - 1.0) / degree;
+        let c2 = -(degree - 1.0) / degree;
+        let mut e = format!("T::splat({c1:?}) * ({})", first.join(" + "));
+        if !second.is_empty() {
+            write!(e, " + T::splat({c2:?}) * ({})", second.join(" + ")).unwrap();
+        }
+        writeln!(body, "    let t{k} = ({e}) * inv_r2;").unwrap();
+    }
+    for (k, n) in terms.iter().enumerate() {
+        let f: f64 = n.iter().map(|&a| factorial(a)).product();
+        writeln!(body, "    out[{k}] = t{k} * T::splat({f:?});").unwrap();
+    }
     writeln!(
         out,
         "/// Derivatives of 1/r of order {order} ({len} terms), written out."
     )
     .unwrap();
-    writeln!(
-        out,
-        "#[allow(clippy::all)]\npub fn derivatives_{order}(r: [f64; 3], out: &mut [f64]) {{"
-    )
-    .unwrap();
-    writeln!(
-        out,
-        "    let out: &mut [f64; {len}] = out.try_into().unwrap();"
-    )
-    .unwrap();
-    writeln!(
-        out,
-        "    let inv_r2 = 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);"
-    )
-    .unwrap();
-    writeln!(out, "    let t0 = inv_r2.sqrt();").unwrap();
-    for (k, n) in terms.iter().enumerate().skip(1) {
-        let degree = (n[0] + n[1] + n[2]) as f64;
-        let (mut first, mut second) = (String::from("0.0"), String::from("0.0"));
-        for axis in 0..3 {
-            if n[axis] >= 1 {
-                let mut m = *n;
-                m[axis] -= 1;
-                write!(first, " + r[{axis}] * t{}", term_position(m)).unwrap();
-            }
-            if n[axis] >= 2 {
-                let mut m = *n;
-                m[axis] -= 2;
-                write!(second, " + t{}", term_position(m)).unwrap();
-            }
-        }
-        let c1 = -(2.0 * degree - 1.0) / degree;
-        let c2 = -(degree - 1.0) / degree;
+    writeln!(out, "#[allow(clippy::all)]\npub fn derivatives_{order}<T: Lane>(r: [T; 3], out: &mut [T]) {{\n{body}}}\n").unwrap();
+}
+
+/// The one-way M2L kernel of `order` into a sink: L[k] += Σ_n (−1)^|n| M[n] D[n+k], generic
+/// over the lane type.
+fn m2l_sink(order: usize, out: &mut String) {
+    let terms = multi_indices(order);
+    let len = terms.len();
+    let mut body = String::new();
+    for name in ["d", "m"] {
         writeln!(
-            out,
-            "    let t{k} = ({c1:?} * ({first}) + {c2:?} * ({second})) * inv_r2;"
+            body,
+            "    let {name}: &[T; {len}] = {name}.try_into().unwrap();"
         )
         .unwrap();
     }
-    for (k, n) in terms.iter().enumerate() {
-        let f: f64 = n.iter().map(|&a| factorial(a)).product();
-        writeln!(out, "    out[{k}] = t{k} * {f:?};").unwrap();
+    writeln!(body, "    let l: &mut [T; {len}] = l.try_into().unwrap();").unwrap();
+    for (k, nk) in terms.iter().enumerate() {
+        let mut e = format!("l[{k}]");
+        for (n, nn) in terms.iter().enumerate() {
+            let sum = [nk[0] + nn[0], nk[1] + nn[1], nk[2] + nn[2]];
+            if sum.iter().sum::<usize>() > order {
+                continue;
+            }
+            let sign = if (nn[0] + nn[1] + nn[2]) % 2 == 0 {
+                '+'
+            } else {
+                '-'
+            };
+            write!(e, " {sign} m[{n}] * d[{}]", term_position(sum)).unwrap();
+        }
+        writeln!(body, "    l[{k}] = {e};").unwrap();
     }
-    writeln!(out, "}}\n").unwrap();
+    writeln!(
+        out,
+        "/// One-way M2L of order {order} ({len} terms) into a sink, written out."
+    )
+    .unwrap();
+    writeln!(out, "#[allow(clippy::all)]\npub fn m2l_sink_{order}<T: Lane>(d: &[T], m: &[T], l: &mut [T]) {{\n{body}}}\n").unwrap();
 }
 
 fn main() {
@@ -132,24 +170,35 @@ fn main() {
         "/// Highest order with written-out kernels.\npub const MAX_ORDER: usize = {MAX_ORDER};\n"
     )
     .unwrap();
+    writeln!(out, "use super::Lane;\n").unwrap();
     for order in 1..=MAX_ORDER {
         m2l(order, &mut out);
         derivatives(order, &mut out);
+        if order <= MAX_LANE_ORDER {
+            m2l_sink(order, &mut out);
+        }
     }
-    let m2l_arms: String = (1..=MAX_ORDER)
-        .map(|p| format!("        {p} => Some(m2l_{p}),\n"))
-        .collect();
-    let d_arms: String = (1..=MAX_ORDER)
-        .map(|p| format!("        {p} => Some(derivatives_{p}),\n"))
-        .collect();
+    let arms = |top: usize, f: &dyn Fn(usize) -> String| -> String {
+        (1..=top)
+            .map(|p| format!("        {p} => Some({}),\n", f(p)))
+            .collect()
+    };
+    let m2l_arms = arms(MAX_ORDER, &|p| format!("m2l_{p}"));
+    let d_arms = arms(MAX_ORDER, &|p| format!("derivatives_{p}::<f64>"));
+    let lane_arms = arms(MAX_LANE_ORDER, &|p| {
+        format!("(derivatives_{p}::<F64x8>, m2l_sink_{p}::<F64x8>)")
+    });
     writeln!(out, "/// A mutual M2L kernel: (D, M_A, L_A, M_B, L_B).\npub type M2l = fn(&[f64], &[f64], &mut [f64], &[f64], &mut [f64]);").unwrap();
     writeln!(
         out,
         "/// A derivatives kernel: (R, D).\npub type Derivatives = fn([f64; 3], &mut [f64]);"
     )
     .unwrap();
+    writeln!(out, "/// Eight-lane kernels: derivatives (R, D) and one-way M2L (D, M, L).\npub type LaneKernels = (fn([F64x8; 3], &mut [F64x8]), fn(&[F64x8], &[F64x8], &mut [F64x8]));").unwrap();
+    writeln!(out, "use super::F64x8;").unwrap();
     writeln!(out, "/// The written-out M2L of `order`, if generated.\npub fn m2l_kernel(order: usize) -> Option<M2l> {{\n    match order {{\n{m2l_arms}        _ => None,\n    }}\n}}\n").unwrap();
-    writeln!(out, "/// The written-out derivatives of `order`, if generated.\npub fn derivatives_kernel(order: usize) -> Option<Derivatives> {{\n    match order {{\n{d_arms}        _ => None,\n    }}\n}}").unwrap();
+    writeln!(out, "/// The written-out derivatives of `order`, if generated.\npub fn derivatives_kernel(order: usize) -> Option<Derivatives> {{\n    match order {{\n{d_arms}        _ => None,\n    }}\n}}\n").unwrap();
+    writeln!(out, "/// The eight-lane kernels of `order`, if generated.\npub fn lane_kernels(order: usize) -> Option<LaneKernels> {{\n    match order {{\n{lane_arms}        _ => None,\n    }}\n}}").unwrap();
     let path =
         std::path::Path::new(&std::env::var("OUT_DIR").unwrap()).join("cartesian_kernels.rs");
     std::fs::write(path, out).unwrap();

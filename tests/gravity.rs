@@ -79,12 +79,12 @@ fn fmm_energy_and_momentum_balance() {
     let a = field(&f, &p);
     let (mut force, mut torque, mut scale_f, mut scale_t) =
         (Vec3::zeros(), Vec3::zeros(), 0.0, 0.0);
-    for k in 0..p.len() {
-        let fa = a[k] * p.mass[k];
+    for ((ak, m), x) in a.iter().zip(&p.mass).zip(&p.position) {
+        let fa = ak * *m;
         force += fa;
-        torque += p.position[k].cross(&fa);
+        torque += x.cross(&fa);
         scale_f += fa.norm();
-        scale_t += p.position[k].norm() * fa.norm();
+        scale_t += x.norm() * fa.norm();
     }
     assert!(
         force.norm() / scale_f < 1e-5,

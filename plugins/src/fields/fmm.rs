@@ -10,7 +10,7 @@
 //! expansions and every sum run in one fixed order on one thread, so the result does not
 //! depend on the number of threads.
 
-use super::cartesian::Tables;
+use super::cartesian::{F64x8, LaneKernels, Tables};
 use super::direct::Sources;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -48,14 +48,14 @@ fn default_theta() -> f64 {
     0.5
 }
 fn default_leaf() -> usize {
-    16
+    32
 }
 fn one() -> u64 {
     1
 }
 
 impl Fmm {
-    /// The defaults: order 4, θ = 0.5, 16 grains per leaf, no softening, every step.
+    /// The defaults: order 4, θ = 0.5, 32 grains per leaf, no softening, every step.
     pub fn new(gravitational_constant: f64) -> Self {
         Self {
             gravitational_constant,
@@ -252,8 +252,8 @@ struct Walk<'a> {
     theta: f64,
     /// cell pairs (a, b) whose grains interact directly, (a, a) for a leaf with itself
     near: Vec<(u32, u32)>,
-    derivatives: Vec<f64>,
-    taylor: Vec<f64>,
+    /// cell pairs (a, b) that exchange expansions
+    far: Vec<(u32, u32)>,
 }
 
 impl Walk<'_> {
@@ -291,7 +291,7 @@ impl Walk<'_> {
                     let (na, nb) = (ca.end - ca.start, cb.end - cb.start);
                     let separated = ca.radius + cb.radius < self.theta * dist;
                     if separated && na * nb > 2 * self.tab.len() {
-                        self.expansion(a, b, r);
+                        self.far.push((a as u32, b as u32));
                     } else if separated || (ca.is_leaf() && cb.is_leaf()) {
                         // few grains: the exact sum is cheaper than the expansions
                         self.near.push((a as u32, b as u32));
@@ -307,31 +307,46 @@ impl Walk<'_> {
             }
         }
     }
-
-    fn expansion(&mut self, a: usize, b: usize, r: [f64; 3]) {
-        let n = self.tab.len();
-        self.tab
-            .derivatives(r, &mut self.taylor, &mut self.derivatives);
-        let t = &mut *self.tree;
-        let (lo, hi, swap) = if a < b { (a, b, false) } else { (b, a, true) };
-        let (l_lo, l_hi) = t.locals.split_at_mut(hi * n);
-        let l_lo = &mut l_lo[lo * n..(lo + 1) * n];
-        let l_hi = &mut l_hi[..n];
-        let (m_lo, m_hi) = (
-            &t.multipoles[lo * n..(lo + 1) * n],
-            &t.multipoles[hi * n..(hi + 1) * n],
-        );
-        if swap {
-            self.tab
-                .m2l_mutual(&self.derivatives, (m_hi, l_hi), (m_lo, l_lo));
-        } else {
-            self.tab
-                .m2l_mutual(&self.derivatives, (m_lo, l_lo), (m_hi, l_hi));
-        }
-    }
 }
 
 impl Octree {
+    /// The far field: every cell's local expansion from the multipoles of the cells it is
+    /// paired with (each far pair feeds both cells). Cells in parallel, each summing its
+    /// sources in list order, eight at a time in the lanes of the written-out kernels where
+    /// the order has them; the result does not depend on the number of threads.
+    fn far_field(&mut self, far: &[(u32, u32)], tab: &Tables) {
+        let mut sources: Vec<Vec<u32>> = vec![Vec::new(); self.cells.len()];
+        for &(a, b) in far {
+            sources[a as usize].push(b);
+            sources[b as usize].push(a);
+        }
+        let n = tab.len();
+        let (cells, multipoles) = (&self.cells, &self.multipoles);
+        self.locals
+            .par_chunks_mut(n)
+            .zip(sources.par_iter())
+            .enumerate()
+            .filter(|(_, (_, list))| !list.is_empty())
+            .for_each(|(a, (local, list))| {
+                let sink = cells[a].centre;
+                let offset = |b: u32| {
+                    let z = cells[b as usize].centre;
+                    [sink[0] - z[0], sink[1] - z[1], sink[2] - z[2]]
+                };
+                let moments = |b: u32| &multipoles[b as usize * n..(b as usize + 1) * n];
+                match tab.lane_kernels() {
+                    Some(kernels) => m2l_in_lanes(kernels, n, list, &offset, &moments, local),
+                    None => {
+                        let (mut d, mut taylor) = (vec![0.0; n], vec![0.0; n + 1]);
+                        for &b in list {
+                            tab.derivatives(offset(b), &mut taylor, &mut d);
+                            tab.m2l_sink_by_table(&d, moments(b), local);
+                        }
+                    }
+                }
+            });
+    }
+
     /// Local expansions passed down to the leaves and evaluated at their grains: the far-field
     /// ∇ψ and ψ per grain, in tree order.
     fn downward(&mut self, tab: &Tables) -> Vec<[f64; 4]> {
@@ -405,6 +420,39 @@ impl Octree {
                 }
             }
         }
+    }
+}
+
+/// A sink's M2L from the sources `list`, eight per pass: the offsets and the multipoles go
+/// into the lanes (a short last pass is padded with massless sources at unit distance), the
+/// kernels run once per pass, and the lanes are summed into `local` in lane order.
+fn m2l_in_lanes<'m>(
+    (derivatives, m2l): LaneKernels,
+    n: usize,
+    list: &[u32],
+    offset: &dyn Fn(u32) -> [f64; 3],
+    moments: &dyn Fn(u32) -> &'m [f64],
+    local: &mut [f64],
+) {
+    let mut acc = vec![F64x8::default(); n];
+    let (mut d, mut m) = (vec![F64x8::default(); n], vec![F64x8::default(); n]);
+    for group in list.chunks(8) {
+        let mut r = [F64x8([1.0; 8]), F64x8::default(), F64x8::default()];
+        m.iter_mut().for_each(|v| *v = F64x8::default());
+        for (lane, &b) in group.iter().enumerate() {
+            let o = offset(b);
+            for axis in 0..3 {
+                r[axis].0[lane] = o[axis];
+            }
+            for (mk, &v) in m.iter_mut().zip(moments(b)) {
+                mk.0[lane] = v;
+            }
+        }
+        derivatives(r, &mut d);
+        m2l(&d, &m, &mut acc);
+    }
+    for (l, a) in local.iter_mut().zip(&acc) {
+        *l += a.0.iter().sum::<f64>();
     }
 }
 
@@ -561,11 +609,14 @@ impl Fmm {
             tab: &tab,
             theta: self.opening_angle,
             near: Vec::new(),
-            derivatives: vec![0.0; tab.len()],
-            taylor: vec![0.0; tab.len() + 1],
+            far: Vec::new(),
         };
         walk.run();
-        let near = std::mem::take(&mut walk.near);
+        let (near, far) = (
+            std::mem::take(&mut walk.near),
+            std::mem::take(&mut walk.far),
+        );
+        tree.far_field(&far, &tab);
         let mut sums = tree.downward(&tab);
         tree.near_field(&near, self.softening * self.softening, &mut sums);
         let g = self.gravitational_constant;
@@ -604,11 +655,11 @@ inventory::submit! {
             ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
             ParamSpec { name: "order", unit: "", default: Some("4"), kind: ParamKind::closed(1.0, 10.0), description: "expansion order p" },
             ParamSpec { name: "opening_angle", unit: "", default: Some("0.5"), kind: ParamKind::Number { min: 0.0, max: 1.0, min_inclusive: false, max_inclusive: false }, description: "cells interact by expansion when r_A + r_B < theta * distance" },
-            ParamSpec { name: "leaf_size", unit: "grains", default: Some("16"), kind: ParamKind::closed(1.0, 1.0e6), description: "grains per leaf cell at most" },
+            ParamSpec { name: "leaf_size", unit: "grains", default: Some("32"), kind: ParamKind::closed(1.0, 1.0e6), description: "grains per leaf cell at most" },
             ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening of the near sums" },
             ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
         ],
-        example: "model = \"fmm\"\ngravitational_constant = 0.3183098861837907\norder = 4\nopening_angle = 0.5\nleaf_size = 16\nsoftening = 0.0\nrefresh_every = 1",
+        example: "model = \"fmm\"\ngravitational_constant = 0.3183098861837907\norder = 4\nopening_angle = 0.5\nleaf_size = 32\nsoftening = 0.0\nrefresh_every = 1",
     }
 }
 
