@@ -198,6 +198,63 @@ fn resume_is_exact_before_the_first_checkpoint_and_bad_checkpoints_are_refused()
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// `kill -9` at three moments of a case's spin-up (checkpoints every 0.2 s of wall time, so
+/// the kill finds one of any age, and series rows beyond it), then `talus resume`: every
+/// resumed case ends bit for bit as the uninterrupted one (series and result).
+#[test]
+fn resume_after_a_kill_at_any_moment_is_exact() {
+    let d = scratch("kill");
+    let cfg = write_config(&d, TINY);
+    // a longer hold per increment: a spin-up of several seconds to kill into
+    let set = [
+        "--set",
+        "output.checkpoint_seconds=0.2",
+        "--set",
+        "spinup.hold=2.0",
+        "--set",
+        "spinup.stop_after_peak=3.0",
+    ];
+    let run = |out: &Path| {
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+            .args([&["run", &cfg, "--out", out.to_str().unwrap()][..], &set[..]].concat())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        while !out.join("run_0/series.csv").exists() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        child
+    };
+    // the uninterrupted case, and how long its spin-up takes (from its series file to its
+    // result)
+    let whole = d.join("whole");
+    let mut child = run(&whole);
+    let started = std::time::Instant::now();
+    while !whole.join("run_0/result.json").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let spin_up = started.elapsed();
+    assert!(child.wait().unwrap().success());
+    let series_whole = std::fs::read_to_string(whole.join("run_0/series.csv")).unwrap();
+    for (k, fraction) in [0.1, 0.35, 0.6].into_iter().enumerate() {
+        let out = d.join(format!("killed{k}"));
+        let mut child = run(&out);
+        std::thread::sleep(spin_up.mul_f64(fraction));
+        child.kill().unwrap();
+        child.wait().unwrap();
+        assert!(
+            !out.join("run_0/result.json").exists(),
+            "the case finished before the kill at {fraction}"
+        );
+        let (code, _, err) = talus(&["resume", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "kill at {fraction} of the spin-up: {err}");
+        let series = std::fs::read_to_string(out.join("run_0/series.csv")).unwrap();
+        assert!(series == series_whole, "kill at {fraction}: series differ");
+        assert_eq!(result_of(&whole), result_of(&out), "kill at {fraction}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// An output directory holding someone else's files, or locked by a live run, is refused
 /// before anything is written.
 #[test]

@@ -508,12 +508,62 @@ const MAX_LOSS_PER_SAMPLE: f64 = 0.8;
 /// Largest displacement per step, in grain radii, before a step is taken to tunnel.
 const MAX_STEP_DISPLACEMENT: f64 = 0.5;
 
+/// How many times its energy budget ([`energy_budget`]) the grains' kinetic energy may reach
+/// before the run is taken to have blown up.
+const MAX_ENERGY_OVER_BUDGET: f64 = 20.0;
+
+/// The most kinetic energy a spin-up can honestly hold (normalised units, G = 1/π): every
+/// grain in rigid rotation at the protocol's highest spin twice the body's radius from the
+/// axis, ½ M ω_max² (2R)², plus the body's gravitational binding energy scale G M² / R,
+/// which bounds what collapse and shedding can release. Neither contacts nor cohesion add
+/// energy, so a kinetic energy far above this is a numerical blow-up.
+fn energy_budget(p: &Particles, max_spin: f64, body_radius: f64) -> f64 {
+    let mass: f64 = p.mass.iter().sum();
+    let reach = 2.0 * body_radius;
+    0.5 * mass * (max_spin * reach).powi(2)
+        + std::f64::consts::FRAC_1_PI * mass * mass / body_radius
+}
+
+/// The energy guard of [`check_sample`]: the grains' kinetic energy at `time` within
+/// [`MAX_ENERGY_OVER_BUDGET`] times `budget`, and finite.
+fn check_energy(p: &Particles, budget: f64, time: f64) -> Result<(), String> {
+    let energy = kinetic_energy(p);
+    if energy.is_nan() || energy > MAX_ENERGY_OVER_BUDGET * budget {
+        return Err(format!(
+            "the grains' kinetic energy {energy:.4e} at time {time:.4} is {:.0} times what the \
+             spin-up and self-gravity can supply ({budget:.4e}): a blow-up, not a failure; \
+             raise time.steps_per_contact",
+            energy / budget
+        ));
+    }
+    Ok(())
+}
+
+/// Kinetic energy of the grains, translation and spin (solid spheres).
+fn kinetic_energy(p: &Particles) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let inertia = 0.4 * p.mass[i] * p.radius[i] * p.radius[i];
+            0.5 * p.mass[i] * p.velocity[i].norm_squared()
+                + 0.5 * inertia * p.spin[i].norm_squared()
+        })
+        .sum()
+}
+
 /// The physics guards at every sample: no grain moves more than [`MAX_STEP_DISPLACEMENT`] of
-/// its radius per step (contacts would be jumped over), the main body did not lose most of its
-/// grains since the last sample (`previous`), the spin is finite. Errors are diagnoses with a
-/// step to try; they stop the run rather than let it report a result.
-fn check_sample(sim: &Simulation, s: &Sample, previous: Option<usize>) -> Result<(), String> {
+/// its radius per step (contacts would be jumped over), the kinetic energy stays within
+/// [`MAX_ENERGY_OVER_BUDGET`] times the run's energy budget (`budget`, see
+/// [`energy_budget`]), the main body did not lose most of its grains since the last sample
+/// (`previous`), the spin is finite. Errors are diagnoses with a step to try; they stop the
+/// run rather than let it report a result.
+fn check_sample(
+    sim: &Simulation,
+    s: &Sample,
+    previous: Option<usize>,
+    budget: f64,
+) -> Result<(), String> {
     let p = &sim.particles;
+    check_energy(p, budget, sim.time)?;
     let (worst, grain) = (0..p.len())
         .map(|i| (p.velocity[i].norm() * sim.dt / p.radius[i], i))
         .fold((0.0f64, 0), |a, b| if b.0 > a.0 { b } else { a });
@@ -761,6 +811,8 @@ pub fn run_case(
         (proto.ramp_end(), proto.max_time(), proto.stop_after_peak());
     let mut last_spin = 0.0;
     let mut last_grains = None;
+    let max_spin = proto.increment_between(-1.0, 0.0) + proto.increment_between(0.0, max_time);
+    let budget = energy_budget(&sim.particles, max_spin, r_body);
     let mut steps_this_session = 0u64;
     let checkpoint =
         |sim: &Simulation, tracker: &Tracker, series: &mut std::fs::File| -> Result<(), String> {
@@ -777,7 +829,7 @@ pub fn run_case(
         if sim.time >= tracker.next_sample {
             let measuring = Instant::now();
             let s = sample(&sim, &asm, r_body, crit, phi, unit);
-            check_sample(&sim, &s, last_grains)?;
+            check_sample(&sim, &s, last_grains, budget)?;
             last_grains = Some(s.body.grains);
             let writing = Instant::now();
             measure_s += (writing - measuring).as_secs_f64();
@@ -1126,5 +1178,37 @@ fn quiet_steps(
         if k >= limit || t >= next_sample || increment(t_prev, t) || report(sim.step + k) {
             return (k, t_prev);
         }
+    }
+}
+
+#[cfg(test)]
+mod energy_guard_tests {
+    use super::*;
+
+    /// A body in rigid rotation at the highest spin passes; the same grains ten times faster
+    /// (a hundred times the energy) or with a NaN velocity are refused with a diagnosis.
+    #[test]
+    fn kinetic_energy_beyond_the_budget_is_a_blow_up() {
+        let mut p = Particles::default();
+        for k in 0..200 {
+            let f = k as f64;
+            let x = Vec3::new((1.3 * f).sin(), (0.7 * f).cos(), (2.1 * f).sin()) * 0.9;
+            p.push(x, 0.05, 1.0, 0);
+        }
+        let spin = 1.7;
+        let budget = energy_budget(&p, spin, 1.0);
+        for k in 0..p.len() {
+            let x = p.position[k];
+            p.velocity[k] = Vec3::new(-x.y, x.x, 0.0) * spin;
+        }
+        assert!(check_energy(&p, budget, 1.0).is_ok());
+        p.velocity.iter_mut().for_each(|v| *v *= 10.0);
+        let err = check_energy(&p, budget, 1.0).unwrap_err();
+        assert!(
+            err.contains("blow-up") && err.contains("steps_per_contact"),
+            "{err}"
+        );
+        p.velocity[3].x = f64::NAN;
+        assert!(check_energy(&p, budget, 1.0).is_err());
     }
 }
