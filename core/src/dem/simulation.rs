@@ -620,19 +620,10 @@ impl Simulation {
         }
     }
 
-    /// Evaluate every force and torque; with `kick`, also give velocities and spins the closing
-    /// half kick of the step (factors h/m and h/I from the drift) in the same pass. `rebuild`:
-    /// whether the Verlet list is known to be stale (`None`: check here).
-    ///
-    /// With `drift_next`, the same pass also gives the next step's opening kick and drift
-    /// (positions advance; the return value says whether the Verlet list went stale).
-    fn evaluate(
-        &mut self,
-        kick: bool,
-        rebuild: Option<bool>,
-        drift_next: bool,
-    ) -> Result<bool, EngineError> {
-        self.ensure_team();
+    /// Phase 1 of an evaluation, the pair list's upkeep: put a list set from outside in order
+    /// with its springs, and rebuild the list when it is stale (`rebuild`; `None`: check
+    /// here). Returns whether it was rebuilt.
+    fn upkeep_list(&mut self, rebuild: Option<bool>) -> bool {
         let n = self.particles.len();
         let rebuild = rebuild.unwrap_or_else(|| {
             self.neighbors
@@ -663,11 +654,17 @@ impl Simulation {
             self.timers.list_builds += since(started);
             self.timers.list_build_count += 1;
         }
-        // fields first (they may use the rayon pool themselves), by impulse multiple time
-        // stepping: a field with refresh interval n acts as n times its force on every n-th
-        // step and not in between (Tuckerman, Berne & Martyna 1992), so momenta stay exactly
-        // conserved for pairwise fields
-        // (field, its acceleration if the same for every grain, impulse multiple)
+        rebuild
+    }
+
+    /// Phase 2, the fields due at this step, by impulse multiple time stepping. Returns, per
+    /// field due, (its index, its acceleration if the same for every grain, its impulse
+    /// multiple); the others' accelerations are in `field_acc`.
+    fn evaluate_fields(&mut self) -> Vec<(usize, Option<Vec3>, f64)> {
+        let n = self.particles.len();
+        // fields first (they may use the rayon pool themselves): a field with refresh interval
+        // n acts as n times its force on every n-th step and not in between (Tuckerman, Berne
+        // & Martyna 1992), so momenta stay exactly conserved for pairwise fields
         let mut due: Vec<(usize, Option<Vec3>, f64)> = Vec::with_capacity(self.fields.len());
         for (k, field) in self.fields.iter().enumerate() {
             let every = field.refresh_interval().max(1);
@@ -688,8 +685,12 @@ impl Simulation {
                 due.push((k, same, every as f64));
             }
         }
-        // work chunks of the contact pass (CHUNK pairs of one law each), laid out again only
-        // when the pair list changes
+        due
+    }
+
+    /// Phase 3, the work chunks of the contact pass (CHUNK pairs of one law each), laid out
+    /// again only when the pair list changed (`rebuild`) or its records are unknown.
+    fn lay_out_chunks(&mut self, rebuild: bool) {
         let laid_out = self.chunks.last().map_or(0, |c| c.1);
         if rebuild || !self.chunk_state_known || laid_out != self.neighbors.pairs.len() {
             self.chunks.clear();
@@ -717,8 +718,13 @@ impl Simulation {
             );
             self.chunk_state_known = true;
         }
-        // split the grain blocks into contiguous runs of about equal cost, judged by the
-        // touching pairs each chunk had last time (the split only decides who computes what)
+    }
+
+    /// Phase 4, who computes what: the grain blocks split into contiguous runs of about equal
+    /// cost for the team's members, judged by the touching pairs each chunk had last time
+    /// (the split decides only who computes what, never the result).
+    fn plan_blocks(&mut self) {
+        let n = self.particles.len();
         let members = self.team.as_ref().map_or(1, Team::size);
         let (chunks, states) = (&self.chunks, &self.chunk_state);
         // a candidate pair costs about a third of a touching one, a grain's gather about two
@@ -730,6 +736,27 @@ impl Simulation {
                 .sum();
             pairs + 2 * grains
         });
+    }
+
+    /// Evaluate every force and torque; with `kick`, also give velocities and spins the closing
+    /// half kick of the step (factors h/m and h/I from the drift) in the same pass. `rebuild`:
+    /// whether the Verlet list is known to be stale (`None`: check here).
+    ///
+    /// With `drift_next`, the same pass also gives the next step's opening kick and drift
+    /// (positions advance; the return value says whether the Verlet list went stale).
+    fn evaluate(
+        &mut self,
+        kick: bool,
+        rebuild: Option<bool>,
+        drift_next: bool,
+    ) -> Result<bool, EngineError> {
+        self.ensure_team();
+        let n = self.particles.len();
+        let rebuild = self.upkeep_list(rebuild);
+        let due = self.evaluate_fields();
+        self.lay_out_chunks(rebuild);
+        self.plan_blocks();
+        let members = self.team.as_ref().map_or(1, Team::size);
         self.force.resize(n, Vec3::zeros());
         self.torque.resize(n, Vec3::zeros());
         let dt = self.dt;
