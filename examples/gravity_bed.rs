@@ -18,20 +18,7 @@ use talus::plugins::fields::{direct::Direct, direct::Sources, fmm::Fmm, tree::Tr
 const FULL_DIRECT: usize = 30_000;
 
 fn uniform_ball(n: usize) -> Particles {
-    let mut s = 12345u64;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut p = Particles::default();
-    while p.len() < n {
-        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
-        if x.norm() < 1.0 {
-            p.push(x, 0.01, 1.0, 0);
-        }
-    }
+    let mut p = talus::bed::random_ball(n, 12345);
     let m = 1.0 / n as f64;
     p.mass.iter_mut().for_each(|v| *v = m);
     p

@@ -110,3 +110,24 @@ pub fn lattice_bed(nx: usize, ny: usize, nz: usize) -> Packing {
         ],
     }
 }
+
+/// `n` grains at uniformly random places in the unit ball (overlaps allowed), radii
+/// 0.02-0.03, unit density, from a fixed linear congruential generator seeded by `seed`: the
+/// bodies of the gravity tests and of `benches/gravity`.
+pub fn random_ball(n: usize, seed: u64) -> Particles {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut p = Particles::default();
+    while p.len() < n {
+        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
+        if x.norm() < 1.0 {
+            p.push(x, 0.02 + 0.01 * next(), 1.0, 0);
+        }
+    }
+    p
+}

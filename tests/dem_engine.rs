@@ -258,21 +258,7 @@ fn kepler_orbit_conserves_energy_and_angular_momentum() {
 }
 
 fn random_cloud(n: usize, seed: u64) -> Particles {
-    let mut s = seed;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut p = Particles::default();
-    while p.len() < n {
-        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
-        if x.norm() < 1.0 {
-            p.push(x, 0.02 + 0.01 * next(), 1.0, 0);
-        }
-    }
-    p
+    talus::bed::random_ball(n, seed)
 }
 
 /// Barnes-Hut with quadrupoles at θ = 0.5: rms relative force error below 1e-3 against direct

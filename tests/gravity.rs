@@ -7,24 +7,7 @@ use talus::core::dem::particles::{Particles, Vec3};
 use talus::plugins::fields::direct::Direct;
 use talus::plugins::fields::fmm::Fmm;
 
-/// Grains uniformly in the unit ball, radii 0.02-0.03, unit density (a fixed LCG).
-fn ball(n: usize, seed: u64) -> Particles {
-    let mut s = seed;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut p = Particles::default();
-    while p.len() < n {
-        let x = Vec3::new(2.0 * next() - 1.0, 2.0 * next() - 1.0, 2.0 * next() - 1.0);
-        if x.norm() < 1.0 {
-            p.push(x, 0.02 + 0.01 * next(), 1.0, 0);
-        }
-    }
-    p
-}
+use talus::bed::random_ball as ball;
 
 fn field(f: &dyn Field, p: &Particles) -> Vec<Vec3> {
     let mut a = vec![Vec3::zeros(); p.len()];
