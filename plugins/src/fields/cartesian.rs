@@ -347,7 +347,7 @@ impl Tables {
         }
     }
 
-    /// One-way M2L by the table loop (any order): L[k] += Σ_n (−1)^|n| M[n] D[n+k].
+    /// One-way M2L by the table loop (any order): `L[k] += Σ_n (−1)^|n| M[n] D[n+k]`.
     pub fn m2l_sink_by_table(&self, d: &[f64], m: &[f64], l: &mut [f64]) {
         for &(k, n, s) in &self.m2l {
             let (k, n, s) = (k as usize, n as usize, s as usize);
