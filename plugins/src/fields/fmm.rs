@@ -1,14 +1,15 @@
 //! Fast multipole self-gravity (Greengard & Rokhlin 1987) in the form of Dehnen (2000, 2002,
-//! falcON): an octree with Cartesian multipoles about each cell's centre of mass, a mutual
-//! dual-tree walk (each cell-cell interaction feeds both cells, so Newton's third law holds
-//! pair by pair and linear momentum is conserved to rounding), local Taylor expansions passed
-//! down the tree, and direct sums between nearby leaves. Cost O(N).
+//! falcON): an octree with Cartesian multipoles about each cell's centre of mass, a dual-tree
+//! walk whose every cell pair feeds both cells (so the net force vanishes to the expansion
+//! error), local Taylor expansions passed down the tree, and direct sums between nearby
+//! leaves. Cost O(N).
 //!
 //! Two cells A, B interact through their expansions when r_A + r_B < θ |z_A − z_B|, with r the
 //! radius of the smallest sphere about the centre of mass that holds every grain of the cell;
-//! the relative force error then falls roughly as θ^p with the order p. The walk, the
-//! expansions and every sum run in one fixed order on one thread, so the result does not
-//! depend on the number of threads.
+//! the relative force error then falls roughly as θ^p with the order p. The walk lists the
+//! cell pairs in one fixed order; the far and near fields then run per sink cell in parallel,
+//! each cell summing its partners in list order, so the result does not depend on the number
+//! of threads.
 
 use super::cartesian::{F64x8, LaneKernels, Tables};
 use super::direct::Sources;
@@ -69,7 +70,7 @@ impl Fmm {
 }
 
 /// One cell of the octree: its grains are `start..end` of the tree order.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Cell {
     centre: [f64; 3],
     radius: f64,
@@ -214,7 +215,7 @@ impl Octree {
         let mut scratch = vec![0.0; n];
         let mut m = vec![0.0; n];
         for id in (0..self.cells.len()).rev() {
-            let c = self.cells[id].clone();
+            let c = self.cells[id];
             m.fill(0.0);
             if c.is_leaf() {
                 for k in c.start..c.end {
@@ -244,10 +245,10 @@ impl Octree {
     }
 }
 
-/// The dual-tree walk, for one evaluation: cell pairs far enough apart exchange expansions
-/// at once (serially, in a fixed order); the others are listed for the direct near field.
+/// The dual-tree walk, for one evaluation: it lists the cell pairs far enough apart to
+/// exchange expansions and those summed directly, serially in a fixed order.
 struct Walk<'a> {
-    tree: &'a mut Octree,
+    tree: &'a Octree,
     tab: &'a Tables,
     theta: f64,
     /// cell pairs (a, b) whose grains interact directly, (a, a) for a leaf with itself
@@ -315,11 +316,7 @@ impl Octree {
     /// sources in list order, eight at a time in the lanes of the written-out kernels where
     /// the order has them; the result does not depend on the number of threads.
     fn far_field(&mut self, far: &[(u32, u32)], tab: &Tables) {
-        let mut sources: Vec<Vec<u32>> = vec![Vec::new(); self.cells.len()];
-        for &(a, b) in far {
-            sources[a as usize].push(b);
-            sources[b as usize].push(a);
-        }
+        let sources = partners_by_cell(far, self.cells.len());
         let n = tab.len();
         let (cells, multipoles) = (&self.cells, &self.multipoles);
         self.locals
@@ -354,7 +351,7 @@ impl Octree {
         let mut scratch = vec![0.0; n];
         let mut out = vec![[0.0; 4]; self.order.len()];
         for id in 0..self.cells.len() {
-            let c = self.cells[id].clone();
+            let c = self.cells[id];
             if c.is_leaf() {
                 let l = &self.locals[id * n..(id + 1) * n];
                 for (k, slot) in out.iter_mut().enumerate().take(c.end).skip(c.start) {
@@ -389,13 +386,7 @@ impl Octree {
     /// each of its own grains (cells in parallel; each cell's sums in a fixed order, so the
     /// result does not depend on the number of threads), added to `out` in cell order.
     fn near_field(&self, near: &[(u32, u32)], eps2: f64, out: &mut [[f64; 4]]) {
-        let mut partners: Vec<Vec<u32>> = vec![Vec::new(); self.cells.len()];
-        for &(a, b) in near {
-            partners[a as usize].push(b);
-            if a != b {
-                partners[b as usize].push(a);
-            }
-        }
+        let partners = partners_by_cell(near, self.cells.len());
         let sinks: Vec<usize> = (0..self.cells.len())
             .filter(|&c| !partners[c].is_empty())
             .collect();
@@ -421,6 +412,19 @@ impl Octree {
             }
         }
     }
+}
+
+/// Per cell, its partners in `pairs` in list order: (a, b) lists b for a and a for b, (a, a)
+/// lists a once.
+fn partners_by_cell(pairs: &[(u32, u32)], cells: usize) -> Vec<Vec<u32>> {
+    let mut partners = vec![Vec::new(); cells];
+    for &(a, b) in pairs {
+        partners[a as usize].push(b);
+        if a != b {
+            partners[b as usize].push(a);
+        }
+    }
+    partners
 }
 
 /// A sink's M2L from the sources `list`, eight per pass: the offsets and the multipoles go
@@ -605,17 +609,14 @@ impl Fmm {
         let mut tree = Octree::build(p, self.leaf_size.max(1), tab.len());
         tree.upward(&tab);
         let mut walk = Walk {
-            tree: &mut tree,
+            tree: &tree,
             tab: &tab,
             theta: self.opening_angle,
             near: Vec::new(),
             far: Vec::new(),
         };
         walk.run();
-        let (near, far) = (
-            std::mem::take(&mut walk.near),
-            std::mem::take(&mut walk.far),
-        );
+        let Walk { near, far, .. } = walk;
         tree.far_field(&far, &tab);
         let mut sums = tree.downward(&tab);
         tree.near_field(&near, self.softening * self.softening, &mut sums);
