@@ -149,6 +149,32 @@ pub enum ProbeCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Two equal spheres pressed together and pulled apart at imposed separation (quasi-static,
+    /// at rest); prints the largest pull, the force when the contact forms, the gap at which
+    /// it breaks and the energy the cycle dissipates (adhesive laws: JKR, DMT, ...).
+    Pull {
+        /// TOML file with a `[contact]` table of slot tables (`[contact.normal]`, ...).
+        #[arg(long)]
+        contact: PathBuf,
+        /// Sphere radius (length).
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+        radius: f64,
+        /// Sphere density (mass / length^3).
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+        density: f64,
+        /// Deepest overlap of the cycle (length), in (0, radius).
+        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+        depth: f64,
+        /// Separation increments on each leg (at least 10).
+        #[arg(long, default_value_t = 20_000)]
+        steps: usize,
+        /// Write the cycle (overlap, normal force, active, loading) to this CSV.
+        #[arg(long)]
+        series: Option<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Options shared by `bounds` and `critical-spin`; each overrides the config file.
@@ -251,6 +277,23 @@ pub fn main() -> ExitCode {
                 probe_cmd::run_collision(
                     contact, *radius, *density, *velocity, *angle, *dt, &options, *json,
                 )
+            }
+            ProbeCommand::Pull {
+                contact,
+                radius,
+                density,
+                depth,
+                steps,
+                series,
+                json,
+            } => {
+                let setup = talus_core::dem::pull::PullSetup {
+                    radius: *radius,
+                    density: *density,
+                    depth: *depth,
+                    steps: *steps,
+                };
+                probe_cmd::run_pull(contact, &setup, series.as_deref(), *json)
             }
         },
         Command::Analytic { command } => match command {

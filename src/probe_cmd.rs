@@ -1,4 +1,5 @@
-//! `talus probe collision`: a two-sphere impact through the real engine.
+//! `talus probe collision`: a two-sphere impact through the real engine; `talus probe pull`:
+//! a quasi-static loading and unloading cycle at imposed separation.
 
 use serde_json::json;
 use std::path::Path;
@@ -142,4 +143,52 @@ fn write_series(
     }
     talus_core::io::write_atomic(path, text.as_bytes())
         .map_err(|e| ConfigError::new("--series", format!("{}: {e}", path.display())))
+}
+
+/// Run the pull probe and format the result.
+pub fn run_pull(
+    contact: &Path,
+    setup: &talus_core::dem::pull::PullSetup,
+    series: Option<&Path>,
+    as_json: bool,
+) -> Result<String, ConfigError> {
+    check("--radius", setup.radius, ParamKind::positive())?;
+    check("--density", setup.density, ParamKind::positive())?;
+    check("--depth", setup.depth, ParamKind::open(0.0, setup.radius))?;
+    if setup.steps < 10 {
+        return Err(ConfigError::new(
+            "--steps",
+            format!("got {}; expected at least 10", setup.steps),
+        ));
+    }
+    let law = load_law(contact)?;
+    let r = talus_core::dem::pull::pull(law, setup)
+        .map_err(|e| ConfigError::new("--depth", e.to_string()))?;
+    if let Some(path) = series {
+        let mut text = String::from("overlap,normal_force,active,loading\n");
+        for row in &r.series {
+            text += &format!(
+                "{:e},{:e},{},{}\n",
+                row.overlap, row.normal_force, row.active as u8, row.loading as u8
+            );
+        }
+        talus_core::io::write_atomic(path, text.as_bytes())
+            .map_err(|e| ConfigError::new("--series", format!("{}: {e}", path.display())))?;
+    }
+    if as_json {
+        let mut v = serde_json::to_value(&r).expect("serialise");
+        v.as_object_mut().expect("object").remove("series");
+        return Ok(serde_json::to_string_pretty(&v).expect("json"));
+    }
+    Ok(format!(
+        "largest pull {:.6e}\nforce when the contact forms {:.6e}\nbreaks at overlap {}\nforce \
+         at break {:.6e}\nenergy dissipated by the cycle {:.6e}\n",
+        r.max_attraction,
+        r.force_at_formation,
+        r.break_overlap
+            .map(|x| format!("{x:.6e}"))
+            .unwrap_or("- (it never broke)".into()),
+        r.force_at_break,
+        r.dissipated
+    ))
 }

@@ -620,6 +620,7 @@ fn lane_loops_match_the_per_contact_methods_bit_for_bit() {
                 ContactHistory {
                     tangential: Vec3::new(uniform(), uniform(), uniform()) * big,
                     rolling: Vec3::new(uniform(), uniform(), uniform()) * big,
+                    ..Default::default()
                 }
             };
             chunk.set_geometry(k, &w);
@@ -808,6 +809,7 @@ fn pair_list_order_cross_lists_and_carried_springs() {
     let tag = |(i, j): (u32, u32)| ContactHistory {
         tangential: Vec3::new(i as f64, j as f64, 1.0),
         rolling: Vec3::zeros(),
+        ..Default::default()
     };
     assert_eq!(history.len(), list.pairs.len());
     let tagged: Vec<ContactHistory> = list.pairs.iter().map(|&q| tag(q)).collect();

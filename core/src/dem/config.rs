@@ -121,6 +121,15 @@ impl PairTable {
         }
     }
 
+    /// The largest gap beyond touch at which any law keeps a formed contact, for grains of
+    /// radius at most `largest_radius` (zero when no law has a reach).
+    pub fn reach_bound(&self, largest_radius: f64) -> f64 {
+        self.laws
+            .iter()
+            .map(|l| l.reach(0.5 * largest_radius))
+            .fold(0.0, f64::max)
+    }
+
     /// The law index of a material pair.
     #[inline]
     pub fn law_of(&self, a: u16, b: u16) -> u16 {

@@ -5,7 +5,7 @@
 //! |---|---|---|
 //! | `normal` | [`NormalModel`] | elastic repulsion F_e(ξ) ≥ 0 and its stiffness dF_e/dξ |
 //! | `damping` | [`DampingModel`] | dashpot force, positive (repulsive) while approaching |
-//! | `cohesion` | [`CohesionModel`] | attractive magnitude ≥ 0 while in contact |
+//! | `cohesion` | [`CohesionModel`] | attractive magnitude ≥ 0 while in contact (or within its reach) |
 //! | `tangential` | [`TangentialModel`] | sliding friction force on i, with per-contact history |
 //! | `rolling` | [`RollingModel`] | rolling-resistance torque on i, with per-contact history |
 //!
@@ -14,6 +14,18 @@
 //! with ξ̇ = dξ/dt that dashpot would be attractive during compression. talus's dashpot opposes
 //! the overlap rate.) Cohesion then acts toward the partner. The signed total normal force is
 //! F_n = F_r − F_c (positive = repulsive); on grain i it is −F_n n̂.
+//!
+//! **Contacts with room to grow.** A contact forms when the grains touch. A cohesion slot may
+//! give it a *reach* ([`CohesionModel::reach`]): the contact then lives on after the grains
+//! part, with a neck, until their gap exceeds the reach (JKR adhesion breaks at a gap of
+//! 3 a_c²/R*), so loading and unloading follow different paths. For such *neck* contacts
+//! (ξ ≤ 0) the normal and damping slots are not called (their outputs are zero); the cohesion,
+//! tangential and rolling slots are. The normal and cohesion slots may keep a few numbers of
+//! their own per contact ([`NormalModel::memory_len`], [`CohesionModel::memory_len`]; at most
+//! [`MEMORY_CAPACITY`] in all, laid out by [`ContactLaw::new`]), zero when the contact forms;
+//! the tangential and rolling slots keep their spring vectors. The contact radius a is
+//! available to every slot after the normal one ([`ContactWork::contact_radius`]) when a slot
+//! asks for it.
 //!
 //! **Performance.** Slots are called once per [`ContactChunk`] of up to [`LANES`] touching
 //! contacts, stored as struct-of-arrays (one array per quantity), not once per contact. A plugin
@@ -51,6 +63,10 @@ pub struct ContactWork {
     pub effective_mass: f64,
     /// Rolling inertia I_r = [1/(I_i + m_i a_i²) + 1/(I_j + m_j a_j²)]⁻¹ (Ai et al. 2011).
     pub rolling_inertia: f64,
+    /// Contact radius a (length): the normal slot's [`NormalModel::contact_radius`] (√(R* ξ)
+    /// unless the model says otherwise), which the cohesion slot may replace (JKR); filled
+    /// only when a slot asks for it ([`ContactLaw::uses_contact_radius`]), else zero.
+    pub contact_radius: f64,
     /// Lever arm of i, ℓ_i = a_i − ξ/2.
     pub lever_i: f64,
     /// Lever arm of j, ℓ_j = a_j − ξ/2.
@@ -111,6 +127,12 @@ pub type Lanes3 = [[f64; LANES]; 3];
 pub struct ContactChunk {
     /// Number of contacts in use.
     pub len: usize,
+    /// The last `necks` lanes in use are necks (ξ ≤ 0) of a law with a reach; the lanes
+    /// before them overlap (ξ > 0).
+    pub necks: usize,
+    /// Rows of [`ContactChunk::memory`] that belong to the slot being applied (set by the law
+    /// before each slot's `apply`; see [`ContactChunk::own_memory`]).
+    pub memory_rows: (usize, usize),
     pub i: [u32; LANES],
     pub j: [u32; LANES],
     pub normal: Lanes3,
@@ -121,6 +143,7 @@ pub struct ContactChunk {
     pub effective_radius: Lanes,
     pub effective_mass: Lanes,
     pub rolling_inertia: Lanes,
+    pub contact_radius: Lanes,
     pub lever_i: Lanes,
     pub lever_j: Lanes,
     pub tangential_velocity: Lanes3,
@@ -136,6 +159,8 @@ pub struct ContactChunk {
     pub spring: Lanes3,
     /// History: rolling spring torque M_k.
     pub rolling_spring: Lanes3,
+    /// History: the slots' own numbers, `memory[row][lane]`.
+    pub memory: [Lanes; MEMORY_CAPACITY],
 }
 
 /// Vector `k` of lane arrays.
@@ -159,6 +184,8 @@ impl ContactChunk {
         let z3 = [z; 3];
         Box::new(Self {
             len: 0,
+            necks: 0,
+            memory_rows: (0, 0),
             i: [0; LANES],
             j: [0; LANES],
             normal: z3,
@@ -169,6 +196,7 @@ impl ContactChunk {
             effective_radius: z,
             effective_mass: z,
             rolling_inertia: z,
+            contact_radius: z,
             lever_i: z,
             lever_j: z,
             tangential_velocity: z3,
@@ -182,7 +210,36 @@ impl ContactChunk {
             rolling: z3,
             spring: z3,
             rolling_spring: z3,
+            memory: [z; MEMORY_CAPACITY],
         })
+    }
+
+    /// The memory rows of the slot being applied, `[row][lane]` (empty for a slot that keeps
+    /// none).
+    #[inline]
+    pub fn own_memory(&mut self) -> &mut [Lanes] {
+        let (first, len) = self.memory_rows;
+        &mut self.memory[first..first + len]
+    }
+
+    /// The memory of the slot being applied in lane `k` (its first `len` numbers).
+    #[inline]
+    pub fn lane_memory(&self, k: usize) -> [f64; MEMORY_CAPACITY] {
+        let (first, len) = self.memory_rows;
+        let mut m = [0.0; MEMORY_CAPACITY];
+        for (r, x) in m.iter_mut().enumerate().take(len) {
+            *x = self.memory[first + r][k];
+        }
+        m
+    }
+
+    /// Store the memory `m` of the slot being applied in lane `k`.
+    #[inline]
+    pub fn set_lane_memory(&mut self, k: usize, m: &[f64; MEMORY_CAPACITY]) {
+        let (first, len) = self.memory_rows;
+        for (r, x) in m.iter().enumerate().take(len) {
+            self.memory[first + r][k] = *x;
+        }
     }
 
     /// Lane `k` as a per-contact record (active, with every input and output).
@@ -200,6 +257,7 @@ impl ContactChunk {
             effective_radius: self.effective_radius[k],
             effective_mass: self.effective_mass[k],
             rolling_inertia: self.rolling_inertia[k],
+            contact_radius: self.contact_radius[k],
             lever_i: self.lever_i[k],
             lever_j: self.lever_j[k],
             tangential_velocity: lane3(&self.tangential_velocity, k),
@@ -220,6 +278,8 @@ impl ContactChunk {
         ContactHistory {
             tangential: lane3(&self.spring, k),
             rolling: lane3(&self.rolling_spring, k),
+            memory: std::array::from_fn(|r| self.memory[r][k]),
+            formed: true,
         }
     }
 
@@ -247,6 +307,9 @@ impl ContactChunk {
     pub fn set_history(&mut self, k: usize, h: &ContactHistory) {
         set_lane3(&mut self.spring, k, &h.tangential);
         set_lane3(&mut self.rolling_spring, k, &h.rolling);
+        for (row, x) in self.memory.iter_mut().zip(&h.memory) {
+            row[k] = *x;
+        }
     }
 
     /// Copy the slot outputs of lane `k` into `w`.
@@ -257,10 +320,15 @@ impl ContactChunk {
         w.damping = self.damping[k];
         w.repulsive = self.repulsive[k];
         w.cohesion = self.cohesion[k];
+        w.contact_radius = self.contact_radius[k];
         w.tangential = lane3(&self.tangential, k);
         w.rolling = lane3(&self.rolling, k);
     }
 }
+
+/// Most numbers the normal and cohesion slots of a law may keep per contact, together
+/// (LAMMPS's `size_history`, with a fixed capacity so that histories stay plain arrays).
+pub const MEMORY_CAPACITY: usize = 4;
 
 /// Per-contact memory that lives as long as the contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -269,6 +337,14 @@ pub struct ContactHistory {
     pub tangential: Vec3,
     /// Rolling spring torque M_k.
     pub rolling: Vec3,
+    /// The normal and cohesion slots' own numbers (rows laid out by [`ContactLaw::new`]),
+    /// zero when the contact forms.
+    #[serde(default)]
+    pub memory: [f64; MEMORY_CAPACITY],
+    /// The contact formed by touching and has not broken since: a law with a reach keeps it
+    /// while the gap stays within that reach.
+    #[serde(default)]
+    pub formed: bool,
 }
 
 /// Rotate a history vector into the current tangent plane (normal `n`), keeping its length:
@@ -323,11 +399,42 @@ pub trait NormalModel: Send + Sync + Debug {
         None
     }
 
+    /// k_n if the model is Hertz's F_e = k_n ξ^{3/2} with one k_n for every pair, i.e. an
+    /// effective modulus E* = 3 k_n / (4 √R*) (what adhesion models such as JKR build on).
+    fn hertz_stiffness(&self) -> Option<f64> {
+        None
+    }
+
+    /// Contact radius a at overlap ξ > 0 (length); Hertz's geometric a = √(R* ξ) unless the
+    /// model says otherwise.
+    fn contact_radius(&self, overlap: f64, work: &ContactWork) -> f64 {
+        (work.effective_radius * overlap).sqrt()
+    }
+
+    /// How many numbers of its own the model keeps per contact (zero when the contact forms).
+    fn memory_len(&self) -> usize {
+        0
+    }
+
+    /// [`NormalModel::elastic`] for a model with memory: `memory` holds its
+    /// [`NormalModel::memory_len`] numbers, to read and update.
+    fn elastic_with_memory(
+        &self,
+        overlap: f64,
+        work: &ContactWork,
+        _memory: &mut [f64],
+    ) -> (f64, f64) {
+        self.elastic(overlap, work)
+    }
+
     /// Fill `elastic` and `stiffness` of every lane of a chunk (an override must write every
-    /// lane `0..c.len`).
+    /// lane `0..c.len`, which all overlap).
     fn apply(&self, c: &mut ContactChunk) {
+        let kept = self.memory_len();
         for k in 0..c.len {
-            let (f, s) = self.elastic(c.overlap[k], &c.work(k));
+            let mut m = c.lane_memory(k);
+            let (f, s) = self.elastic_with_memory(c.overlap[k], &c.work(k), &mut m[..kept]);
+            c.set_lane_memory(k, &m);
             c.elastic[k] = f;
             c.stiffness[k] = s;
         }
@@ -346,6 +453,11 @@ pub trait DampingModel: Send + Sync + Debug {
         Ok(())
     }
 
+    /// Whether the model reads [`ContactWork::contact_radius`] (the law then fills it).
+    fn uses_contact_radius(&self) -> bool {
+        false
+    }
+
     /// Fill `damping` of every lane of a chunk (an override must write every lane).
     fn apply(&self, c: &mut ContactChunk) {
         for k in 0..c.len {
@@ -354,16 +466,54 @@ pub trait DampingModel: Send + Sync + Debug {
     }
 }
 
-/// The `cohesion` slot: attraction while in contact.
+/// The `cohesion` slot: attraction while in contact, or within the model's reach.
 #[typetag::serde(tag = "model")]
 pub trait CohesionModel: Send + Sync + Debug {
-    /// Attractive magnitude ≥ 0.
+    /// Attractive magnitude ≥ 0. With a reach, `work.overlap` may be ≤ 0 (a neck).
     fn force(&self, work: &ContactWork) -> f64;
 
-    /// Fill `cohesion` of every lane of a chunk (an override must write every lane).
+    /// Called once when the law is assembled, with the law's normal model (e.g. to take its
+    /// elastic modulus). Errors name the problem.
+    fn prepare(&mut self, _normal: &dyn NormalModel) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Whether contacts live beyond touch ([`CohesionModel::reach`] is used only if so).
+    fn has_reach(&self) -> bool {
+        false
+    }
+
+    /// The gap (length ≥ 0) up to which a contact that formed by touching lives on, for a
+    /// pair of effective radius `r_eff`; it breaks beyond. Must not exceed the value at the
+    /// largest R* of a run for any smaller R* (the pair list is sized by the largest grains).
+    fn reach(&self, _r_eff: f64) -> f64 {
+        0.0
+    }
+
+    /// Whether the model reads [`ContactWork::contact_radius`] (the law then fills it).
+    fn uses_contact_radius(&self) -> bool {
+        false
+    }
+
+    /// How many numbers of its own the model keeps per contact (zero when the contact forms).
+    fn memory_len(&self) -> usize {
+        0
+    }
+
+    /// [`CohesionModel::force`] for a model with memory: `memory` holds its
+    /// [`CohesionModel::memory_len`] numbers, to read and update.
+    fn force_with_memory(&self, work: &ContactWork, _memory: &mut [f64]) -> f64 {
+        self.force(work)
+    }
+
+    /// Fill `cohesion` of every lane of a chunk (an override must write every lane; it may
+    /// also replace `contact_radius`).
     fn apply(&self, c: &mut ContactChunk) {
+        let kept = self.memory_len();
         for k in 0..c.len {
-            c.cohesion[k] = self.force(&c.work(k));
+            let mut m = c.lane_memory(k);
+            c.cohesion[k] = self.force_with_memory(&c.work(k), &mut m[..kept]);
+            c.set_lane_memory(k, &m);
         }
     }
 }
@@ -373,6 +523,11 @@ pub trait CohesionModel: Send + Sync + Debug {
 pub trait TangentialModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.tangential`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
+
+    /// Whether the model reads [`ContactWork::contact_radius`] (the law then fills it).
+    fn uses_contact_radius(&self) -> bool {
+        false
+    }
 
     /// Update every lane of a chunk: `tangential` and the tangential spring (an override must
     /// write every lane).
@@ -392,6 +547,11 @@ pub trait RollingModel: Send + Sync + Debug {
     /// Update the history of one active contact over a step `dt` and set `work.rolling`.
     fn update(&self, work: &mut ContactWork, history: &mut ContactHistory, dt: f64);
 
+    /// Whether the model reads [`ContactWork::contact_radius`] (the law then fills it).
+    fn uses_contact_radius(&self) -> bool {
+        false
+    }
+
     /// Update every lane of a chunk: `rolling` and the rolling spring (an override must write
     /// every lane).
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
@@ -407,7 +567,8 @@ pub trait RollingModel: Send + Sync + Debug {
 /// A complete contact law: a normal model and optional other slots.
 ///
 /// Built only by [`ContactLaw::new`], which prepares every slot (a restitution damping, for
-/// one, is calibrated against the law's normal model there), so no law runs unprepared.
+/// one, is calibrated against the law's normal model there) and lays out the slots' memory,
+/// so no law runs unprepared.
 #[derive(Debug, serde::Serialize)]
 pub struct ContactLaw {
     /// Elastic repulsion.
@@ -420,14 +581,23 @@ pub struct ContactLaw {
     pub tangential: Option<Box<dyn TangentialModel>>,
     /// Rolling resistance.
     pub rolling: Option<Box<dyn RollingModel>>,
-    /// Private: a law exists only as [`ContactLaw::new`] made it.
+    /// Private: what [`ContactLaw::new`] worked out (a law exists only as it made it).
     #[serde(skip)]
-    _prepared: Prepared,
+    derived: Derived,
 }
 
-/// The mark of a law whose slots were prepared.
+/// What a law's slots declare, gathered once by [`ContactLaw::new`].
 #[derive(Debug, Clone, Copy, Default)]
-struct Prepared;
+struct Derived {
+    /// (first row, rows) of the normal slot's memory.
+    normal_memory: (usize, usize),
+    /// (first row, rows) of the cohesion slot's memory.
+    cohesion_memory: (usize, usize),
+    /// Whether the cohesion slot gives contacts a reach beyond touch.
+    reaches: bool,
+    /// Whether any slot reads the contact radius.
+    contact_radius: bool,
+}
 
 /// The slots of a law, in evaluation order, before [`ContactLaw::new`] prepares them.
 #[derive(Debug)]
@@ -458,13 +628,14 @@ impl Slots {
 }
 
 impl ContactLaw {
-    /// Assemble a law from its slots and prepare each one against the normal model
-    /// ([`DampingModel::prepare`]). The error names the slot and the problem.
+    /// Assemble a law from its slots, prepare each one against the normal model
+    /// ([`DampingModel::prepare`], [`CohesionModel::prepare`]) and lay out the slots' memory
+    /// (at most [`MEMORY_CAPACITY`] numbers in all). The error names the slot and the problem.
     pub fn new(slots: Slots) -> Result<Self, String> {
         let Slots {
             normal,
             mut damping,
-            cohesion,
+            mut cohesion,
             tangential,
             rolling,
         } = slots;
@@ -472,20 +643,68 @@ impl ContactLaw {
             d.prepare(normal.as_ref())
                 .map_err(|m| format!("damping: {m}"))?;
         }
+        if let Some(c) = cohesion.as_mut() {
+            c.prepare(normal.as_ref())
+                .map_err(|m| format!("cohesion: {m}"))?;
+        }
+        let n_rows = normal.memory_len();
+        let c_rows = cohesion.as_ref().map_or(0, |c| c.memory_len());
+        if n_rows + c_rows > MEMORY_CAPACITY {
+            return Err(format!(
+                "the normal and cohesion slots keep {n_rows} + {c_rows} numbers per contact; at \
+                 most {MEMORY_CAPACITY} in all"
+            ));
+        }
+        let contact_radius = damping.as_ref().is_some_and(|d| d.uses_contact_radius())
+            || cohesion.as_ref().is_some_and(|c| c.uses_contact_radius())
+            || tangential.as_ref().is_some_and(|t| t.uses_contact_radius())
+            || rolling.as_ref().is_some_and(|r| r.uses_contact_radius());
+        let derived = Derived {
+            normal_memory: (0, n_rows),
+            cohesion_memory: (n_rows, c_rows),
+            reaches: cohesion.as_ref().is_some_and(|c| c.has_reach()),
+            contact_radius,
+        };
         Ok(Self {
             normal,
             damping,
             cohesion,
             tangential,
             rolling,
-            _prepared: Prepared,
+            derived,
         })
     }
 
-    /// Evaluate every slot on the lanes of a chunk (all touching), in slot order: normal,
-    /// damping, the clamp F_r = max(F_e + F_d, 0), cohesion, tangential, rolling.
+    /// Whether contacts of this law live beyond touch (its cohesion slot has a reach).
+    pub fn reaches(&self) -> bool {
+        self.derived.reaches
+    }
+
+    /// The gap (length) up to which a formed contact of effective radius `r_eff` lives on;
+    /// zero without a reach.
+    pub fn reach(&self, r_eff: f64) -> f64 {
+        match &self.cohesion {
+            Some(c) if self.derived.reaches => c.reach(r_eff).max(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// Numbers of memory per contact the slots keep, together.
+    pub fn memory_len(&self) -> usize {
+        self.derived.normal_memory.1 + self.derived.cohesion_memory.1
+    }
+
+    /// Whether some slot reads [`ContactWork::contact_radius`].
+    pub fn uses_contact_radius(&self) -> bool {
+        self.derived.contact_radius
+    }
+
+    /// Evaluate every slot on the lanes of a chunk, in slot order: normal and damping (on the
+    /// overlapping lanes, `0..c.len − c.necks`; zero on necks), the clamp F_r = max(F_e + F_d, 0),
+    /// the contact radius (if asked for), cohesion, tangential, rolling.
     pub fn evaluate_chunk(&self, c: &mut ContactChunk, dt: f64) {
         let n = c.len;
+        let touching = n - c.necks.min(n);
         // every slot's `apply` fills its outputs in every lane; absent slots give zero
         if self.damping.is_none() {
             c.damping[..n].fill(0.0);
@@ -499,16 +718,35 @@ impl ContactLaw {
         if self.rolling.is_none() {
             c.rolling.iter_mut().for_each(|a| a[..n].fill(0.0));
         }
+        c.len = touching;
+        c.memory_rows = self.derived.normal_memory;
         self.normal.apply(c);
         if let Some(d) = &self.damping {
             d.apply(c);
         }
+        c.len = n;
+        for k in touching..n {
+            c.elastic[k] = 0.0;
+            c.stiffness[k] = 0.0;
+            c.damping[k] = 0.0;
+        }
         for k in 0..n {
             c.repulsive[k] = (c.elastic[k] + c.damping[k]).max(0.0);
         }
+        if self.derived.contact_radius {
+            for k in 0..n {
+                c.contact_radius[k] = if k < touching {
+                    self.normal.contact_radius(c.overlap[k], &c.work(k))
+                } else {
+                    0.0
+                };
+            }
+        }
         if let Some(m) = &self.cohesion {
+            c.memory_rows = self.derived.cohesion_memory;
             m.apply(c);
         }
+        c.memory_rows = (0, 0);
         if let Some(t) = &self.tangential {
             t.apply(c, dt);
         }
@@ -517,44 +755,69 @@ impl ContactLaw {
         }
     }
 
-    /// Evaluate every slot on a list of contacts (packed into chunks on the way). Inactive
-    /// contacts get zero force and their history is cleared (a contact that opens forgets its
-    /// springs).
+    /// Evaluate every slot on a list of contacts (packed into chunks on the way). A contact
+    /// is evaluated where `active` is set (with a reach, also at ξ ≤ 0: the caller decides
+    /// whether it still lives). Inactive contacts get zero force and their history is cleared
+    /// (a contact that opens forgets its springs and memory).
     pub fn evaluate(&self, works: &mut [ContactWork], history: &mut [ContactHistory], dt: f64) {
         let mut c = ContactChunk::boxed();
+        let mut lane_of = [usize::MAX; LANES];
         for (ws, hs) in works.chunks_mut(LANES).zip(history.chunks_mut(LANES)) {
             c.len = 0;
-            for (w, h) in ws.iter_mut().zip(hs.iter_mut()) {
-                w.clear_outputs();
-                if w.active {
-                    c.set_geometry(c.len, w);
-                    c.set_history(c.len, h);
-                    c.len += 1;
-                } else {
-                    *h = ContactHistory::default();
+            let mut touching = 0;
+            // overlapping contacts first, then necks
+            for necks in [false, true] {
+                for (k, (w, h)) in ws.iter_mut().zip(hs.iter_mut()).enumerate() {
+                    if w.active && (w.overlap <= 0.0) == necks {
+                        c.set_geometry(c.len, w);
+                        c.set_history(c.len, h);
+                        lane_of[k] = c.len;
+                        c.len += 1;
+                    }
+                }
+                if !necks {
+                    touching = c.len;
                 }
             }
+            c.necks = c.len - touching;
             self.evaluate_chunk(&mut c, dt);
-            let mut k = 0;
-            for (w, h) in ws.iter_mut().zip(hs.iter_mut()) {
+            for (k, (w, h)) in ws.iter_mut().zip(hs.iter_mut()).enumerate() {
+                w.clear_outputs();
                 if w.active {
-                    c.outputs_into(k, w);
-                    *h = c.history(k);
-                    k += 1;
+                    c.outputs_into(lane_of[k], w);
+                    *h = c.history(lane_of[k]);
+                } else {
+                    *h = ContactHistory::default();
                 }
             }
         }
     }
 
-    /// Normal force only (elastic + damping, clamped, minus cohesion) for one contact; used by
-    /// walls and by the reference integrator of the probe.
+    /// Normal force only (elastic + damping, clamped, minus cohesion) for one contact, with
+    /// no memory (as when it forms); used by walls, the step limits and the reference
+    /// integrator of the probe. At ξ ≤ 0 only the cohesion acts (a neck).
     pub fn normal_force_of(&self, w: &mut ContactWork) -> f64 {
-        let (f, k) = self.normal.elastic(w.overlap, w);
-        w.elastic = f;
-        w.stiffness = k;
-        w.damping = self.damping.as_ref().map_or(0.0, |d| d.force(w));
+        let mut memory = [0.0; MEMORY_CAPACITY];
+        if w.overlap > 0.0 {
+            let rows = self.derived.normal_memory.1;
+            let (f, k) = self
+                .normal
+                .elastic_with_memory(w.overlap, w, &mut memory[..rows]);
+            w.elastic = f;
+            w.stiffness = k;
+            w.damping = self.damping.as_ref().map_or(0.0, |d| d.force(w));
+            if self.derived.contact_radius {
+                w.contact_radius = self.normal.contact_radius(w.overlap, w);
+            }
+        } else {
+            (w.elastic, w.stiffness, w.damping, w.contact_radius) = (0.0, 0.0, 0.0, 0.0);
+        }
         w.repulsive = (w.elastic + w.damping).max(0.0);
-        w.cohesion = self.cohesion.as_ref().map_or(0.0, |c| c.force(w));
+        let rows = self.derived.cohesion_memory.1;
+        w.cohesion = self
+            .cohesion
+            .as_ref()
+            .map_or(0.0, |c| c.force_with_memory(w, &mut memory[..rows]));
         w.normal_force()
     }
 }

@@ -53,11 +53,12 @@ impl<'a> GrainView<'a> {
     }
 }
 
-/// Fill the geometric part of a contact record from the grains' state; returns whether the
-/// grains overlap (`c.active`).
+/// Fill the geometric part of a contact record from the grains' state (for any pair with
+/// distinct centres: a neck of a law with a reach has ξ ≤ 0); returns whether the grains
+/// overlap (`c.active`).
 pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) -> bool {
     let (d, dist2) = separation(c.i, c.j, p, b);
-    if !touching(c.i, c.j, dist2, p) {
+    if dist2 == 0.0 {
         c.active = false;
         c.overlap = 0.0;
         return false;
@@ -79,7 +80,7 @@ pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) ->
         spin_i: p.spin[i].into(),
         spin_j: p.spin[j].into(),
     });
-    c.active = true;
+    c.active = g.overlap > 0.0;
     c.normal = g.normal.into();
     c.overlap = g.overlap;
     c.overlap_rate = g.overlap_rate;
@@ -92,7 +93,7 @@ pub fn contact_geometry(c: &mut ContactWork, p: &GrainView<'_>, b: &Boundary) ->
     c.lever_j = g.lever[1];
     c.tangential_velocity = g.tangential_velocity.into();
     c.relative_spin = g.relative_spin.into();
-    true
+    c.active
 }
 
 /// Minimum-image displacement from grain i to grain j and its squared length.
@@ -320,26 +321,14 @@ impl ChunkScratch {
         let sums_len = sums.force.len();
         let sums_torque = &mut sums.torque[..sums_len];
         let g = &mut *self.inputs;
-        // 1. which pairs touch: branch-free, the indices of the touching pairs are packed
-        //    (whether a pair touches is close to a coin toss in a dense bed, so a branch here
-        //    would be mispredicted often)
-        let mut m = 0;
-        let mut now = 0u64;
-        for (k, &(i, j)) in pairs.iter().enumerate() {
-            assert!(
-                (i as usize) < n && (j as usize) < n,
-                "pair ({i}, {j}) out of range"
-            );
-            let (d, dist2) = separation(i, j, p, b);
-            let on = touching(i, j, dist2, p);
-            self.slot[m] = k as u32;
-            for a in 0..3 {
-                g.d[a][m] = d[a];
-            }
-            g.dist2[m] = dist2;
-            m += usize::from(on);
-            now |= u64::from(on) << k;
-        }
+        // 1. which pairs touch (and, for a law with a reach, which formed contacts still
+        //    hold a neck): their indices are packed, overlapping pairs first
+        let (touching, m, now) = if law.reaches() {
+            detect_with_reach(g, &mut self.slot, law, pairs, history, p, b)
+        } else {
+            let (m, now) = detect(g, &mut self.slot, pairs, p, b);
+            (m, m, now)
+        };
         if let Some(r) = records.as_mut() {
             for (k, a) in r.active.iter_mut().enumerate() {
                 *a = now >> k & 1 == 1;
@@ -363,6 +352,8 @@ impl ChunkScratch {
         // 3. touching pairs: gather the grains' state and the springs lane by lane ...
         let ch = &mut *self.chunk;
         ch.len = m;
+        ch.necks = m - touching;
+        let keeps_memory = law.memory_len() > 0;
         for c in 0..m {
             let k = self.slot[c] as usize;
             let (i, j) = pairs[k];
@@ -383,6 +374,11 @@ impl ChunkScratch {
                 g.spin_j[a][c] = p.spin[ju][a];
                 ch.spring[a][c] = h.tangential[a];
                 ch.rolling_spring[a][c] = h.rolling[a];
+            }
+            if keeps_memory {
+                for (row, x) in ch.memory.iter_mut().zip(&h.memory) {
+                    row[c] = *x;
+                }
             }
         }
         // a deforming cell: add the mean field's relative velocity, −ε̇ ⊙ d to v_i − v_j (a
@@ -452,10 +448,13 @@ impl ChunkScratch {
         for c in 0..m {
             let k = self.slot[c] as usize;
             let v = |x: &[Lanes; 3]| Vec3::new(x[0][c], x[1][c], x[2][c]);
-            history[k] = ContactHistory {
-                tangential: v(&ch.spring),
-                rolling: v(&ch.rolling_spring),
-            };
+            let h = &mut history[k];
+            h.tangential = v(&ch.spring);
+            h.rolling = v(&ch.rolling_spring);
+            h.formed = true;
+            if keeps_memory {
+                h.memory = std::array::from_fn(|r| ch.memory[r][c]);
+            }
             let (f, ti, tj) = (v(force), v(torque_i), v(torque_j));
             if let Some(r) = records.as_mut() {
                 r.normal_force[k] = normal_force[c];
@@ -486,6 +485,90 @@ impl ChunkScratch {
         }
         tally
     }
+}
+
+/// Step 1 of a chunk for a law without reach: which pairs overlap, branch-free (whether a
+/// pair touches is close to a coin toss in a dense bed, so a branch would be mispredicted
+/// often). The indices of the touching pairs go to `slot`, their separations to `g`; returns
+/// their count and the mask of touching pairs.
+#[inline(always)]
+fn detect(
+    g: &mut Gathered,
+    slot: &mut [u32; LANES],
+    pairs: &[(u32, u32)],
+    p: &GrainView<'_>,
+    b: &Boundary,
+) -> (usize, u64) {
+    let n = p.position.len();
+    let mut m = 0;
+    let mut now = 0u64;
+    for (k, &(i, j)) in pairs.iter().enumerate() {
+        assert!(
+            (i as usize) < n && (j as usize) < n,
+            "pair ({i}, {j}) out of range"
+        );
+        let (d, dist2) = separation(i, j, p, b);
+        let on = touching(i, j, dist2, p);
+        slot[m] = k as u32;
+        for a in 0..3 {
+            g.d[a][m] = d[a];
+        }
+        g.dist2[m] = dist2;
+        m += usize::from(on);
+        now |= u64::from(on) << k;
+    }
+    (m, now)
+}
+
+/// Step 1 for a law with a reach: the overlapping pairs as in [`detect`], then the formed
+/// contacts whose gap is still within the law's reach (necks), packed after them. Returns
+/// (overlapping, all, mask).
+#[allow(clippy::too_many_arguments)]
+fn detect_with_reach(
+    g: &mut Gathered,
+    slot: &mut [u32; LANES],
+    law: &ContactLaw,
+    pairs: &[(u32, u32)],
+    history: &[ContactHistory],
+    p: &GrainView<'_>,
+    b: &Boundary,
+) -> (usize, usize, u64) {
+    let n = p.position.len();
+    let (mut m, mut now) = (0, 0u64);
+    let mut necks = [(0u32, Vec3::zeros(), 0.0f64); LANES];
+    let mut count = 0;
+    for (k, &(i, j)) in pairs.iter().enumerate() {
+        assert!(
+            (i as usize) < n && (j as usize) < n,
+            "pair ({i}, {j}) out of range"
+        );
+        let (d, dist2) = separation(i, j, p, b);
+        if touching(i, j, dist2, p) {
+            slot[m] = k as u32;
+            for a in 0..3 {
+                g.d[a][m] = d[a];
+            }
+            g.dist2[m] = dist2;
+            m += 1;
+            now |= 1 << k;
+        } else if history[k].formed && dist2 != 0.0 {
+            let (ai, aj) = (p.radius[i as usize], p.radius[j as usize]);
+            let reach = ai + aj + law.reach(ai * aj / (ai + aj));
+            if dist2 < reach * reach {
+                necks[count] = (k as u32, d, dist2);
+                count += 1;
+                now |= 1 << k;
+            }
+        }
+    }
+    for (q, (k, d, dist2)) in necks[..count].iter().enumerate() {
+        slot[m + q] = *k;
+        for a in 0..3 {
+            g.d[a][m + q] = d[a];
+        }
+        g.dist2[m + q] = *dist2;
+    }
+    (m, m + count, now)
 }
 
 /// Where the contact pass writes the results of one chunk's pairs.

@@ -12,7 +12,8 @@
 //! - [`team`]: the persistent thread team that runs each step's parallel phases (which member
 //!   does which grain block: `block_schedule`).
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
-//! - [`probe`]: the two-sphere collision probe.
+//! - [`probe`]: the two-sphere collision probe; [`pull`]: the quasi-static pull probe
+//!   (loading and unloading at imposed separation, for adhesive laws).
 //! - [`stage_times`]: wall time per engine stage.
 //!
 //! Units are whatever the user's config uses consistently (SI or normalised); the engine never
@@ -30,6 +31,7 @@ mod lanes_update;
 pub mod neighbor;
 pub mod particles;
 pub mod probe;
+pub mod pull;
 pub mod simulation;
 pub mod stage_times;
 pub mod step_limit;

@@ -1,6 +1,7 @@
 //! Neighbour search: a hashed cell grid builds a Verlet list of candidate pairs within
-//! a_i + a_j + skin; the list is rebuilt when any grain has moved more than skin/2 since the
-//! last build. Contact history is carried over to the new list by pair identity (a merge of
+//! a_i + a_j + skin (plus the largest reach of a law whose contacts live beyond touch,
+//! [`super::config::PairTable::reach_bound`]); the list is rebuilt when any grain has moved
+//! more than skin/2 since the last build. Contact history is carried over to the new list by pair identity (a merge of
 //! the two sorted lists).
 //!
 //! **Order.** Grains fall in blocks of [`GRAIN_BLOCK`] consecutive indices. Pairs are ordered
@@ -260,7 +261,9 @@ impl NeighborList {
         };
         let old_pairs = std::mem::take(&mut self.pairs);
         let max_r = p.radius.iter().cloned().fold(0.0, f64::max);
-        let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin);
+        // formed contacts of a law with a reach live on up to that gap: list them as far
+        let reach = table.reach_bound(max_r);
+        let grid = CellGrid::new(p, boundary, 2.0 * max_r + self.skin + reach);
         let size = team.map_or(1, Team::size);
         // the cells cut into pieces of about equal grain counts, several per member, each
         // member taking its own run of pieces first and then helping with the others' (the
@@ -287,7 +290,7 @@ impl NeighborList {
         let found: Vec<Mutex<Vec<(u32, u32)>>> =
             (0..pieces).map(|_| Mutex::new(Vec::new())).collect();
         let runs = WorkRuns::new(&(0..=size).map(|m| m * pieces / size).collect::<Vec<_>>());
-        let skin = self.skin;
+        let skin = self.skin + reach;
         let search = |member: Member<'_>| {
             while let Some(k) = runs.claim(member.index) {
                 let mut mine = Vec::new();

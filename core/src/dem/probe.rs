@@ -347,6 +347,8 @@ fn follow_impact(
     let overlap = |sim: &Simulation| {
         2.0 * s.radius - (sim.particles.position[1] - sim.particles.position[0]).norm()
     };
+    // a contact with a reach breaks only once the gap exceeds it
+    let reach = sim.table.laws[0].reach(0.5 * s.radius);
     let (mut prev, mut prev2) = (0.0f64, 0.0f64);
     let mut max_ov = 0.0f64;
     let mut end = None;
@@ -374,9 +376,9 @@ fn follow_impact(
                 max_ov = max_ov.max(peak);
             }
         }
-        if ov <= 0.0 && sim.step > 1 {
+        if ov <= -reach && sim.step > 1 {
             let t_prev = sim.time - dt;
-            end = Some(t_prev + dt * prev / (prev - ov));
+            end = Some(t_prev + dt * (prev + reach) / (prev - ov));
             break;
         }
         prev2 = prev;
@@ -410,8 +412,10 @@ fn integrate_head_on(
     speed: f64,
     h: f64,
 ) -> ReferenceResult {
+    // the contact forms at touch (t = 0) and lives until the gap exceeds the law's reach
+    let reach = law.reach(r_eff);
     let acc = |x: f64, v: f64| {
-        if x <= 0.0 {
+        if x <= -reach || (x <= 0.0 && reach == 0.0) {
             return 0.0;
         }
         -head_on_force(law, x, v, m_eff, r_eff) / m_eff
@@ -428,9 +432,9 @@ fn integrate_head_on(
             v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
         );
         max_x = max_x.max(xn);
-        if xn <= 0.0 && t > 0.0 {
-            // linear interpolation of the overlap to its zero within the step
-            let frac = x / (x - xn);
+        if xn <= -reach && t > 0.0 {
+            // linear interpolation of the overlap to the break within the step
+            let frac = (x + reach) / (x - xn);
             return ReferenceResult {
                 restitution: -vn / speed,
                 contact_time: Some(t + h * frac),

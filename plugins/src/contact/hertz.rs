@@ -17,6 +17,13 @@ pub struct Hertz {
 }
 
 impl Hertz {
+    /// The one Hertz formula: (F_e, dF_e/dξ) = (k_n ξ^{3/2}, (3/2) k_n ξ^{1/2}) at ξ > 0.
+    #[inline(always)]
+    pub fn spring(&self, overlap: f64) -> (f64, f64) {
+        let s = overlap.sqrt();
+        (self.stiffness * overlap * s, 1.5 * self.stiffness * s)
+    }
+
     /// Largest overlap of an elastic head-on impact: (5 m* v² / (4 k_n))^{2/5}.
     pub fn max_overlap(&self, m_eff: f64, speed: f64) -> f64 {
         hertz_impact(self.stiffness, m_eff, speed).0
@@ -27,17 +34,14 @@ impl Hertz {
 impl NormalModel for Hertz {
     #[inline]
     fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
-        let s = overlap.sqrt();
-        (self.stiffness * overlap * s, 1.5 * self.stiffness * s)
+        self.spring(overlap)
     }
 
     fn apply(&self, c: &mut ContactChunk) {
         let n = c.len;
         let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
         for q in 0..n {
-            let s = xi[q].sqrt();
-            f[q] = self.stiffness * xi[q] * s;
-            k[q] = 1.5 * self.stiffness * s;
+            (f[q], k[q]) = self.spring(xi[q]);
         }
     }
 
@@ -48,6 +52,10 @@ impl NormalModel for Hertz {
 
     fn power_law_exponent(&self) -> Option<f64> {
         Some(1.5)
+    }
+
+    fn hertz_stiffness(&self) -> Option<f64> {
+        Some(self.stiffness)
     }
 }
 

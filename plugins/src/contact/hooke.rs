@@ -12,18 +12,26 @@ pub struct Hooke {
     pub stiffness: f64,
 }
 
+impl Hooke {
+    /// The one Hooke formula: (F_e, dF_e/dξ) = (k ξ, k).
+    #[inline(always)]
+    pub fn spring(&self, overlap: f64) -> (f64, f64) {
+        (self.stiffness * overlap, self.stiffness)
+    }
+}
+
 #[typetag::serde(name = "hooke")]
 impl NormalModel for Hooke {
     #[inline]
     fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
-        (self.stiffness * overlap, self.stiffness)
+        self.spring(overlap)
     }
 
     fn apply(&self, c: &mut ContactChunk) {
         let n = c.len;
+        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
         for q in 0..n {
-            c.elastic[q] = self.stiffness * c.overlap[q];
-            c.stiffness[q] = self.stiffness;
+            (f[q], k[q]) = self.spring(xi[q]);
         }
     }
 

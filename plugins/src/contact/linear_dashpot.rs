@@ -13,16 +13,26 @@ pub struct LinearDashpot {
     pub coefficient: f64,
 }
 
+impl LinearDashpot {
+    /// The one formula: F_d = γ_n dξ/dt.
+    #[inline(always)]
+    pub fn dashpot(&self, overlap_rate: f64) -> f64 {
+        self.coefficient * overlap_rate
+    }
+}
+
 #[typetag::serde(name = "linear-dashpot")]
 impl DampingModel for LinearDashpot {
     #[inline]
     fn force(&self, w: &ContactWork) -> f64 {
-        self.coefficient * w.overlap_rate
+        self.dashpot(w.overlap_rate)
     }
 
     fn apply(&self, c: &mut ContactChunk) {
-        for q in 0..c.len {
-            c.damping[q] = self.coefficient * c.overlap_rate[q];
+        let n = c.len;
+        let (rate, out) = (&c.overlap_rate[..n], &mut c.damping[..n]);
+        for q in 0..n {
+            out[q] = self.dashpot(rate[q]);
         }
     }
 }

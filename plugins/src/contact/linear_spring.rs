@@ -7,8 +7,7 @@
 use super::CapForce;
 use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{
-    ContactChunk, ContactHistory, ContactWork, TangentialModel, project_to_tangent_plane,
-    tangent_projection,
+    ContactChunk, ContactHistory, ContactWork, TangentialModel, tangent_projection,
 };
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
@@ -28,28 +27,58 @@ pub struct LinearSpring {
     pub cap: CapForce,
 }
 
+impl LinearSpring {
+    /// The one formula of the model, branch-free so that a loop over chunk lanes vectorises:
+    /// from the stored spring u_t, the normal n̂, the tangential velocity v_t, the normal
+    /// force `cap` that bounds friction and the step `dt`, the force on i and the new spring.
+    #[inline(always)]
+    pub fn step(
+        &self,
+        spring: [f64; 3],
+        normal: [f64; 3],
+        v_t: [f64; 3],
+        cap: f64,
+        dt: f64,
+    ) -> ([f64; 3], [f64; 3]) {
+        let (k, d) = (self.stiffness, self.damping);
+        let proj = tangent_projection(spring, normal);
+        let u = [0, 1, 2].map(|a| proj[a] + v_t[a] * dt);
+        let trial = [0, 1, 2].map(|a| -u[a] * k - v_t[a] * d);
+        let limit = self.friction * cap;
+        let mag2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
+        // sliding: the force sits on the Coulomb cone and the spring reproduces it
+        let slide = mag2 > limit * limit;
+        let scale = limit / mag2.sqrt();
+        let f = trial.map(|x| x * scale);
+        let force = [0, 1, 2].map(|a| if slide { f[a] } else { trial[a] });
+        let kept = [0, 1, 2].map(|a| {
+            if slide {
+                -(f[a] + v_t[a] * d) / k
+            } else {
+                u[a]
+            }
+        });
+        (force, kept)
+    }
+}
+
 #[typetag::serde(name = "linear-spring")]
 impl TangentialModel for LinearSpring {
     #[inline]
     fn update(&self, w: &mut ContactWork, h: &mut ContactHistory, dt: f64) {
-        let u = project_to_tangent_plane(h.tangential, &w.normal) + w.tangential_velocity * dt;
-        let trial = -u * self.stiffness - w.tangential_velocity * self.damping;
-        let limit = self.friction * self.cap.of(w);
-        let mag2 = trial.norm_squared();
-        if mag2 > limit * limit {
-            // sliding: the force sits on the Coulomb cone (mag2 > 0 here)
-            let f = trial * (limit / mag2.sqrt());
-            h.tangential = -(f + w.tangential_velocity * self.damping) / self.stiffness;
-            w.tangential = f;
-        } else {
-            h.tangential = u;
-            w.tangential = trial;
-        }
+        let (f, u) = self.step(
+            h.tangential.into(),
+            w.normal.into(),
+            w.tangential_velocity.into(),
+            self.cap.of(w),
+            dt,
+        );
+        w.tangential = f.into();
+        h.tangential = u.into();
     }
 
-    /// The same arithmetic as [`LinearSpring::update`], lane by lane and without branches.
+    /// [`LinearSpring::step`] lane by lane.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
-        let (k, d) = (self.stiffness, self.damping);
         let n = c.len;
         let ContactChunk {
             normal,
@@ -68,29 +97,15 @@ impl TangentialModel for LinearSpring {
         let [tx, ty, tz] = tangential;
         let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
         for q in 0..n {
-            let proj = tangent_projection([sx[q], sy[q], sz[q]], [nx[q], ny[q], nz[q]]);
-            let u = [
-                proj[0] + vx[q] * dt,
-                proj[1] + vy[q] * dt,
-                proj[2] + vz[q] * dt,
-            ];
-            let trial = [
-                -u[0] * k - vx[q] * d,
-                -u[1] * k - vy[q] * d,
-                -u[2] * k - vz[q] * d,
-            ];
-            let cap = self.cap.value(rep[q], coh[q]);
-            let limit = self.friction * cap;
-            let mag2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
-            let slide = mag2 > limit * limit;
-            let scale = limit / mag2.sqrt();
-            let f = [trial[0] * scale, trial[1] * scale, trial[2] * scale];
-            tx[q] = if slide { f[0] } else { trial[0] };
-            ty[q] = if slide { f[1] } else { trial[1] };
-            tz[q] = if slide { f[2] } else { trial[2] };
-            sx[q] = if slide { -(f[0] + vx[q] * d) / k } else { u[0] };
-            sy[q] = if slide { -(f[1] + vy[q] * d) / k } else { u[1] };
-            sz[q] = if slide { -(f[2] + vz[q] * d) / k } else { u[2] };
+            let (f, u) = self.step(
+                [sx[q], sy[q], sz[q]],
+                [nx[q], ny[q], nz[q]],
+                [vx[q], vy[q], vz[q]],
+                self.cap.value(rep[q], coh[q]),
+                dt,
+            );
+            [tx[q], ty[q], tz[q]] = f;
+            [sx[q], sy[q], sz[q]] = u;
         }
     }
 }

@@ -1,9 +1,11 @@
 //! Contact sub-models, one file each: `normal` (hertz, hooke), `damping` (linear-dashpot,
-//! restitution), `cohesion` (sanchez-scheeres), `tangential` (linear-spring), `rolling`
-//! (spring-limit).
+//! restitution), `cohesion` (sanchez-scheeres, jkr, dmt), `tangential` (linear-spring),
+//! `rolling` (spring-limit).
 
+pub mod dmt;
 pub mod hertz;
 pub mod hooke;
+pub mod jkr;
 pub mod linear_dashpot;
 pub mod linear_spring;
 pub mod restitution;

@@ -19,6 +19,14 @@ pub struct Restitution {
     pub damping_factor: f64,
 }
 
+impl Restitution {
+    /// The one formula: F_d = c √(m* dF_e/dξ) dξ/dt.
+    #[inline(always)]
+    pub fn dashpot(&self, effective_mass: f64, stiffness: f64, overlap_rate: f64) -> f64 {
+        self.damping_factor * (effective_mass * stiffness).sqrt() * overlap_rate
+    }
+}
+
 /// Restitution of the dimensionless impact x'' = −max(x^p + c sqrt(p x^{p−1}) x', 0), x(0) = 0,
 /// x'(0) = 1, by RK4.
 pub fn dimensionless_restitution(p: f64, c: f64) -> f64 {
@@ -49,7 +57,7 @@ pub fn dimensionless_restitution(p: f64, c: f64) -> f64 {
 impl DampingModel for Restitution {
     #[inline]
     fn force(&self, w: &ContactWork) -> f64 {
-        self.damping_factor * (w.effective_mass * w.stiffness).sqrt() * w.overlap_rate
+        self.dashpot(w.effective_mass, w.stiffness, w.overlap_rate)
     }
 
     fn apply(&self, c: &mut ContactChunk) {
@@ -61,7 +69,7 @@ impl DampingModel for Restitution {
         );
         let out = &mut c.damping[..n];
         for q in 0..n {
-            out[q] = self.damping_factor * (m[q] * k[q]).sqrt() * rate[q];
+            out[q] = self.dashpot(m[q], k[q], rate[q]);
         }
     }
 

@@ -13,20 +13,27 @@ pub struct SanchezScheeres {
     pub tensile_strength: f64,
 }
 
+impl SanchezScheeres {
+    /// The one formula: f_c = 2π r_i² r_j² / (r_i² + r_j²) σ_yy for grain radii r_i, r_j.
+    #[inline(always)]
+    pub fn pull(&self, radius_i: f64, radius_j: f64) -> f64 {
+        let (a, b) = (radius_i * radius_i, radius_j * radius_j);
+        2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength
+    }
+}
+
 #[typetag::serde(name = "sanchez-scheeres")]
 impl CohesionModel for SanchezScheeres {
     #[inline]
     fn force(&self, w: &ContactWork) -> f64 {
-        let (a, b) = (w.radius_i * w.radius_i, w.radius_j * w.radius_j);
-        2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength
+        self.pull(w.radius_i, w.radius_j)
     }
 
     fn apply(&self, c: &mut ContactChunk) {
         let n = c.len;
         let (ri, rj, out) = (&c.radius_i[..n], &c.radius_j[..n], &mut c.cohesion[..n]);
         for q in 0..n {
-            let (a, b) = (ri[q] * ri[q], rj[q] * rj[q]);
-            out[q] = 2.0 * std::f64::consts::PI * a * b / (a + b) * self.tensile_strength;
+            out[q] = self.pull(ri[q], rj[q]);
         }
     }
 }

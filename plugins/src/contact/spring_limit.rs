@@ -9,8 +9,7 @@
 use super::CapForce;
 use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{
-    ContactChunk, ContactHistory, ContactWork, RollingModel, project_to_tangent_plane,
-    tangent_projection,
+    ContactChunk, ContactHistory, ContactWork, RollingModel, tangent_projection,
 };
 use talus_core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
 
@@ -31,34 +30,75 @@ pub struct SpringLimit {
     pub cap: CapForce,
 }
 
+/// What the rolling torque of a contact is computed from (besides its spring).
+#[derive(Debug, Clone, Copy)]
+pub struct RollingInputs {
+    /// Unit normal n̂.
+    pub normal: [f64; 3],
+    /// Relative spin ω_i − ω_j.
+    pub relative_spin: [f64; 3],
+    /// R*.
+    pub effective_radius: f64,
+    /// Tangent normal stiffness S = dF_e/dξ.
+    pub normal_stiffness: f64,
+    /// Rolling inertia I_r.
+    pub rolling_inertia: f64,
+    /// The normal force that bounds the torque.
+    pub cap: f64,
+}
+
+impl SpringLimit {
+    /// The one formula of the model, branch-free so that a loop over chunk lanes vectorises:
+    /// from the stored spring torque M_k and the contact's inputs over a step `dt`, the torque
+    /// on i and the new spring torque.
+    #[inline(always)]
+    pub fn step(&self, spring: [f64; 3], x: &RollingInputs, dt: f64) -> ([f64; 3], [f64; 3]) {
+        let (mu, n, w) = (self.friction, x.normal, x.relative_spin);
+        let along = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
+        // the rolling part of the relative spin (twist removed)
+        let rel = [0, 1, 2].map(|a| w[a] - n[a] * along);
+        let r = x.effective_radius;
+        let kr = self
+            .stiffness
+            .unwrap_or(2.25 * x.normal_stiffness * mu * mu * r * r);
+        let proj = tangent_projection(spring, n);
+        let turn = kr * dt;
+        let m = [0, 1, 2].map(|a| proj[a] - rel[a] * turn);
+        let limit = mu * r * x.cap;
+        let mag2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
+        // at full mobilisation the spring sits on the cap and the viscous part is off
+        let capped = mag2 >= limit * limit;
+        let scale = if capped && mag2 > 0.0 {
+            limit / mag2.sqrt()
+        } else {
+            1.0
+        };
+        let viscous = 2.0 * self.damping_ratio * (x.rolling_inertia * kr).sqrt();
+        let kept = m.map(|v| v * scale);
+        let torque = [0, 1, 2].map(|a| kept[a] + if capped { 0.0 } else { -rel[a] * viscous });
+        (torque, kept)
+    }
+}
+
 #[typetag::serde(name = "spring-limit")]
 impl RollingModel for SpringLimit {
     #[inline]
     fn update(&self, w: &mut ContactWork, h: &mut ContactHistory, dt: f64) {
-        let n = w.normal;
-        let rel = w.relative_spin - n * w.relative_spin.dot(&n);
-        let r = w.effective_radius;
-        let kr = self
-            .stiffness
-            .unwrap_or(2.25 * w.stiffness * self.friction * self.friction * r * r);
-        let mut m = project_to_tangent_plane(h.rolling, &n) - rel * (kr * dt);
-        let limit = self.friction * r * self.cap.of(w);
-        let mag2 = m.norm_squared();
-        let damping = if mag2 >= limit * limit {
-            if mag2 > 0.0 {
-                m *= limit / mag2.sqrt();
-            }
-            talus_core::dem::particles::Vec3::zeros()
-        } else {
-            -rel * (2.0 * self.damping_ratio * (w.rolling_inertia * kr).sqrt())
+        let inputs = RollingInputs {
+            normal: w.normal.into(),
+            relative_spin: w.relative_spin.into(),
+            effective_radius: w.effective_radius,
+            normal_stiffness: w.stiffness,
+            rolling_inertia: w.rolling_inertia,
+            cap: self.cap.of(w),
         };
-        h.rolling = m;
-        w.rolling = m + damping;
+        let (torque, kept) = self.step(h.rolling.into(), &inputs, dt);
+        w.rolling = torque.into();
+        h.rolling = kept.into();
     }
 
-    /// The same arithmetic as [`SpringLimit::update`], lane by lane and without branches.
+    /// [`SpringLimit::step`] lane by lane.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
-        let mu = self.friction;
         let n = c.len;
         let ContactChunk {
             normal,
@@ -89,39 +129,17 @@ impl RollingModel for SpringLimit {
         let [ox, oy, oz] = rolling;
         let (ox, oy, oz) = (&mut ox[..n], &mut oy[..n], &mut oz[..n]);
         for q in 0..n {
-            let along = wx[q] * nx[q] + wy[q] * ny[q] + wz[q] * nz[q];
-            let rel = [
-                wx[q] - nx[q] * along,
-                wy[q] - ny[q] * along,
-                wz[q] - nz[q] * along,
-            ];
-            let r = rs[q];
-            let kr = self.stiffness.unwrap_or(2.25 * stiff[q] * mu * mu * r * r);
-            let proj = tangent_projection([sx[q], sy[q], sz[q]], [nx[q], ny[q], nz[q]]);
-            let step = kr * dt;
-            let m = [
-                proj[0] - rel[0] * step,
-                proj[1] - rel[1] * step,
-                proj[2] - rel[2] * step,
-            ];
-            let cap = self.cap.value(rep[q], coh[q]);
-            let limit = mu * r * cap;
-            let mag2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
-            let capped = mag2 >= limit * limit;
-            let scale = if capped && mag2 > 0.0 {
-                limit / mag2.sqrt()
-            } else {
-                1.0
+            let inputs = RollingInputs {
+                normal: [nx[q], ny[q], nz[q]],
+                relative_spin: [wx[q], wy[q], wz[q]],
+                effective_radius: rs[q],
+                normal_stiffness: stiff[q],
+                rolling_inertia: inertia[q],
+                cap: self.cap.value(rep[q], coh[q]),
             };
-            let viscous = 2.0 * self.damping_ratio * (inertia[q] * kr).sqrt();
-            let mk = [m[0] * scale, m[1] * scale, m[2] * scale];
-            let damp = |x: f64| if capped { 0.0 } else { -x * viscous };
-            sx[q] = mk[0];
-            sy[q] = mk[1];
-            sz[q] = mk[2];
-            ox[q] = mk[0] + damp(rel[0]);
-            oy[q] = mk[1] + damp(rel[1]);
-            oz[q] = mk[2] + damp(rel[2]);
+            let (torque, kept) = self.step([sx[q], sy[q], sz[q]], &inputs, dt);
+            [ox[q], oy[q], oz[q]] = torque;
+            [sx[q], sy[q], sz[q]] = kept;
         }
     }
 }
