@@ -206,3 +206,52 @@ fn poisson_ratio_changes_the_bounds_little() {
     let b = region_critical_spins(&shell(0.0), 0.1, &MohrCoulomb::default(), PHI, 0.33);
     assert!((a.upper_bound_spin.unwrap() - b.upper_bound_spin.unwrap()).abs() < 1e-9);
 }
+
+/// Mohr-Coulomb given by a yield function alone, nonlinear in c (the same zero set), so that
+/// the bounds take the root-finding path and its skip test.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct RootOnlyMohrCoulomb;
+
+#[typetag::serde(name = "test-root-only-mohr-coulomb")]
+impl YieldCriterion for RootOnlyMohrCoulomb {
+    fn label(&self) -> String {
+        "root-only MC".into()
+    }
+    fn yield_function(
+        &self,
+        stress: &talus::core::stress::PrincipalStresses,
+        friction_angle: f64,
+        cohesion: f64,
+    ) -> f64 {
+        let d = MohrCoulomb {}.cohesion_at_yield(stress, friction_angle) - cohesion;
+        d * (1.0 + d * d)
+    }
+}
+
+#[test]
+fn the_most_demanding_point_is_found_alike_by_roots_and_closed_forms() {
+    use talus::core::analytic::bounds::global_point_demand;
+    for (spin, rb) in [(1.3, 0.0), (1.1, 0.5), (1.5, 0.8)] {
+        let field = ElasticField::new(spin, NU);
+        let region = shell(rb);
+        let (closed, at) = global_point_demand(&field, &region, &MohrCoulomb {}, PHI);
+        let (rooted, at_r) = global_point_demand(&field, &region, &RootOnlyMohrCoulomb, PHI);
+        assert!(
+            (closed - rooted).abs() < 1e-12 * closed.abs().max(1e-3),
+            "spin {spin}, core {rb}: {closed} vs {rooted}"
+        );
+        assert!(
+            (at.radius - at_r.radius).abs() < 1e-6
+                && (at.latitude_deg - at_r.latitude_deg).abs() < 1e-4
+        );
+        // no point of a finer scan demands more than the search found
+        for i in 0..=60 {
+            for j in 0..=45 {
+                let r = rb + (1.0 - rb) * i as f64 / 60.0;
+                let lat = std::f64::consts::FRAC_PI_2 * j as f64 / 45.0;
+                let p = field.principal_on_meridian(r, lat);
+                assert!(MohrCoulomb {}.cohesion_at_yield(&p, PHI) <= closed + 1e-12);
+            }
+        }
+    }
+}

@@ -37,6 +37,21 @@ pub trait YieldCriterion: Send + Sync + Debug {
         )
     }
 
+    /// [`YieldCriterion::cohesion_at_yield`] if it is at least `floor`, else `None`. The
+    /// default asks the yield function once, f(σ; φ, floor) ≥ 0 (f decreases in c), and finds
+    /// the root only then: that is how the search for a region's most demanding point skips
+    /// the points that cannot beat the best so far. A criterion with a closed-form cohesion
+    /// overrides it with that (one evaluation, and both agree to the bit).
+    fn cohesion_at_yield_if_at_least(
+        &self,
+        stress: &PrincipalStresses,
+        friction_angle: f64,
+        floor: f64,
+    ) -> Option<f64> {
+        (self.yield_function(stress, friction_angle, floor) >= 0.0)
+            .then(|| self.cohesion_at_yield(stress, friction_angle))
+    }
+
     /// Extra checks on the plugin's parameters beyond the registry's ranges.
     fn validate(&self) -> Result<(), String> {
         Ok(())

@@ -86,22 +86,18 @@ pub fn global_point_demand(
     friction_angle: f64,
 ) -> (f64, PointLocation) {
     let (a, b) = (region.inner_radius, region.outer_radius);
-    let eval = |r: f64, lat: f64| {
-        criterion.cohesion_at_yield(&field.principal_on_meridian(r, lat), friction_angle)
+    let at = |r: f64, lat: f64| field.principal_on_meridian(r, lat);
+    let eval = |r: f64, lat: f64| criterion.cohesion_at_yield(&at(r, lat), friction_angle);
+    // the demand at (r, lat) if it is at least `floor`: one yield-function call rules out
+    // most points without finding their roots
+    let at_least = |r: f64, lat: f64, floor: f64| {
+        criterion.cohesion_at_yield_if_at_least(&at(r, lat), friction_angle, floor)
     };
     let (nr, nl) = (41usize, 31usize);
-    let mut grid: Vec<(f64, f64, f64)> = Vec::with_capacity(nr * nl + 1);
-    for i in 0..nr {
-        let r = a + (b - a) * i as f64 / (nr - 1) as f64;
-        for j in 0..nl {
-            let lat = FRAC_PI_2 * j as f64 / (nl - 1) as f64;
-            grid.push((eval(r, lat), r, lat));
-        }
-    }
-    grid.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let grid = top_grid_points(nr, nl, (a, b), &at, criterion, friction_angle);
     // the seed's point first, so that it is reported when it ties with the maximum
     let mut starts: Vec<(f64, f64, f64)> = vec![(eval(a, 0.0), a, 0.0)];
-    starts.extend(grid.into_iter().take(3));
+    starts.extend(grid);
     let mut best = (f64::NEG_INFINITY, a, 0.0);
     for (v0, r0, l0) in starts {
         let (mut v, mut r, mut l) = (v0, r0, l0);
@@ -113,10 +109,12 @@ pub fn global_point_demand(
             let mut moved = false;
             for (dr, dl) in [(hr, 0.0), (-hr, 0.0), (0.0, hl), (0.0, -hl)] {
                 let (rt, lt) = ((r + dr).clamp(a, b), (l + dl).clamp(0.0, FRAC_PI_2));
-                let vt = eval(rt, lt);
-                if vt > v {
-                    (v, r, l) = (vt, rt, lt);
-                    moved = true;
+                match at_least(rt, lt, v) {
+                    Some(vt) if vt > v => {
+                        (v, r, l) = (vt, rt, lt);
+                        moved = true;
+                    }
+                    _ => {}
                 }
             }
             if !moved {
@@ -135,6 +133,66 @@ pub fn global_point_demand(
             latitude_deg: best.2.to_degrees(),
         },
     )
+}
+
+/// The three most demanding points of an `nr` × `nl` grid over radii `span` and latitudes
+/// [0, π/2], as (demand, r, latitude), in the order a stable sort by descending demand gives
+/// (ties: grid order). The three points of largest Mohr-Coulomb demand (a cheap guess of the
+/// ranking) are judged first, so that the third best rules out most others with one
+/// [`YieldCriterion::cohesion_at_yield_if_at_least`] call each.
+fn top_grid_points(
+    nr: usize,
+    nl: usize,
+    (a, b): (f64, f64),
+    at: &impl Fn(f64, f64) -> PrincipalStresses,
+    criterion: &dyn YieldCriterion,
+    friction_angle: f64,
+) -> Vec<(f64, f64, f64)> {
+    // ½(σ1 − σ3) sec φ + ½(σ1 + σ3) tan φ with the trigonometry done once
+    let (sec, tan) = (1.0 / friction_angle.cos(), friction_angle.tan());
+    let guess =
+        |p: &PrincipalStresses| 0.5 * (p.max() - p.min()) * sec + 0.5 * (p.max() + p.min()) * tan;
+    let mut points: Vec<(PrincipalStresses, f64, f64)> = Vec::with_capacity(nr * nl);
+    for i in 0..nr {
+        let r = a + (b - a) * i as f64 / (nr - 1) as f64;
+        for j in 0..nl {
+            let lat = FRAC_PI_2 * j as f64 / (nl - 1) as f64;
+            points.push((at(r, lat), r, lat));
+        }
+    }
+    let mut first: Vec<(f64, usize)> = Vec::with_capacity(4);
+    for (k, (p, _, _)) in points.iter().enumerate() {
+        let g = guess(p);
+        let place = first.iter().position(|o| g > o.0).unwrap_or(first.len());
+        if place < 3 {
+            first.insert(place, (g, k));
+            first.truncate(3);
+        }
+    }
+    let order = first
+        .iter()
+        .map(|&(_, k)| k)
+        .chain((0..points.len()).filter(|k| first.iter().all(|o| o.1 != *k)));
+    // the best three so far as (demand, grid index), best first
+    let mut best: Vec<(f64, usize)> = Vec::with_capacity(4);
+    for k in order {
+        let p = &points[k].0;
+        let value = if best.len() < 3 {
+            Some(criterion.cohesion_at_yield(p, friction_angle))
+        } else {
+            criterion.cohesion_at_yield_if_at_least(p, friction_angle, best[2].0)
+        };
+        let Some(v) = value else { continue };
+        let beats = |o: &(f64, usize)| v > o.0 || (v == o.0 && k < o.1);
+        let place = best.iter().position(beats).unwrap_or(best.len());
+        if place < 3 {
+            best.insert(place, (v, k));
+            best.truncate(3);
+        }
+    }
+    best.into_iter()
+        .map(|(v, k)| (v, points[k].1, points[k].2))
+        .collect()
 }
 
 /// All bounds of one region at the spin of `field`.

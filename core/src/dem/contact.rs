@@ -327,8 +327,9 @@ impl ContactChunk {
 }
 
 /// Most numbers the normal and cohesion slots of a law may keep per contact, together
-/// (LAMMPS's `size_history`, with a fixed capacity so that histories stay plain arrays).
-pub const MEMORY_CAPACITY: usize = 4;
+/// (LAMMPS's `size_history`, with a fixed capacity so that histories stay plain arrays; four
+/// made the benchmark bed 6 % slower, two cost nothing measurable).
+pub const MEMORY_CAPACITY: usize = 2;
 
 /// Per-contact memory that lives as long as the contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -70,7 +70,8 @@ fn radius_parameter(delta: f64) -> f64 {
         let f = t * t * t * t - t - delta;
         let step = f / (4.0 * t * t * t - 1.0);
         t -= step;
-        if !(step > 1e-15 * t) {
+        // converged, or past the break (a negative slope), or not a number
+        if step.is_nan() || step <= 1e-15 * t {
             break;
         }
     }

@@ -42,22 +42,35 @@ impl LinearSpring {
     ) -> ([f64; 3], [f64; 3]) {
         let (k, d) = (self.stiffness, self.damping);
         let proj = tangent_projection(spring, normal);
-        let u = [0, 1, 2].map(|a| proj[a] + v_t[a] * dt);
-        let trial = [0, 1, 2].map(|a| -u[a] * k - v_t[a] * d);
+        // written out component by component (array `map` closures are not always inlined
+        // in a lane loop, and then it does not vectorise)
+        let u = [
+            proj[0] + v_t[0] * dt,
+            proj[1] + v_t[1] * dt,
+            proj[2] + v_t[2] * dt,
+        ];
+        let trial = [
+            -u[0] * k - v_t[0] * d,
+            -u[1] * k - v_t[1] * d,
+            -u[2] * k - v_t[2] * d,
+        ];
         let limit = self.friction * cap;
         let mag2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
         // sliding: the force sits on the Coulomb cone and the spring reproduces it
         let slide = mag2 > limit * limit;
         let scale = limit / mag2.sqrt();
-        let f = trial.map(|x| x * scale);
-        let force = [0, 1, 2].map(|a| if slide { f[a] } else { trial[a] });
-        let kept = [0, 1, 2].map(|a| {
-            if slide {
-                -(f[a] + v_t[a] * d) / k
-            } else {
-                u[a]
-            }
-        });
+        let f = [trial[0] * scale, trial[1] * scale, trial[2] * scale];
+        let pick = |a: f64, b: f64| if slide { a } else { b };
+        let force = [
+            pick(f[0], trial[0]),
+            pick(f[1], trial[1]),
+            pick(f[2], trial[2]),
+        ];
+        let kept = [
+            pick(-(f[0] + v_t[0] * d) / k, u[0]),
+            pick(-(f[1] + v_t[1] * d) / k, u[1]),
+            pick(-(f[2] + v_t[2] * d) / k, u[2]),
+        ];
         (force, kept)
     }
 }

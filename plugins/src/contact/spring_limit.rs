@@ -55,15 +55,24 @@ impl SpringLimit {
     pub fn step(&self, spring: [f64; 3], x: &RollingInputs, dt: f64) -> ([f64; 3], [f64; 3]) {
         let (mu, n, w) = (self.friction, x.normal, x.relative_spin);
         let along = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
-        // the rolling part of the relative spin (twist removed)
-        let rel = [0, 1, 2].map(|a| w[a] - n[a] * along);
+        // the rolling part of the relative spin (twist removed); written out component by
+        // component so that a lane loop vectorises
+        let rel = [
+            w[0] - n[0] * along,
+            w[1] - n[1] * along,
+            w[2] - n[2] * along,
+        ];
         let r = x.effective_radius;
         let kr = self
             .stiffness
             .unwrap_or(2.25 * x.normal_stiffness * mu * mu * r * r);
         let proj = tangent_projection(spring, n);
         let turn = kr * dt;
-        let m = [0, 1, 2].map(|a| proj[a] - rel[a] * turn);
+        let m = [
+            proj[0] - rel[0] * turn,
+            proj[1] - rel[1] * turn,
+            proj[2] - rel[2] * turn,
+        ];
         let limit = mu * r * x.cap;
         let mag2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
         // at full mobilisation the spring sits on the cap and the viscous part is off
@@ -74,8 +83,13 @@ impl SpringLimit {
             1.0
         };
         let viscous = 2.0 * self.damping_ratio * (x.rolling_inertia * kr).sqrt();
-        let kept = m.map(|v| v * scale);
-        let torque = [0, 1, 2].map(|a| kept[a] + if capped { 0.0 } else { -rel[a] * viscous });
+        let kept = [m[0] * scale, m[1] * scale, m[2] * scale];
+        let damp = |v: f64| if capped { 0.0 } else { -v * viscous };
+        let torque = [
+            kept[0] + damp(rel[0]),
+            kept[1] + damp(rel[1]),
+            kept[2] + damp(rel[2]),
+        ];
         (torque, kept)
     }
 }

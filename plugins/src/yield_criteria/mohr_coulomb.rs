@@ -37,6 +37,17 @@ impl YieldCriterion for MohrCoulomb {
     fn cohesion_at_yield(&self, stress: &PrincipalStresses, friction_angle: f64) -> f64 {
         Self::demand(stress, friction_angle)
     }
+
+    /// The closed form, once.
+    fn cohesion_at_yield_if_at_least(
+        &self,
+        stress: &PrincipalStresses,
+        friction_angle: f64,
+        floor: f64,
+    ) -> Option<f64> {
+        let c = self.cohesion_at_yield(stress, friction_angle);
+        (c >= floor).then_some(c)
+    }
 }
 
 inventory::submit! {
