@@ -10,7 +10,7 @@
 //! 3·4^{−4/3} A²/R* (= 3a_c²/R*) with F = −(5/6)πWR*. The slot's reach is that gap.
 //!
 //! The normal slot gives Hertz's k_n ξ^{3/2} with E* = 3k_n/(4√R*) (talus's `hertz` has one
-//! k_n for every pair), and this slot the difference, k_n ξ^{3/2}·[ξ > 0] − F ≥ 0, so that the
+//! k_n for every pair), and this slot the difference, k_n ξ^{3/2} (for ξ > 0; zero for a neck) − F ≥ 0, so that the
 //! pair's total normal force is JKR's. The slot also sets the contact radius a = t²A.
 
 use serde::{Deserialize, Serialize};
