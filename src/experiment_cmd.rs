@@ -104,7 +104,7 @@ fn keep_calibration(cfg: &ExperimentConfig, out: &Path) -> Result<(), CmdError> 
             ),
         )));
     }
-    write_atomic(&copy, &text).map_err(|e| CmdError::Run(format!("{}: {e}", copy.display())))
+    write_atomic(&copy, &text).map_err(|e| CmdError::Run(e.to_string()))
 }
 
 /// `talus run CONFIG`.

@@ -90,7 +90,8 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
     let mut files = Vec::new();
     let mut put = |name: &str, text: String| -> Result<(), ConfigError> {
         let p = out.join(name);
-        write_atomic(&p, text.as_bytes()).map_err(|e| io_err(&p, e.to_string()))?;
+        write_atomic(&p, text.as_bytes())
+            .map_err(|e| ConfigError::new("--out", format!("cannot write {e}")))?;
         files.push(p);
         Ok(())
     };

@@ -119,7 +119,7 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), CmdError> {
         path,
         serde_json::to_string_pretty(v).expect("json").as_bytes(),
     )
-    .map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))
+    .map_err(|e| CmdError::Run(e.to_string()))
 }
 
 /// The calibration's summary: per σ_yy the fits of every criterion, the cells' porosity and
@@ -242,7 +242,7 @@ fn write_curve(path: &Path, r: &TestResult) -> Result<(), CmdError> {
             row.coordination
         );
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))
+    write_atomic(path, s.as_bytes()).map_err(|e| CmdError::Run(e.to_string()))
 }
 
 /// The summary contract: material, tests (tension positive), fits by criterion.

@@ -142,7 +142,7 @@ fn write_series(
         );
     }
     talus_core::io::write_atomic(path, text.as_bytes())
-        .map_err(|e| ConfigError::new("--series", format!("{}: {e}", path.display())))
+        .map_err(|e| ConfigError::new("--series", e.to_string()))
 }
 
 /// Run the pull probe and format the result.
@@ -173,7 +173,7 @@ pub fn run_pull(
             );
         }
         talus_core::io::write_atomic(path, text.as_bytes())
-            .map_err(|e| ConfigError::new("--series", format!("{}: {e}", path.display())))?;
+            .map_err(|e| ConfigError::new("--series", e.to_string()))?;
     }
     if as_json {
         let mut v = serde_json::to_value(&r).expect("serialise");

@@ -441,3 +441,67 @@ fn check_validates_presets_and_rejects_bad_configs() {
     assert!(err.contains("aggregate.overlap_target"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Every file under `dir`, recursively.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(files_under(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// A full disk, three times over: a file-size limit (`ulimit -f`, with SIGXFSZ ignored, so
+/// that writes past it fail as on a full disk) stops the run at the packing, at the series
+/// and at the plots. Each time: a non-zero exit naming the file, no temporary file left, no
+/// truncated JSON, the failed case recorded; and `talus resume` with room again ends exactly
+/// as the uninterrupted run.
+#[test]
+fn a_full_disk_stops_cleanly_and_resume_completes_exactly() {
+    let d = scratch("full");
+    let cfg = write_config(&d, TINY);
+    let whole = d.join("whole");
+    let (code, _, err) = talus(&["run", &cfg, "--out", whole.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let series_whole = std::fs::read_to_string(whole.join("run_0/series.csv")).unwrap();
+    for kb in [4, 16, 40] {
+        let out = d.join(format!("limit{kb}"));
+        let script = format!(
+            "trap '' XFSZ; ulimit -f {kb}; exec \"$0\" run \"$1\" --out \"$2\"",
+        );
+        let o = std::process::Command::new("bash")
+            .args(["-c", &script, env!("CARGO_BIN_EXE_talus"), &cfg])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "limit {kb} KB: {err}");
+        assert!(
+            err.contains("File too large") && err.contains(out.to_str().unwrap()),
+            "limit {kb} KB: the error names the file: {err}"
+        );
+        for f in files_under(&out) {
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(!name.contains(".tmp"), "limit {kb} KB: {name} left behind");
+            if name.ends_with(".json") {
+                let text = std::fs::read_to_string(&f).unwrap();
+                let v: serde_json::Value = serde_json::from_str(&text)
+                    .unwrap_or_else(|e| panic!("limit {kb} KB: {name} truncated: {e}"));
+                if name == "summary.json" && err.contains("run 0 failed") {
+                    assert!(v["failed"][0]["error"].as_str().unwrap().contains("File too large"));
+                }
+            }
+        }
+        let (code, _, err) = talus(&["resume", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "limit {kb} KB, resumed: {err}");
+        let series = std::fs::read_to_string(out.join("run_0/series.csv")).unwrap();
+        assert!(series == series_whole, "limit {kb} KB: series differ after resume");
+        assert_eq!(result_of(&whole), result_of(&out), "limit {kb} KB");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -105,7 +105,7 @@ pub fn prepare_aggregate(
     // grains numbered along a space-filling curve: most contacts then join grains of one
     // block of the engine's pair order (see `dem::neighbor`)
     let packing = packing.permuted(&packing.spatial_order());
-    write_atomic(&csv, csv_string(&packing).as_bytes()).map_err(|e| io_err(&csv, e))?;
+    write_atomic(&csv, csv_string(&packing).as_bytes()).map_err(|e| e.to_string())?;
     let prep = Prepared {
         derived,
         build,
@@ -117,7 +117,7 @@ pub fn prepare_aggregate(
             .expect("json")
             .as_bytes(),
     )
-    .map_err(|e| io_err(&json, e))?;
+    .map_err(|e| e.to_string())?;
     Ok(prep)
 }
 
@@ -713,7 +713,7 @@ fn snapshot(
     if let Some(d) = disp {
         data.push(PointData::Vector("displacement".into(), d.to_vec()));
     }
-    write_atomic(path, vtu_string(p, &data).as_bytes()).map_err(|e| io_err(path, e))
+    write_atomic(path, vtu_string(p, &data).as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Run (or resume, or reload) case `case` into `dir`.
@@ -769,11 +769,11 @@ pub fn run_case(
             .split_inclusive('\n')
             .take(1 + ck.tracker.rows as usize)
             .collect();
-        write_atomic(&series_path, keep.as_bytes()).map_err(|e| io_err(&series_path, e))?;
+        write_atomic(&series_path, keep.as_bytes()).map_err(|e| e.to_string())?;
         ck.tracker
     } else {
         write_atomic(&series_path, series_header(&asm, crit).as_bytes())
-            .map_err(|e| io_err(&series_path, e))?;
+            .map_err(|e| e.to_string())?;
         sim.compute_forces().map_err(|e| e.to_string())?;
         apply_increment(&mut sim, cfg.spinup.increment_between(-1.0, 0.0));
         if cfg.output.snapshots {
@@ -822,8 +822,7 @@ pub fn run_case(
                 sim: sim.export_state(),
                 tracker: tracker.clone(),
             };
-            write_atomic(&ckpt_path, checkpoint_text(&ck).as_bytes())
-                .map_err(|e| io_err(&ckpt_path, e))
+            write_atomic(&ckpt_path, checkpoint_text(&ck).as_bytes()).map_err(|e| e.to_string())
         };
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {
@@ -1019,7 +1018,7 @@ pub fn run_case(
             .expect("json")
             .as_bytes(),
     )
-    .map_err(|e| io_err(&result_path, e))?;
+    .map_err(|e| e.to_string())?;
     let _ = std::fs::remove_file(&ckpt_path);
     Ok(result)
 }
@@ -1146,7 +1145,7 @@ fn write_displacements(
             x0[i].x, x0[i].y, x0[i].z, d[i].x, d[i].y, d[i].z, region[i], members[i] as u8
         );
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| io_err(path, e))
+    write_atomic(path, s.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Where the runs of an experiment go.
