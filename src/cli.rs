@@ -73,8 +73,11 @@ pub enum Command {
     /// List every registered plugin with its parameters.
     Plugins {
         /// Print JSON instead of text.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "markdown")]
         json: bool,
+        /// Print the Markdown reference of docs/plugins.md.
+        #[arg(long)]
+        markdown: bool,
     },
 }
 
@@ -242,8 +245,10 @@ pub fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Plugins { json } => Ok(if *json {
+        Command::Plugins { json, markdown } => Ok(if *json {
             plugins_cmd::plugins_json()
+        } else if *markdown {
+            plugins_cmd::plugins_markdown()
         } else {
             plugins_cmd::plugins_text()
         }),

@@ -34,3 +34,36 @@ pub fn plugins_text() -> String {
     }
     s
 }
+
+/// The registry as the Markdown reference of `docs/plugins.md`: per category a table of its
+/// models, then per model its parameters (unit, allowed values, default, meaning) and an
+/// example table.
+pub fn plugins_markdown() -> String {
+    let cell = |t: &str| t.replace('|', "\\|").replace('\n', " ");
+    let mut s = String::from("## Reference\n");
+    for &cat in Category::ALL {
+        let models = registry::of(cat);
+        if models.is_empty() {
+            continue;
+        }
+        s += &format!("\n### {cat}\n");
+        for d in models {
+            s += &format!("\n#### `{}`\n\n{}\n", d.name, cell(d.summary));
+            if !d.params.is_empty() {
+                s += "\n| parameter | unit | allowed | default | meaning |\n|---|---|---|---|---|\n";
+                for p in d.params {
+                    s += &format!(
+                        "| `{}` | {} | {} | {} | {} |\n",
+                        p.name,
+                        cell(p.unit),
+                        cell(&p.kind.to_string()),
+                        p.default.map_or("required".into(), |d| format!("`{}`", cell(d))),
+                        cell(p.description)
+                    );
+                }
+            }
+            s += &format!("\n```toml\n{}\n```\n", d.example);
+        }
+    }
+    s
+}

@@ -393,6 +393,25 @@ fn plugins_lists_every_registered_plugin() {
     assert!(text.contains("yield-criterion:") && text.contains("body-layout:"));
 }
 
+/// `docs/plugins.md` carries the reference `talus plugins --markdown` writes: it must be the
+/// current one, so that the documented parameters, units and ranges are the registry's.
+#[test]
+fn the_plugin_reference_in_docs_is_current() {
+    let (code, text, err) = talus(&["plugins", "--markdown"]);
+    assert_eq!(code, 0, "{err}");
+    for name in ["`jkr`", "`fmm`", "`core-shell`", "| `work_of_adhesion` |"] {
+        assert!(text.contains(name), "{name} missing from the reference");
+    }
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/plugins.md"))
+        .unwrap();
+    let at = doc.find("## Reference").expect("docs/plugins.md has a ## Reference section");
+    assert!(
+        doc[at..].trim_end() == text.trim_end(),
+        "docs/plugins.md is out of date: replace its \"## Reference\" section with the output \
+         of `cargo run --release -- plugins --markdown`"
+    );
+}
+
 #[test]
 fn probe_collision_contract_and_errors() {
     let hertz = concat!(
