@@ -8,6 +8,8 @@ use std::process::ExitCode;
 use talus_plugins as _; // every shipped plugin is linked wherever the CLI is
 
 /// talus: granular physics of rubble-pile asteroids.
+///
+/// Built around Hirabayashi, Sánchez & Scheeres (2015, ApJ 808:63), "HSS15" in this help.
 #[derive(Debug, Parser)]
 #[command(name = "talus", version, about)]
 pub struct Cli {
@@ -19,7 +21,7 @@ pub struct Cli {
 /// Top-level commands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Limit analysis of a spinning self-gravitating core+shell sphere (seed §2).
+    /// Limit analysis of a spinning self-gravitating core+shell sphere (HSS15 §2).
     Analytic {
         /// Which analysis.
         #[command(subcommand)]
@@ -105,7 +107,7 @@ pub enum AnalyticCommand {
         #[command(flatten)]
         common: CommonArgs,
     },
-    /// CSV data and PNG + SVG plots of the seed's Figures 2a, 2b and 4 (analytic curves).
+    /// CSV data and PNG + SVG plots of HSS15's Figures 2a, 2b and 4 (analytic curves).
     Figures {
         /// A study file (TOML); see examples/paper/analytic.toml.
         #[arg(long)]

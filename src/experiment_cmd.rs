@@ -339,7 +339,7 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
     write_figure(
         &out.join("spin_vs_time"),
         &[Panel {
-            title: "Spin-up (seed Fig. 3)".into(),
+            title: "Spin-up (HSS15 Fig. 3)".into(),
             x_label: "time × sqrt(π G ρ)".into(),
             y_label: "spin / sqrt(π G ρ)".into(),
             x_range: None,
@@ -467,7 +467,7 @@ fn measured_shell_curves(cfg: &ExperimentConfig, runs: &[RunResult], radii: &[f6
             color: 0,
         },
         Series {
-            label: "measured lower bound (seed's point)".into(),
+            label: "measured lower bound (HSS15's point)".into(),
             points: pick(&|s| s.lower_bound_spin),
             stroke: Stroke::Dashed,
             color: 1,

@@ -261,7 +261,7 @@ pub fn critical_spin_panel(
             color: 0,
         },
         Series {
-            label: "lower bound (seed's point)".into(),
+            label: "lower bound (HSS15's point)".into(),
             points: pick(&|s| s.lower_bound_spin),
             stroke: Stroke::Bold,
             color: 1,
@@ -273,7 +273,7 @@ pub fn critical_spin_panel(
             color: 2,
         },
         Series {
-            label: "seed SSDEM peaks".into(),
+            label: "HSS15 SSDEM peaks".into(),
             points: SEED_SSDEM_PEAKS.to_vec(),
             stroke: Stroke::Markers,
             color: 6,

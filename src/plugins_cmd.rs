@@ -50,14 +50,16 @@ pub fn plugins_markdown() -> String {
         for d in models {
             s += &format!("\n#### `{}`\n\n{}\n", d.name, cell(d.summary));
             if !d.params.is_empty() {
-                s += "\n| parameter | unit | allowed | default | meaning |\n|---|---|---|---|---|\n";
+                s +=
+                    "\n| parameter | unit | allowed | default | meaning |\n|---|---|---|---|---|\n";
                 for p in d.params {
                     s += &format!(
                         "| `{}` | {} | {} | {} | {} |\n",
                         p.name,
                         cell(p.unit),
                         cell(&p.kind.to_string()),
-                        p.default.map_or("required".into(), |d| format!("`{}`", cell(d))),
+                        p.default
+                            .map_or("required".into(), |d| format!("`{}`", cell(d))),
                         cell(p.description)
                     );
                 }

@@ -402,9 +402,11 @@ fn the_plugin_reference_in_docs_is_current() {
     for name in ["`jkr`", "`fmm`", "`core-shell`", "| `work_of_adhesion` |"] {
         assert!(text.contains(name), "{name} missing from the reference");
     }
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/plugins.md"))
-        .unwrap();
-    let at = doc.find("## Reference").expect("docs/plugins.md has a ## Reference section");
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/plugins.md")).unwrap();
+    let at = doc
+        .find("## Reference")
+        .expect("docs/plugins.md has a ## Reference section");
     assert!(
         doc[at..].trim_end() == text.trim_end(),
         "docs/plugins.md is out of date: replace its \"## Reference\" section with the output \

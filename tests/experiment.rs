@@ -471,9 +471,7 @@ fn a_full_disk_stops_cleanly_and_resume_completes_exactly() {
     let series_whole = std::fs::read_to_string(whole.join("run_0/series.csv")).unwrap();
     for kb in [4, 16, 40] {
         let out = d.join(format!("limit{kb}"));
-        let script = format!(
-            "trap '' XFSZ; ulimit -f {kb}; exec \"$0\" run \"$1\" --out \"$2\"",
-        );
+        let script = format!("trap '' XFSZ; ulimit -f {kb}; exec \"$0\" run \"$1\" --out \"$2\"",);
         let o = std::process::Command::new("bash")
             .args(["-c", &script, env!("CARGO_BIN_EXE_talus"), &cfg])
             .arg(&out)
@@ -493,14 +491,22 @@ fn a_full_disk_stops_cleanly_and_resume_completes_exactly() {
                 let v: serde_json::Value = serde_json::from_str(&text)
                     .unwrap_or_else(|e| panic!("limit {kb} KB: {name} truncated: {e}"));
                 if name == "summary.json" && err.contains("run 0 failed") {
-                    assert!(v["failed"][0]["error"].as_str().unwrap().contains("File too large"));
+                    assert!(
+                        v["failed"][0]["error"]
+                            .as_str()
+                            .unwrap()
+                            .contains("File too large")
+                    );
                 }
             }
         }
         let (code, _, err) = talus(&["resume", out.to_str().unwrap()]);
         assert_eq!(code, 0, "limit {kb} KB, resumed: {err}");
         let series = std::fs::read_to_string(out.join("run_0/series.csv")).unwrap();
-        assert!(series == series_whole, "limit {kb} KB: series differ after resume");
+        assert!(
+            series == series_whole,
+            "limit {kb} KB: series differ after resume"
+        );
         assert_eq!(result_of(&whole), result_of(&out), "limit {kb} KB");
     }
     let _ = std::fs::remove_dir_all(&d);

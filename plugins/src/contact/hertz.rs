@@ -63,7 +63,7 @@ inventory::submit! {
     PluginDescriptor {
         category: Category::ContactNormal,
         name: "hertz",
-        summary: "Hertz spring F = k_n xi^(3/2) (seed eq. 19)",
+        summary: "Hertz spring F = k_n xi^(3/2) (HSS15 eq. 19)",
         params: &[ParamSpec { name: "stiffness", unit: "force/length^1.5", default: None, kind: ParamKind::positive(), description: "k_n" }],
         example: "model = \"hertz\"\nstiffness = 1.0e5",
     }

@@ -132,7 +132,7 @@ inventory::submit! {
             ParamSpec { name: "stiffness", unit: "force/length", default: None, kind: ParamKind::positive(), description: "k_t" },
             ParamSpec { name: "friction", unit: "-", default: None, kind: ParamKind::non_negative(), description: "Coulomb coefficient mu" },
             ParamSpec { name: "damping", unit: "force*time/length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "tangential dashpot gamma_t" },
-            ParamSpec { name: "cap", unit: "", default: Some("\"total\""), kind: ParamKind::Choice { allowed: &["total", "repulsive"] }, description: "normal force bounding friction: total |F_r - F_c| (seed) or repulsive F_r" },
+            ParamSpec { name: "cap", unit: "", default: Some("\"total\""), kind: ParamKind::Choice { allowed: &["total", "repulsive"] }, description: "normal force bounding friction: total |F_r - F_c| (HSS15) or repulsive F_r" },
         ],
         example: "model = \"linear-spring\"\nstiffness = 2.0e4\nfriction = 0.5\ndamping = 0.0\ncap = \"total\"",
     }

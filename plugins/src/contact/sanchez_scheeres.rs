@@ -42,7 +42,7 @@ inventory::submit! {
     PluginDescriptor {
         category: Category::ContactCohesion,
         name: "sanchez-scheeres",
-        summary: "f_c = 2 pi r1^2 r2^2/(r1^2+r2^2) sigma_yy toward the partner while in contact (seed eq. 21)",
+        summary: "f_c = 2 pi r1^2 r2^2/(r1^2+r2^2) sigma_yy toward the partner while in contact (HSS15 eq. 21)",
         params: &[ParamSpec { name: "tensile_strength", unit: "stress", default: None, kind: ParamKind::non_negative(), description: "sigma_yy of the contact" }],
         example: "model = \"sanchez-scheeres\"\ntensile_strength = 10.0",
     }

@@ -108,7 +108,7 @@ inventory::submit! {
     PluginDescriptor {
         category: Category::SpinProtocol,
         name: "step-increments",
-        summary: "ramp to an initial spin, then spin increments every hold time (seed section 3)",
+        summary: "ramp to an initial spin, then spin increments every hold time (HSS15 section 3)",
         params: &[
             ParamSpec { name: "initial_spin", unit: "sqrt(pi G rho)", default: None, kind: ParamKind::Number { min: 0.0, max: 3.0, min_inclusive: true, max_inclusive: true }, description: "spin reached by the ramp" },
             ParamSpec { name: "ramp_increment", unit: "sqrt(pi G rho)", default: Some("0.1"), kind: ParamKind::positive(), description: "largest ramp step" },
