@@ -232,16 +232,33 @@ pub fn bounds_text(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> String {
         );
     }
     for (i, b) in bounds.iter().enumerate() {
-        s += &format!(
-            "{:<6} lowest cohesion (averaged stress, upper bound) {:>9.5}\n       highest cohesion (at r={:.3}, equator)   {:>9.5}\n       highest over the region (r={:.3}, lat {:.1} deg) {:>9.5}\n",
-            region_key(&regions, i),
-            b.lowest_cohesion,
-            b.highest_cohesion_location.radius,
-            b.highest_cohesion,
-            b.highest_cohesion_global_location.radius,
-            b.highest_cohesion_global_location.latitude_deg,
-            b.highest_cohesion_global,
-        );
+        let at = &b.highest_cohesion_location;
+        let global = &b.highest_cohesion_global_location;
+        let rows = [
+            (
+                "lowest cohesion (averaged stress, upper bound)".to_string(),
+                b.lowest_cohesion,
+            ),
+            (
+                format!("highest cohesion (at r={:.3}, equator)", at.radius),
+                b.highest_cohesion,
+            ),
+            (
+                format!(
+                    "highest over the region (r={:.3}, lat {:.1} deg)",
+                    global.radius, global.latitude_deg
+                ),
+                b.highest_cohesion_global,
+            ),
+        ];
+        for (k, (label, value)) in rows.iter().enumerate() {
+            let key = if k == 0 {
+                region_key(&regions, i)
+            } else {
+                String::new()
+            };
+            s += &format!("{key:<6} {label:<50} {value:>9.5}\n");
+        }
     }
     s
 }
