@@ -118,21 +118,29 @@ pub enum AnalyticCommand {
     },
 }
 
+/// The contact law and the two equal spheres a probe runs.
+#[derive(Debug, Args)]
+pub struct ProbePair {
+    /// TOML file with a `[contact]` table of slot tables (`[contact.normal]`, ...).
+    #[arg(long)]
+    pub contact: PathBuf,
+    /// Sphere radius (length).
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub radius: f64,
+    /// Sphere density (mass / length^3).
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub density: f64,
+}
+
 /// Contact probes.
 #[derive(Debug, Subcommand)]
 pub enum ProbeCommand {
     /// Two equal spheres collide with closing speed V; prints restitution, contact time and
     /// largest overlap (and tangential results for oblique impacts).
     Collision {
-        /// TOML file with a `[contact]` table of slot tables (`[contact.normal]`, ...).
-        #[arg(long)]
-        contact: PathBuf,
-        /// Sphere radius (length).
-        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-        radius: f64,
-        /// Sphere density (mass / length^3).
-        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-        density: f64,
+        /// The law and the spheres.
+        #[command(flatten)]
+        pair: ProbePair,
         /// Closing speed (length / time); each sphere moves at half of it.
         #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         velocity: f64,
@@ -158,15 +166,9 @@ pub enum ProbeCommand {
     /// at rest); prints the largest pull, the force when the contact forms, the gap at which
     /// it breaks and the energy the cycle dissipates (adhesive laws: JKR, DMT, ...).
     Pull {
-        /// TOML file with a `[contact]` table of slot tables (`[contact.normal]`, ...).
-        #[arg(long)]
-        contact: PathBuf,
-        /// Sphere radius (length).
-        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-        radius: f64,
-        /// Sphere density (mass / length^3).
-        #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-        density: f64,
+        /// The law and the spheres.
+        #[command(flatten)]
+        pair: ProbePair,
         /// Deepest overlap of the cycle (length), in (0, radius).
         #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         depth: f64,
@@ -267,9 +269,12 @@ pub fn main() -> ExitCode {
         Command::Check { config, set } => return finish(experiment_cmd::check(config, set)),
         Command::Probe { command } => match command {
             ProbeCommand::Collision {
-                contact,
-                radius,
-                density,
+                pair:
+                    ProbePair {
+                        contact,
+                        radius,
+                        density,
+                    },
                 velocity,
                 angle,
                 dt,
@@ -286,9 +291,12 @@ pub fn main() -> ExitCode {
                 )
             }
             ProbeCommand::Pull {
-                contact,
-                radius,
-                density,
+                pair:
+                    ProbePair {
+                        contact,
+                        radius,
+                        density,
+                    },
                 depth,
                 steps,
                 series,

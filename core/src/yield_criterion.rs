@@ -37,17 +37,27 @@ pub trait YieldCriterion: Send + Sync + Debug {
         )
     }
 
-    /// [`YieldCriterion::cohesion_at_yield`] if it is at least `floor`, else `None`. The
-    /// default asks the yield function once, f(σ; φ, floor) ≥ 0 (f decreases in c), and finds
-    /// the root only then: that is how the search for a region's most demanding point skips
-    /// the points that cannot beat the best so far. A criterion with a closed-form cohesion
-    /// overrides it with that (one evaluation, and both agree to the bit).
+    /// Whether [`YieldCriterion::cohesion_at_yield`] is a closed form (cheaper than the yield
+    /// function's root); searches then ask it directly.
+    fn cohesion_is_closed_form(&self) -> bool {
+        false
+    }
+
+    /// [`YieldCriterion::cohesion_at_yield`] if it is at least `floor`, else `None`. Without a
+    /// closed form this asks the yield function once, f(σ; φ, floor) ≥ 0 (f decreases in c),
+    /// and finds the root only then: that is how the search for a region's most demanding
+    /// point skips the points that cannot beat the best so far. With one, it evaluates it
+    /// once (both agree to the bit).
     fn cohesion_at_yield_if_at_least(
         &self,
         stress: &PrincipalStresses,
         friction_angle: f64,
         floor: f64,
     ) -> Option<f64> {
+        if self.cohesion_is_closed_form() {
+            let c = self.cohesion_at_yield(stress, friction_angle);
+            return (c >= floor).then_some(c);
+        }
         (self.yield_function(stress, friction_angle, floor) >= 0.0)
             .then(|| self.cohesion_at_yield(stress, friction_angle))
     }

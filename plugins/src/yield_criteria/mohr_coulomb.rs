@@ -38,15 +38,8 @@ impl YieldCriterion for MohrCoulomb {
         Self::demand(stress, friction_angle)
     }
 
-    /// The closed form, once.
-    fn cohesion_at_yield_if_at_least(
-        &self,
-        stress: &PrincipalStresses,
-        friction_angle: f64,
-        floor: f64,
-    ) -> Option<f64> {
-        let c = self.cohesion_at_yield(stress, friction_angle);
-        (c >= floor).then_some(c)
+    fn cohesion_is_closed_form(&self) -> bool {
+        true
     }
 }
 
