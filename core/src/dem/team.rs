@@ -50,9 +50,10 @@ struct Shared {
     size: usize,
 }
 
-// The raw job pointer is only read by helpers between its publication and their "done", while
-// the leader keeps the job alive and does not touch the cell.
+// SAFETY: the raw job pointer is only read by helpers between its publication and their
+// "done", while the leader keeps the job alive and does not touch the cell.
 unsafe impl Sync for Shared {}
+// SAFETY: as for `Sync`: the only non-thread-safe field is that cell, used as described.
 unsafe impl Send for Shared {}
 
 /// Wait until `ready()` holds: spin, then yield.
@@ -203,6 +204,7 @@ impl Team {
         // function does not return (or unwind) before that, so `wrapped` outlives every use.
         let erased: *const Job =
             unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync + '_), &'static Job>(local) };
+        // SAFETY: no helper reads the cell before the epoch bump below publishes it
         unsafe { *s.job.get() = Some(erased) };
         s.done.store(0, Ordering::Relaxed);
         s.resting.store(false, Ordering::Relaxed);
@@ -225,6 +227,7 @@ impl Team {
             }
             k = k.saturating_add(1);
         }
+        // SAFETY: every helper has reported done: none reads the cell any more
         unsafe { *s.job.get() = None };
         if let Err(e) = mine {
             resume_unwind(e);
@@ -272,6 +275,7 @@ fn helper_loop(s: &Shared, index: usize) {
         }
         // SAFETY: published by the leader before the epoch bump; alive until we report done
         let job = unsafe { (*s.job.get()).expect("a published job") };
+        // SAFETY: the job outlives this call (the leader waits for our "done")
         let r = catch_unwind(AssertUnwindSafe(|| unsafe { (*job)(index) }));
         if r.is_err() {
             s.poisoned.store(true, Ordering::SeqCst);
@@ -307,6 +311,7 @@ pub struct Disjoint<T> {
 
 // SAFETY: members only touch disjoint parts (or only read), as the callers promise.
 unsafe impl<T: Send> Sync for Disjoint<T> {}
+// SAFETY: as for `Sync`: the pointer is shared for one job, within which parts are disjoint.
 unsafe impl<T: Send> Send for Disjoint<T> {}
 
 impl<T> Disjoint<T> {
