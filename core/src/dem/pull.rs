@@ -71,7 +71,7 @@ pub fn pull(law: ContactLaw, s: &PullSetup) -> Result<PullResult, EngineError> {
     let reach = law.reach(0.5 * s.radius);
     let start = -0.25 * s.depth;
     let end = -(reach + 0.25 * s.depth).max(2.0 * reach);
-    let mut sim = pair_at_rest(law, s, start, reach);
+    let mut sim = pair_at_rest(law, s, reach);
     let mut series = Vec::with_capacity(2 * s.steps + 2);
     for (from, to, loading) in [(start, s.depth, true), (s.depth, end, false)] {
         for k in 0..=s.steps {
@@ -88,13 +88,12 @@ pub fn pull(law: ContactLaw, s: &PullSetup) -> Result<PullResult, EngineError> {
     Ok(summarise(series))
 }
 
-/// Two spheres at rest, touching along x at overlap `overlap`, with a skin that covers the
-/// whole cycle (so the pair stays listed).
-fn pair_at_rest(law: ContactLaw, s: &PullSetup, overlap: f64, reach: f64) -> Simulation {
+/// Two spheres at rest (placed by [`force_at`] before every evaluation), with a skin that
+/// covers the whole cycle (so the pair stays listed).
+fn pair_at_rest(law: ContactLaw, s: &PullSetup, reach: f64) -> Simulation {
     let mut p = Particles::default();
-    let half = s.radius - 0.5 * overlap;
-    p.push(Vec3::new(-half, 0.0, 0.0), s.radius, s.density, 0);
-    p.push(Vec3::new(half, 0.0, 0.0), s.radius, s.density, 0);
+    p.push(Vec3::zeros(), s.radius, s.density, 0);
+    p.push(Vec3::zeros(), s.radius, s.density, 0);
     let skin = 2.0 * (s.depth + reach) + 0.1 * s.radius;
     let mut sim = Simulation::new(
         p,
