@@ -2,6 +2,8 @@
 //! mass 1, G = 1), written to a CSV for the peers, and talus's fields timed on them.
 //!
 //! `cargo run --release --example gravity_bed -- --grains 3000 --write bodies.csv`
+//! (`--field fmm` times one field only, the direct reference is still computed;
+//! `--order P --theta T --leaf L` set the fmm's parameters, defaults otherwise).
 //!
 //! Prints `talus_<field>_ms_per_eval` (best of several repetitions) and
 //! `talus_<field>_rms_error` (rms relative force error against direct summation, on every
@@ -9,6 +11,11 @@
 //! `tree` and `fmm` at their defaults.
 
 use std::io::Write;
+
+/// The allocator of the `talus` binary (see src/main.rs), so that the bed times what a run gets.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::Instant;
 use talus::core::dem::field::Field;
 use talus::core::dem::particles::{Particles, Vec3};
@@ -59,6 +66,16 @@ fn main() {
     };
     let n: usize = value("--grains").map_or(3000, |v| v.parse().expect("--grains N"));
     let p = uniform_ball(n);
+    let mut fmm = Fmm::new(1.0);
+    if let Some(v) = value("--order") {
+        fmm.order = v.parse().expect("--order P");
+    }
+    if let Some(v) = value("--theta") {
+        fmm.opening_angle = v.parse().expect("--theta T");
+    }
+    if let Some(v) = value("--leaf") {
+        fmm.leaf_size = v.parse().expect("--leaf L");
+    }
     if let Some(path) = value("--write") {
         let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("bodies file"));
         writeln!(f, "m,x,y,z").unwrap();
@@ -73,12 +90,13 @@ fn main() {
         (0..2000).map(|k| k * (n / 2000)).collect()
     };
     let reference = direct_at(&p, &sinks);
-    let mut fields: Vec<(&str, Box<dyn Field>)> = vec![
-        ("tree", Box::new(Tree::new(1.0))),
-        ("fmm", Box::new(Fmm::new(1.0))),
-    ];
+    let mut fields: Vec<(&str, Box<dyn Field>)> =
+        vec![("tree", Box::new(Tree::new(1.0))), ("fmm", Box::new(fmm))];
     if n <= FULL_DIRECT {
         fields.insert(0, ("direct", Box::new(Direct::new(1.0))));
+    }
+    if let Some(only) = value("--field") {
+        fields.retain(|(name, _)| name == only);
     }
     println!("grains {n}");
     println!("threads {}", rayon::current_num_threads());

@@ -49,6 +49,25 @@ fn fmm_matches_direct_and_converges_with_order() {
     assert!(last < 1e-5, "order 9: {last}");
 }
 
+/// With every pair summed directly (a tiny opening angle), the only error left is that of
+/// the single-precision near sums: about 1e-7, and below 2e-6 rms, as `near` promises.
+#[test]
+fn fmm_near_sums_carry_single_precision() {
+    let mut p = ball(1000, 5);
+    // far from the origin: the sums are taken about the root's centre, not about zero
+    p.position
+        .iter_mut()
+        .for_each(|x| *x += Vec3::new(1.0e4, -3.0e3, 0.5));
+    let exact = field(&Direct::new(1.0), &p);
+    let all_near = Fmm {
+        opening_angle: 1e-6,
+        ..Fmm::new(1.0)
+    };
+    let err = rms_relative(&field(&all_near, &p), &exact);
+    assert!(err < 2e-6, "rms relative error {err}");
+    assert!(err > 0.0, "the near sums should not be exact in f32");
+}
+
 /// The potential energy agrees with the pair sum, and the field's net force and torque
 /// vanish (every near pair is summed from both sides, every far interaction feeds both
 /// cells): Σ m a and Σ m x × a are small against Σ m |a| and Σ m |x||a|.
@@ -96,7 +115,8 @@ fn fmm_does_not_depend_on_threads() {
     assert_eq!(run(1), run(2));
 }
 
-/// No grains, one grain, two grains (exact), and two grains at one place (no NaN).
+/// No grains, one grain, two grains (to the f32 precision of the near sums), and two grains
+/// at one place (no NaN).
 #[test]
 fn fmm_degenerate_inputs() {
     let f = Fmm::new(1.0);
@@ -107,7 +127,7 @@ fn fmm_degenerate_inputs() {
     p.push(Vec3::new(-0.7, 0.0, 0.0), 0.1, 1.0, 0);
     let a = field(&f, &p);
     let expected = p.mass[1] / 1.0;
-    assert!((a[0].x + expected).abs() < 1e-14 * expected, "{:?}", a[0]);
+    assert!((a[0].x + expected).abs() < 1e-6 * expected, "{:?}", a[0]);
     p.position[1] = p.position[0];
     assert!(
         field(&f, &p)

@@ -104,8 +104,9 @@ pub struct Tables {
     factorial: Vec<f64>,
     /// (−1)^|n| per term.
     pub sign: Vec<f64>,
-    /// Per term of degree ≥ 1: the axis and the index of n − e_axis (the first non-zero axis).
-    lower: Vec<(usize, usize)>,
+    /// Per term of degree ≥ 1: the axis, the index of n − e_axis (the first non-zero axis)
+    /// and 1/n_axis.
+    lower: Vec<(usize, usize, f64)>,
     /// Recurrence of the Taylor coefficients: per term, the index of n − e_i and of n − 2e_i
     /// for each axis i, or [`Tables::len`] (a slot that holds zero) where they do not exist,
     /// and the two coefficients −(2|n| − 1)/|n| and −(|n| − 1)/|n|.
@@ -210,7 +211,7 @@ impl Tables {
         for &n in &terms {
             let axis = (0..3).find(|&i| n[i] > 0).unwrap_or(0);
             let lower = minus(n, axis, 1).map_or(0, |m| self.at(m));
-            self.lower.push((axis, lower));
+            self.lower.push((axis, lower, 1.0 / n[axis].max(1) as f64));
             let none = self.terms.len();
             let once = [0, 1, 2].map(|i| minus(n, i, 1).map_or(none, |m| self.at(m)));
             let twice = [0, 1, 2].map(|i| minus(n, i, 2).map_or(none, |m| self.at(m)));
@@ -252,8 +253,8 @@ impl Tables {
     pub fn powers(&self, t: [f64; 3], out: &mut [f64]) {
         out[0] = 1.0;
         for k in 1..self.len() {
-            let (axis, lower) = self.lower[k];
-            out[k] = out[lower] * t[axis] / self.terms[k][axis] as f64;
+            let (axis, lower, inv) = self.lower[k];
+            out[k] = out[lower] * t[axis] * inv;
         }
     }
 

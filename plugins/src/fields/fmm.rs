@@ -7,12 +7,14 @@
 //! Two cells A, B interact through their expansions when r_A + r_B < θ |z_A − z_B|, with r the
 //! radius of the smallest sphere about the centre of mass that holds every grain of the cell;
 //! the relative force error then falls roughly as θ^p with the order p. The walk lists the
-//! cell pairs in one fixed order; the far and near fields then run per sink cell in parallel,
-//! each cell summing its partners in list order, so the result does not depend on the number
-//! of threads.
+//! cell pairs in one fixed order; the far field then runs per sink cell and the near field
+//! per leaf in parallel, each summing its partners in list order, so the result does not
+//! depend on the number of threads. The near sums run in single precision with double
+//! accumulation (`near`), which adds a relative force error of about 1e-6.
 
 use super::cartesian::{F64x8, LaneKernels, Tables};
 use super::direct::Sources;
+use super::near::{NearBuffer, add_near_sums};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use talus_core::dem::field::Field;
@@ -79,6 +81,8 @@ struct Cell {
     /// children: `first_child..first_child + child_count` of the cell list
     first_child: usize,
     child_count: usize,
+    /// the leaves under this cell (itself for a leaf): `Octree::leaves[leaf_span.0..leaf_span.1]`
+    leaf_span: (usize, usize),
 }
 
 impl Cell {
@@ -95,6 +99,8 @@ impl Cell {
 struct Octree {
     cells: Vec<Cell>,
     order: Vec<usize>,
+    /// the leaves in tree order
+    leaves: Vec<usize>,
     src: Sources,
     multipoles: Vec<f64>,
     locals: Vec<f64>,
@@ -119,8 +125,10 @@ impl Octree {
                 end: p.len(),
                 first_child: 0,
                 child_count: 0,
+                leaf_span: (0, 0),
             }],
             order: (0..p.len()).collect(),
+            leaves: Vec::new(),
             src: Sources::default(),
             multipoles: Vec::new(),
             locals: Vec::new(),
@@ -136,10 +144,28 @@ impl Octree {
             next += 1;
         }
         t.src = Sources::gather(p, t.order.iter().copied());
-        t.multipoles = vec![0.0; t.cells.len() * terms];
+        // one extra row of zeros: the massless source that pads a short pass of lanes
+        t.multipoles = vec![0.0; (t.cells.len() + 1) * terms];
         t.locals = vec![0.0; t.cells.len() * terms];
         t.measure_cells();
+        t.list_leaves();
         t
+    }
+
+    /// The leaves in tree order, and the run of them under every cell (a cell's grains are
+    /// one stretch of the tree order, tiled by the leaves under it).
+    fn list_leaves(&mut self) {
+        self.leaves = (0..self.cells.len())
+            .filter(|&c| self.cells[c].is_leaf())
+            .collect();
+        self.leaves.sort_unstable_by_key(|&c| self.cells[c].start);
+        let starts: Vec<usize> = self.leaves.iter().map(|&c| self.cells[c].start).collect();
+        for c in &mut self.cells {
+            c.leaf_span = (
+                starts.partition_point(|&s| s < c.start),
+                starts.partition_point(|&s| s < c.end),
+            );
+        }
     }
 
     fn split(
@@ -172,6 +198,7 @@ impl Octree {
                 end: pos + bucket.len(),
                 first_child: 0,
                 child_count: 0,
+                leaf_span: (0, 0),
             });
             boxes.push((child_centre, 0.5 * size, depth + 1));
             pos += bucket.len();
@@ -330,14 +357,14 @@ impl Octree {
                     let z = cells[b as usize].centre;
                     [sink[0] - z[0], sink[1] - z[1], sink[2] - z[2]]
                 };
-                let moments = |b: u32| &multipoles[b as usize * n..(b as usize + 1) * n];
                 match tab.lane_kernels() {
-                    Some(kernels) => m2l_in_lanes(kernels, n, list, &offset, &moments, local),
+                    Some(kernels) => m2l_in_lanes(kernels, n, list, &offset, multipoles, local),
                     None => {
                         let (mut d, mut taylor) = (vec![0.0; n], vec![0.0; n + 1]);
                         for &b in list {
                             tab.derivatives(offset(b), &mut taylor, &mut d);
-                            tab.m2l_sink_by_table(&d, moments(b), local);
+                            let moments = &multipoles[b as usize * n..(b as usize + 1) * n];
+                            tab.m2l_sink_by_table(&d, moments, local);
                         }
                     }
                 }
@@ -382,35 +409,84 @@ impl Octree {
         out
     }
 
-    /// The near field: for every cell with direct partners, the sums over their grains for
-    /// each of its own grains (cells in parallel; each cell's sums in a fixed order, so the
-    /// result does not depend on the number of threads), added to `out` in cell order.
+    /// The near field: every leaf gathers the grains of its direct partners (those of its
+    /// ancestors' near pairs included) into one buffer and sums it for each of its own grains,
+    /// in f32 about the root's centre of mass (see `near`), adding to its own stretch of `out`.
+    /// Leaves run in parallel, each in a fixed order, so the result does not depend on the
+    /// number of threads.
     fn near_field(&self, near: &[(u32, u32)], eps2: f64, out: &mut [[f64; 4]]) {
-        let partners = partners_by_cell(near, self.cells.len());
-        let sinks: Vec<usize> = (0..self.cells.len())
-            .filter(|&c| !partners[c].is_empty())
+        let (first, ranges) = self.near_ranges_by_leaf(near);
+        let grains = NearBuffer::relative(&self.src, self.cells[0].centre);
+        let leaves: Vec<usize> = self
+            .leaves
+            .iter()
+            .copied()
+            .filter(|&c| first[c + 1] > first[c])
             .collect();
-        let sums: Vec<Vec<[f64; 4]>> = sinks
-            .par_iter()
-            .map_init(Sources::default, |buffer, &c| {
+        // every leaf's own stretch of `out` (the leaves tile the tree order)
+        let mut rest = out;
+        let mut offset = 0;
+        let mut jobs = Vec::with_capacity(leaves.len());
+        for &c in &leaves {
+            let cell = &self.cells[c];
+            let tail = std::mem::take(&mut rest);
+            let (_, from_leaf) = tail.split_at_mut(cell.start - offset);
+            let (mine, after) = from_leaf.split_at_mut(cell.end - cell.start);
+            jobs.push((c, mine));
+            rest = after;
+            offset = cell.end;
+        }
+        jobs.into_par_iter()
+            .for_each_init(NearBuffer::default, |buffer, (c, mine)| {
                 buffer.clear();
-                for &b in &partners[c] {
-                    let cb = &self.cells[b as usize];
-                    buffer.extend_from(&self.src, cb.start..cb.end);
+                for range in &ranges[first[c]..first[c + 1]] {
+                    buffer.extend(&grains, range.clone());
                 }
                 let cell = &self.cells[c];
-                (cell.start..cell.end)
-                    .map(|i| near_sum(buffer, [self.src.x[i], self.src.y[i], self.src.z[i]], eps2))
-                    .collect()
-            })
-            .collect();
-        for (&c, sum) in sinks.iter().zip(sums) {
-            for (o, v) in out[self.cells[c].start..].iter_mut().zip(sum) {
-                for (a, b) in o.iter_mut().zip(v) {
-                    *a += b;
+                add_near_sums(buffer, &grains, cell.start..cell.end, eps2 as f32, mine);
+            });
+    }
+}
+
+impl Octree {
+    /// The grains each leaf sums directly, as ranges of the tree order: a near pair (a, b)
+    /// gives b's grains to every leaf under a and a's grains to every leaf under b, in the
+    /// order of the near list (the walk meets each grain pair once, so they never overlap).
+    /// Returns the ranges of leaf c at `ranges[first[c]..first[c + 1]]`.
+    fn near_ranges_by_leaf(
+        &self,
+        near: &[(u32, u32)],
+    ) -> (Vec<usize>, Vec<std::ops::Range<usize>>) {
+        let leaves_under = |c: usize| {
+            let (from, to) = self.cells[c].leaf_span;
+            self.leaves[from..to].iter().copied()
+        };
+        let mut first = vec![0usize; self.cells.len() + 1];
+        for &(a, b) in near {
+            leaves_under(a as usize).for_each(|l| first[l + 1] += 1);
+            if a != b {
+                leaves_under(b as usize).for_each(|l| first[l + 1] += 1);
+            }
+        }
+        for c in 0..self.cells.len() {
+            first[c + 1] += first[c];
+        }
+        let mut next = first.clone();
+        let mut ranges = vec![0..0; first[self.cells.len()]];
+        let grains = |c: u32| self.cells[c as usize].start..self.cells[c as usize].end;
+        for &(a, b) in near {
+            for l in leaves_under(a as usize) {
+                ranges[next[l]] = grains(b);
+                next[l] += 1;
+            }
+            if a != b {
+                for l in leaves_under(b as usize) {
+                    ranges[next[l]] = grains(a);
+                    next[l] += 1;
                 }
             }
         }
+        (first, ranges)
     }
 }
 
@@ -430,27 +506,28 @@ fn partners_by_cell(pairs: &[(u32, u32)], cells: usize) -> Vec<Vec<u32>> {
 /// A sink's M2L from the sources `list`, eight per pass: the offsets and the multipoles go
 /// into the lanes (a short last pass is padded with massless sources at unit distance), the
 /// kernels run once per pass, and the lanes are summed into `local` in lane order.
-fn m2l_in_lanes<'m>(
+fn m2l_in_lanes(
     (derivatives, m2l): LaneKernels,
     n: usize,
     list: &[u32],
     offset: &dyn Fn(u32) -> [f64; 3],
-    moments: &dyn Fn(u32) -> &'m [f64],
+    multipoles: &[f64],
     local: &mut [f64],
 ) {
+    let padding = multipoles.len() / n - 1;
     let mut acc = vec![F64x8::default(); n];
     let (mut d, mut m) = (vec![F64x8::default(); n], vec![F64x8::default(); n]);
     for group in list.chunks(8) {
-        let mut r = [F64x8([1.0; 8]), F64x8::default(), F64x8::default()];
-        m.iter_mut().for_each(|v| *v = F64x8::default());
-        for (lane, &b) in group.iter().enumerate() {
-            let o = offset(b);
-            for axis in 0..3 {
-                r[axis].0[lane] = o[axis];
-            }
-            for (mk, &v) in m.iter_mut().zip(moments(b)) {
-                mk.0[lane] = v;
-            }
+        // each lane vector is built whole and stored once (lane-by-lane scalar stores would
+        // stall the kernel's vector loads that follow)
+        let rows: [usize; 8] =
+            std::array::from_fn(|k| group.get(k).map_or(padding, |&b| b as usize) * n);
+        let offsets: [[f64; 3]; 8] =
+            std::array::from_fn(|k| group.get(k).map_or([1.0, 0.0, 0.0], |&b| offset(b)));
+        let r: [F64x8; 3] =
+            std::array::from_fn(|axis| F64x8(std::array::from_fn(|k| offsets[k][axis])));
+        for (t, mk) in m.iter_mut().enumerate() {
+            *mk = F64x8(std::array::from_fn(|k| multipoles[rows[k] + t]));
         }
         derivatives(r, &mut d);
         m2l(&d, &m, &mut acc);
@@ -458,145 +535,6 @@ fn m2l_in_lanes<'m>(
     for (l, a) in local.iter_mut().zip(&acc) {
         *l += a.0.iter().sum::<f64>();
     }
-}
-
-/// SIMD width of the near sums (eight f64 lanes fill an AVX-512 register).
-const LANES: usize = 8;
-
-/// Σ_j m_j d_j / (r_j² + ε²)^{3/2} and Σ_j m_j / (r_j² + ε²)^{1/2} over the sources, d_j =
-/// x_j − x, skipping a source at exactly `x` (the grain itself). A hot kernel: fixed lanes of
-/// accumulators, so that the loop vectorises and its summation order is fixed.
-/// Uses the AVX-512 kernel ([`avx512::near_sum`]) where the CPU has it, the portable one
-/// otherwise.
-#[inline]
-fn near_sum(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F (checked just above).
-        return unsafe { avx512::near_sum(s, x, eps2) };
-    }
-    near_sum_portable(s, x, eps2)
-}
-
-/// The portable near sum (see [`near_sum`]): plain f64 arithmetic with a square root and a
-/// division per pair.
-#[inline]
-fn near_sum_portable(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
-    let n = s.x.len();
-    let (xs, ys, zs, ms) = (&s.x[..n], &s.y[..n], &s.z[..n], &s.m[..n]);
-    let mut acc = [[0.0f64; LANES]; 4];
-    let full = n / LANES * LANES;
-    for c in (0..full).step_by(LANES) {
-        let w = c..c + LANES;
-        let (px, py, pz, pm): (&[f64; LANES], &[f64; LANES], &[f64; LANES], &[f64; LANES]) = (
-            xs[w.clone()].try_into().unwrap(),
-            ys[w.clone()].try_into().unwrap(),
-            zs[w.clone()].try_into().unwrap(),
-            ms[w].try_into().unwrap(),
-        );
-        for l in 0..LANES {
-            let t = pair_term([px[l], py[l], pz[l]], x, eps2);
-            acc[0][l] += t[0] * pm[l];
-            acc[1][l] += t[1] * pm[l];
-            acc[2][l] += t[2] * pm[l];
-            acc[3][l] += t[3] * pm[l];
-        }
-    }
-    let mut out = acc.map(|lanes| lanes.iter().sum::<f64>());
-    for j in full..n {
-        let t = pair_term([xs[j], ys[j], zs[j]], x, eps2);
-        for (o, v) in out.iter_mut().zip(t) {
-            *o += v * ms[j];
-        }
-    }
-    out
-}
-
-/// The near sum in AVX-512 intrinsics: 1/r from the hardware estimate (`vrsqrt14pd`,
-/// relative error below 2⁻¹⁴) refined by two Newton steps y ← y (3/2 − r² y²/2), which
-/// leaves an error of a few units in the last place at a fraction of the cost of a square
-/// root and a division. Eight sources per step, the tail by masked loads; the lanes are
-/// reduced in a fixed order, so the result does not depend on threads.
-#[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::Sources;
-    use std::arch::x86_64::*;
-
-    /// See [`super::near_sum`].
-    ///
-    /// # Safety
-    /// The CPU must support AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn near_sum(s: &Sources, x: [f64; 3], eps2: f64) -> [f64; 4] {
-        let n = s.x.len();
-        assert!(s.y.len() == n && s.z.len() == n && s.m.len() == n);
-        let (x0, y0, z0) = (
-            _mm512_set1_pd(x[0]),
-            _mm512_set1_pd(x[1]),
-            _mm512_set1_pd(x[2]),
-        );
-        let (soft, tiny) = (_mm512_set1_pd(eps2), _mm512_set1_pd(1e-300));
-        let (half, three_halves) = (_mm512_set1_pd(0.5), _mm512_set1_pd(1.5));
-        let zero = _mm512_setzero_pd();
-        let (mut ax, mut ay, mut az, mut ap) = (zero, zero, zero, zero);
-        let mut c = 0;
-        while c < n {
-            let lanes: __mmask8 = if n - c >= 8 {
-                0xff
-            } else {
-                (1u8 << (n - c)) - 1
-            };
-            // SAFETY: the mask covers only indices c..n of slices of length n.
-            let (px, py, pz, pm) = unsafe {
-                (
-                    _mm512_maskz_loadu_pd(lanes, s.x.as_ptr().add(c)),
-                    _mm512_maskz_loadu_pd(lanes, s.y.as_ptr().add(c)),
-                    _mm512_maskz_loadu_pd(lanes, s.z.as_ptr().add(c)),
-                    _mm512_maskz_loadu_pd(lanes, s.m.as_ptr().add(c)),
-                )
-            };
-            let (dx, dy, dz) = (
-                _mm512_sub_pd(px, x0),
-                _mm512_sub_pd(py, y0),
-                _mm512_sub_pd(pz, z0),
-            );
-            let d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-            let r2 = _mm512_max_pd(_mm512_add_pd(d2, soft), tiny);
-            let h = _mm512_mul_pd(half, r2);
-            let mut inv = _mm512_rsqrt14_pd(r2);
-            for _ in 0..2 {
-                let t = _mm512_fnmadd_pd(h, _mm512_mul_pd(inv, inv), three_halves);
-                inv = _mm512_mul_pd(inv, t);
-            }
-            // a source at the grain itself (and the masked tail) contributes nothing
-            let apart = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d2, zero) & lanes;
-            let inv = _mm512_maskz_mov_pd(apart, inv);
-            let um = _mm512_mul_pd(inv, pm);
-            let w = _mm512_mul_pd(_mm512_mul_pd(inv, inv), um);
-            ax = _mm512_fmadd_pd(dx, w, ax);
-            ay = _mm512_fmadd_pd(dy, w, ay);
-            az = _mm512_fmadd_pd(dz, w, az);
-            ap = _mm512_add_pd(ap, um);
-            c += 8;
-        }
-        [
-            _mm512_reduce_add_pd(ax),
-            _mm512_reduce_add_pd(ay),
-            _mm512_reduce_add_pd(az),
-            _mm512_reduce_add_pd(ap),
-        ]
-    }
-}
-
-/// d/r³ and 1/r (softened) for the source at `y` seen from `x`; zero for `y = x`.
-#[inline(always)]
-fn pair_term(y: [f64; 3], x: [f64; 3], eps2: f64) -> [f64; 4] {
-    let (dx, dy, dz) = (y[0] - x[0], y[1] - x[1], y[2] - x[2]);
-    let d2 = dx * dx + dy * dy + dz * dz;
-    let inv = 1.0 / (d2 + eps2).max(1e-300).sqrt();
-    let inv = if d2 > 0.0 { inv } else { 0.0 };
-    let inv3 = inv * inv * inv;
-    [dx * inv3, dy * inv3, dz * inv3, inv]
 }
 
 impl Fmm {
@@ -661,38 +599,5 @@ inventory::submit! {
             ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
         ],
         example: "model = \"fmm\"\ngravitational_constant = 0.3183098861837907\norder = 4\nopening_angle = 0.5\nleaf_size = 32\nsoftening = 0.0\nrefresh_every = 1",
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The dispatched near sum (AVX-512 where the CPU has it) equals the portable one to a
-    /// few units in the last place, skips the grain itself, and handles every tail length.
-    #[test]
-    fn near_sum_kernels_agree() {
-        for n in [0, 1, 7, 8, 9, 23] {
-            let mut s = Sources::default();
-            for k in 0..n {
-                let f = k as f64;
-                s.x.push((1.3 * f).sin());
-                s.y.push((0.7 * f).cos());
-                s.z.push((2.9 * f).sin());
-                s.m.push(1.0 + 0.1 * f);
-            }
-            let x = if n > 0 {
-                [s.x[0], s.y[0], s.z[0]]
-            } else {
-                [0.1; 3]
-            };
-            for eps2 in [0.0, 1e-4] {
-                let (fast, slow) = (near_sum(&s, x, eps2), near_sum_portable(&s, x, eps2));
-                for (a, b) in fast.iter().zip(slow) {
-                    assert!((a - b).abs() <= 1e-13 * (1.0 + b.abs()), "{n}: {a} vs {b}");
-                    assert!(a.is_finite());
-                }
-            }
-        }
     }
 }

@@ -5,5 +5,6 @@ pub mod cartesian;
 pub mod direct;
 pub mod fmm;
 mod multi_index;
+mod near;
 pub mod tree;
 pub mod uniform;
