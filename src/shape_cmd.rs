@@ -38,7 +38,7 @@ fn averaged(shape: &dyn Shape, spin: f64) -> Result<[f64; 3], ConfigError> {
     shape.averaged_stress(spin).ok_or_else(|| {
         ConfigError::new(
             "shape",
-            format!("{} has no closed-form averaged stress", shape.label()),
+            format!("{} cannot compute its averaged stress", shape.label()),
         )
     })
 }
@@ -51,6 +51,7 @@ fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Valu
         serde_json::to_value(shape).unwrap_or(Value::Null),
     );
     m.insert("axes_equal_volume".into(), json!(shape.ellipsoid_axes()));
+    m.insert("shape_facts".into(), shape.describe());
     m.insert("core".into(), Value::Null);
     m
 }

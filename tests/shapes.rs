@@ -3,6 +3,8 @@
 
 use serde_json::Value;
 use talus::core::shape::{ellipsoid_averaged_stress, gravity_coefficients};
+use talus::plugins::shapes::obj::obj_text;
+use talus::plugins::shapes::polyhedron::icosphere;
 mod common;
 use common::{assert_fails_with, talus};
 
@@ -154,6 +156,114 @@ fn bad_shapes_are_clear_errors() {
         ),
     ] {
         let cfg = study(&dir, "bad.toml", text);
+        assert_fails_with(
+            &[
+                "analytic",
+                "critical-spin",
+                "--config",
+                &cfg,
+                "--cohesion",
+                "0.1",
+            ],
+            &needles,
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A level-2 icosphere mesh (320 faces) in an OBJ file beside the study, its vertices
+/// mapped by `map`.
+fn mesh_file(dir: &std::path::Path, name: &str, map: impl Fn([f64; 3]) -> [f64; 3]) {
+    std::fs::create_dir_all(dir).unwrap();
+    let (v, f) = icosphere(2);
+    let v: Vec<[f64; 3]> = v.into_iter().map(map).collect();
+    std::fs::write(dir.join(name), obj_text(&v, &f, "test mesh")).unwrap();
+}
+
+/// A mesh of the sphere, named relative to its study file and read from another directory,
+/// gives the sphere's averaged stress (−4/15 + Ω²/5 along x and y, −4/15 along z) to its
+/// faceting error, its facts in `shape_facts`, and the homogeneous upper-bound spin of the
+/// sphere shape.
+#[test]
+fn a_mesh_study_reads_its_file_beside_it() {
+    let dir = std::env::temp_dir().join(format!("talus-mesh-{}", std::process::id()));
+    mesh_file(&dir.join("meshes"), "ball.obj", |d| {
+        d.map(|x| 3.0 * x + 1.0)
+    });
+    let body =
+        "friction_angle_deg = 35.0\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n";
+    let mesh = study(
+        &dir,
+        "mesh.toml",
+        &format!("{body}[shape]\nmodel = \"mesh\"\nfile = \"meshes/ball.obj\"\nscale = 2.0\n"),
+    );
+    let sphere = study(
+        &dir,
+        "sphere.toml",
+        &format!("{body}[shape]\nmodel = \"sphere\"\n"),
+    );
+    let spin = 0.6;
+    let b = json(&[
+        "analytic", "bounds", "--config", &mesh, "--spin", "0.6", "--json",
+    ]);
+    let mut got: Vec<f64> = b["shell"]["average_principal_stress"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let z = -4.0 / 15.0;
+    let xy = z + spin * spin / 5.0;
+    for (g, w) in got.iter().zip([z, xy, xy]) {
+        assert!((g - w).abs() < 1e-4, "{got:?}");
+    }
+    let facts = &b["shape_facts"];
+    assert_eq!(facts["faces"], 320);
+    // radius 3 mesh units (a little less: the faceted ball is inscribed), scale 2
+    let r = facts["equal_volume_radius"].as_f64().unwrap();
+    assert!(r < 6.0 && r > 5.9, "{r}");
+    let spins = |cfg: &str| {
+        json(&["analytic", "critical-spin", "--config", cfg, "--json"])["shell"]["upper_bound_spin"]
+            .as_f64()
+            .unwrap()
+    };
+    let (from_mesh, from_sphere) = (spins(&mesh), spins(&sphere));
+    assert!(
+        (from_mesh - from_sphere).abs() < 1e-3,
+        "{from_mesh} vs {from_sphere}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_meshes_are_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("talus-badmesh-{}", std::process::id()));
+    mesh_file(&dir, "tilted.obj", |d| {
+        let p = [1.4 * d[0], d[1], 0.7 * d[2]];
+        [p[0], 0.8 * p[1] - 0.6 * p[2], 0.6 * p[1] + 0.8 * p[2]]
+    });
+    let (v, f) = icosphere(1);
+    std::fs::write(
+        dir.join("open.obj"),
+        obj_text(&v, &f[1..], "one face missing"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("text.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    for (file, needles) in [
+        ("missing.obj", vec!["shape", "missing.obj", "cannot read"]),
+        (
+            "open.obj",
+            vec!["shape", "open.obj", "edge between vertices"],
+        ),
+        ("tilted.obj", vec!["shape", "tilted.obj", "principal axis"]),
+        ("text.obj", vec!["text.obj line 2", "outside 1..=1"]),
+    ] {
+        let cfg = study(
+            &dir,
+            "bad.toml",
+            &format!("[shape]\nmodel = \"mesh\"\nfile = \"{file}\"\n"),
+        );
         assert_fails_with(
             &[
                 "analytic",

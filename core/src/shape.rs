@@ -32,9 +32,9 @@ pub trait Shape: Send + Sync + Debug {
     /// that are ellipsoids; `None` otherwise.
     fn ellipsoid_axes(&self) -> Option<[f64; 3]>;
 
-    /// The volume-averaged stress of the homogeneous body spinning at `spin` about z, as
-    /// principal values along x, y, z (normalised, tension positive); `None` if the shape has
-    /// no closed form for it.
+    /// The volume-averaged stress of the homogeneous body spinning at `spin` about z, as its
+    /// three principal values (along x, y, z for an ellipsoid; normalised, tension positive);
+    /// `None` if the shape cannot compute it.
     fn averaged_stress(&self, spin: f64) -> Option<[f64; 3]> {
         let axes = self.ellipsoid_axes()?;
         Some(ellipsoid_averaged_stress(axes, spin))
@@ -43,6 +43,20 @@ pub trait Shape: Send + Sync + Debug {
     /// Extra checks beyond the registry's ranges.
     fn validate(&self) -> Result<(), String> {
         Ok(())
+    }
+
+    /// Read the files the shape names, relative paths taken from `base` (the directory of
+    /// the study file); called once after the shape is built from its table and before any
+    /// other method. `Err` is a message for the user: the file, what is wrong, the fix.
+    fn load_files(&mut self, base: &std::path::Path) -> Result<(), String> {
+        let _ = base;
+        Ok(())
+    }
+
+    /// Facts about the shape for the output (volume, vertices, ...), as a JSON object;
+    /// `Null` when there is nothing beyond its table.
+    fn describe(&self) -> serde_json::Value {
+        serde_json::Value::Null
     }
 }
 

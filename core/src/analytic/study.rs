@@ -141,11 +141,18 @@ impl AnalyticFile {
     /// Read and validate a study file. Errors name the file and the key.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let table = config::read_toml_file(path)?;
-        Self::from_table(&table).map_err(|e| e.in_file(path))
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_table_in(&table, base).map_err(|e| e.in_file(path))
     }
 
-    /// Validate and build from a parsed TOML table.
+    /// Validate and build from a parsed TOML table, files it names relative to the current
+    /// directory.
     pub fn from_table(t: &toml::Table) -> Result<Self, ConfigError> {
+        Self::from_table_in(t, Path::new("."))
+    }
+
+    /// Validate and build from a parsed TOML table, files it names relative to `base`.
+    pub fn from_table_in(t: &toml::Table, base: &Path) -> Result<Self, ConfigError> {
         reject_unknown_keys(t, "", TOP_KEYS)?;
         let mut out = AnalyticFile {
             friction_angle_deg: optional_number(t, "friction_angle_deg", "", FRICTION_ANGLE_RANGE)?,
@@ -191,9 +198,12 @@ impl AnalyticFile {
             out.figures = parse_figures(v)?;
         }
         if let Some(v) = t.get("shape") {
-            let shape =
+            let mut shape =
                 config::build_plugin::<dyn crate::shape::Shape>(Category::Shape, v, "shape")?;
             shape.validate().map_err(|m| ConfigError::new("shape", m))?;
+            shape
+                .load_files(base)
+                .map_err(|m| ConfigError::new("shape", m))?;
             out.shape = Some(shape);
         }
         Ok(out)
