@@ -1,18 +1,22 @@
 #!/bin/sh
 # Self-gravity side by side: talus's direct, tree and fmm fields against REBOUND's tree
 # (theta 0.5, quadrupoles) and direct sum on the same bodies (N uniform in a ball).
-#   benches/gravity/compare.sh [--grains N ...] [--threads T]
+#   benches/gravity/compare.sh [--grains N ...] [--threads T] [--rounds K]
 # Needs python3 with `rebound` (pip install rebound); installs nothing. One thread by default
-# (REBOUND's tree is serial); prints per N the ms per evaluation and the ratios.
+# (REBOUND's tree is serial). Per N it alternates talus and REBOUND K times (default 3: the
+# machine is shared and its speed drifts between runs) and prints each round's ms per
+# evaluation, then the median of the rounds' ratios.
 set -eu
 cd "$(dirname "$0")/../.."
 GRAINS=""
 THREADS=1
+ROUNDS=3
 while [ $# -gt 0 ]; do
   case "$1" in
     --grains) GRAINS="$GRAINS $2"; shift 2 ;;
     --threads) THREADS="$2"; shift 2 ;;
-    *) echo "usage: $0 [--grains N ...] [--threads T]" >&2; exit 2 ;;
+    --rounds) ROUNDS="$2"; shift 2 ;;
+    *) echo "usage: $0 [--grains N ...] [--threads T] [--rounds K]" >&2; exit 2 ;;
   esac
 done
 [ -n "$GRAINS" ] || GRAINS="3000 30000 300000"
@@ -25,15 +29,29 @@ BED=target/release/examples/gravity_bed
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 for N in $GRAINS; do
-  RAYON_NUM_THREADS=$THREADS "$BED" --grains "$N" --write "$WORK/bodies.csv" > "$WORK/talus.txt"
-  OMP_NUM_THREADS=1 python3 benches/gravity/rebound_eval.py "$WORK/bodies.csv" 0.5 > "$WORK/rebound.txt"
-  cat "$WORK/talus.txt" "$WORK/rebound.txt"
-  awk '
-    { v[$1] = $2 }
+  : > "$WORK/rounds.txt"
+  for R in $(seq "$ROUNDS"); do
+    if [ "$R" = 1 ]; then
+      RAYON_NUM_THREADS=$THREADS "$BED" --grains "$N" --write "$WORK/bodies.csv" > "$WORK/talus.txt"
+    else
+      RAYON_NUM_THREADS=$THREADS "$BED" --grains "$N" --field fmm > "$WORK/talus.txt"
+    fi
+    OMP_NUM_THREADS=1 python3 benches/gravity/rebound_eval.py "$WORK/bodies.csv" 0.5 > "$WORK/rebound.txt"
+    if [ "$R" = 1 ]; then cat "$WORK/talus.txt" "$WORK/rebound.txt"; fi
+    awk -v r="$R" '
+      { v[$1] = $2 }
+      END {
+        printf "round %s talus_fmm_ms_per_eval %s rebound_tree_ms_per_eval %s ratio %.2f\n", r,
+          v["talus_fmm_ms_per_eval"], v["rebound_tree_ms_per_eval"],
+          v["rebound_tree_ms_per_eval"] / v["talus_fmm_ms_per_eval"]
+      }' "$WORK/talus.txt" "$WORK/rebound.txt" | tee -a "$WORK/rounds.txt"
+  done
+  sort -n -k8 "$WORK/rounds.txt" | awk '
+    { fmm[NR] = $4; reb[NR] = $6; ratio[NR] = $8 }
     END {
-      printf "talus_ms_per_eval %s (fmm)\nrebound_ms_per_eval %s (tree)\nratio %.2f (rebound tree / talus fmm)\n",
-        v["talus_fmm_ms_per_eval"], v["rebound_tree_ms_per_eval"],
-        v["rebound_tree_ms_per_eval"] / v["talus_fmm_ms_per_eval"]
-    }' "$WORK/talus.txt" "$WORK/rebound.txt"
+      m = int((NR + 1) / 2)
+      printf "talus_ms_per_eval %s (fmm, median round)\nrebound_ms_per_eval %s (tree)\nratio %.2f (rebound tree / talus fmm, median of %d rounds)\n",
+        fmm[m], reb[m], ratio[m], NR
+    }'
   echo
 done
