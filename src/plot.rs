@@ -2,6 +2,7 @@
 //! series, written as both SVG and PNG (no system font needed: DejaVu Sans is embedded).
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -136,6 +137,41 @@ fn emptiest_corner(
     }
 }
 
+/// The outer part of a bold curve, about three pixels wide: one-pixel polylines shifted over
+/// a circle of one pixel's radius (the caller draws the centre line, which carries the
+/// legend). A single wide stroke is drawn segment by segment, and on a dense curve the
+/// segments' square ends make bumps and kinks that the data do not have.
+fn draw_bold_rim<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64)],
+    c: RGBColor,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let per_x = (xr.end - xr.start) / (px.end - px.start).max(1) as f64;
+    let per_y = (yr.end - yr.start) / (py.end - py.start).max(1) as f64;
+    let rim = [
+        (1.0, 0.0),
+        (-1.0, 0.0),
+        (0.0, 1.0),
+        (0.0, -1.0),
+        (0.7, 0.7),
+        (-0.7, 0.7),
+        (0.7, -0.7),
+        (-0.7, -0.7),
+    ];
+    for (dx, dy) in rim {
+        let shifted = pts.iter().map(|&(x, y)| (x + dx * per_x, y + dy * per_y));
+        chart
+            .draw_series(LineSeries::new(shifted, c.stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
@@ -167,7 +203,10 @@ where
             .filter(|p| p.0.is_finite() && p.1.is_finite() && p.1 >= y0 && p.1 <= y1)
             .collect();
         let anno = match s.stroke {
-            Stroke::Bold => chart.draw_series(LineSeries::new(pts, c.stroke_width(3))),
+            Stroke::Bold => {
+                draw_bold_rim(&mut chart, &pts, c)?;
+                chart.draw_series(LineSeries::new(pts, c.stroke_width(1)))
+            }
             Stroke::Thin => chart.draw_series(LineSeries::new(pts, c.stroke_width(1))),
             Stroke::Dashed => {
                 chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))
