@@ -37,7 +37,7 @@ pub fn hertz_stiffness_for_overlap(
 /// estimate: a cohesive contact pulls with F = π a² σ_yy (seed eq. 21, equal spheres), so the
 /// aggregate's isotropic tensile strength is σ_t = (1 − ε) Z σ_yy / 4; the MC uniaxial tensile
 /// strength is σ_t = 2 c cos φ / (1 + sin φ). Hence σ_yy = 8 c cos φ / ((1 − ε) Z (1 + sin φ)).
-/// A crude, order-unity estimate: the virtual laboratory measures c(σ_yy) itself (`docs/lab.md`;
+/// A crude, order-unity estimate: the virtual laboratory measures c(σ_yy) itself (`docs/guide/lab.md`;
 /// for the quick preset's law it measured c ≈ 0.4 σ_yy where this estimate gives 1.3-1.4 σ_yy,
 /// `results/calibration-quick/`).
 pub fn tensile_strength_for_cohesion(
