@@ -18,9 +18,8 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use talus::core::dem::config::build_contact_law;
-use talus::core::dem::contact::{CohesionModel, ContactWork};
 use talus::core::dem::pull::{PullSetup, pull};
-use talus::core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+use talus::core::prelude::*;
 use talus_plugins as _; // the shipped normal model
 
 /// A pendular liquid bridge.

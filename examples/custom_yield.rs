@@ -11,9 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 use talus::core::analytic::study::AnalyticFile;
-use talus::core::registry::{Category, PluginDescriptor};
-use talus::core::stress::PrincipalStresses;
-use talus::core::yield_criterion::YieldCriterion;
+use talus::core::prelude::*;
 use talus_plugins as _; // the shipped plugins (layouts) are used too
 
 /// The Matsuoka-Nakai criterion (no parameters of its own).

@@ -2,8 +2,7 @@
 //! same pull as Sánchez & Scheeres (π a² σ_yy), weaker between unequal ones.
 
 use serde::{Deserialize, Serialize};
-use talus::core::dem::contact::{CohesionModel, ContactWork};
-use talus::core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+use talus::core::prelude::*;
 
 /// Cohesion through the effective radius of the pair.
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -5,9 +5,7 @@
 //! Elsewhere the rounded cone lies outside Mohr-Coulomb's pyramid.
 
 use serde::{Deserialize, Serialize};
-use talus::core::registry::{Category, PluginDescriptor};
-use talus::core::stress::PrincipalStresses;
-use talus::core::yield_criterion::YieldCriterion;
+use talus::core::prelude::*;
 
 /// The Lade-Duncan cone, fitted to Mohr-Coulomb in triaxial compression. No parameters.
 #[derive(Debug, Default, Serialize, Deserialize)]

@@ -2,8 +2,7 @@
 //! centre layer to the surface layer (a stepped radial cohesion profile).
 
 use serde::{Deserialize, Serialize};
-use talus::core::layout::{BodyLayout, Material, Region};
-use talus::core::registry::{Category, ParamKind, ParamSpec, PluginDescriptor};
+use talus::core::prelude::*;
 
 /// N layers, layer k (1-based, innermost first) spanning (k−1)/N < r ≤ k/N, with cohesion
 /// c_k = centre + (surface − centre)(k − 1)/(N − 1) (normalised by π ρ² G R²).
