@@ -107,6 +107,26 @@ pub enum AnalyticCommand {
         #[command(flatten)]
         common: CommonArgs,
     },
+    /// Upper-bound critical spin of homogeneous oblate and prolate ellipsoids against their
+    /// aspect ratio, per friction angle (CSV + PNG + SVG), as Holsapple's spin-limit curves.
+    SpinLimits {
+        /// Normalised cohesion, ≥ 0 (0: cohesionless).
+        #[arg(long, default_value_t = 0.0, value_parser = finite, allow_hyphen_values = true)]
+        cohesion: f64,
+        /// Friction angles in degrees, comma-separated, each in (0, 90).
+        #[arg(long, value_delimiter = ',', default_value = "10,20,30,40", value_parser = finite, allow_hyphen_values = true)]
+        friction_angles: Vec<f64>,
+        /// Aspect ratios sampled from 0.2 to 1 (at least 3).
+        #[arg(long, default_value_t = 41)]
+        samples: usize,
+        /// Yield criterion: a registered name, or an inline TOML table with its parameters
+        /// [default: mohr-coulomb].
+        #[arg(long)]
+        criterion: Option<String>,
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// CSV data and PNG + SVG plots of HSS15's Figures 2a, 2b and 4 (analytic curves).
     Figures {
         /// A study file (TOML); see examples/paper/analytic.toml.
@@ -318,6 +338,19 @@ pub fn main() -> ExitCode {
                 core_cohesion,
                 common,
             } => analytic_cmd::run_critical_spin(*cohesion, *core_cohesion, common),
+            AnalyticCommand::SpinLimits {
+                cohesion,
+                friction_angles,
+                samples,
+                criterion,
+                out,
+            } => crate::spin_limits::run_cli(
+                criterion.as_deref(),
+                *cohesion,
+                friction_angles,
+                *samples,
+                out,
+            ),
             AnalyticCommand::Figures { config, out } => {
                 figures::run(config.as_deref(), out).map(|f| {
                     f.files

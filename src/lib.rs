@@ -26,3 +26,4 @@ pub mod plot;
 pub mod plugins_cmd;
 pub mod probe_cmd;
 pub mod shape_cmd;
+pub mod spin_limits;

@@ -1,0 +1,399 @@
+//! `talus analytic spin-limits`: the spin limits of homogeneous ellipsoids against their
+//! aspect ratio, from the volume-averaged stress (`talus_core::shape`, closed form), as
+//! Holsapple's (2001, 2007) spin-limit curves. For a given cohesion and each friction angle
+//! the averaged stress meets the criterion's demand at no more than the cohesion over a
+//! range of spins: a body too flat or too long for its strength fails at rest and holds only
+//! from a **lower limit** up (the spin relieves its self-gravity's deviator), and every body
+//! fails above its **upper limit** (the upper-bound critical spin of `critical-spin`).
+//!
+//! Two families, each spinning about its z axis (the shortest axis or an intermediate one):
+//! - oblate: semi-axes a = b, c = q a (the Maclaurin-like bodies);
+//! - prolate: semi-axes a, b = c = q a (the long axis in the equatorial plane).
+//!
+//! Aspect ratio q from [`SMALLEST_RATIO`] to 1 (the sphere), spins normalised by sqrt(π G ρ),
+//! cohesion by π ρ² G R² with R the radius of the sphere of equal volume. Writes
+//! `spin_limits.csv` (family, aspect_ratio, friction_angle_deg, cohesion, lower_limit_spin,
+//! upper_limit_spin; both empty where no spin up to [`MAX_SPIN`] holds the body, the upper
+//! one empty where none breaks it) and `spin_limits.png/svg` (upper limits bold, lower limits
+//! thin).
+
+use crate::plot::{Panel, Series, Stroke, write_figure};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use talus_core::analytic::critical_spin::MAX_SPIN;
+use talus_core::error::ConfigError;
+use talus_core::io::write_atomic;
+use talus_core::shape::{averaged_demand, ellipsoid_averaged_stress, equal_volume_axes};
+use talus_core::yield_criterion::YieldCriterion;
+
+/// Smallest aspect ratio sampled.
+pub const SMALLEST_RATIO: f64 = 0.2;
+
+/// The two ellipsoid families.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Family {
+    /// a = b, c = q a.
+    Oblate,
+    /// a, b = c = q a.
+    Prolate,
+}
+
+impl Family {
+    /// The family's name in the CSV and the plots.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Oblate => "oblate",
+            Family::Prolate => "prolate",
+        }
+    }
+
+    /// Semi-axes (x, y, z) at aspect ratio `q`, scaled to unit equal-volume radius.
+    pub fn axes(self, q: f64) -> [f64; 3] {
+        equal_volume_axes(match self {
+            Family::Oblate => [1.0, 1.0, q],
+            Family::Prolate => [1.0, q, q],
+        })
+    }
+}
+
+/// Scan step of the spin, before bisection.
+const SCAN_STEP: f64 = 0.002;
+
+/// The range of spins (lower, upper limit) over which the homogeneous ellipsoid `axes`
+/// (equal-volume units) with cohesion `cohesion` and friction angle `phi` (radians) holds
+/// under `criterion`: the first spin at which the averaged stress's demand falls to the
+/// cohesion (0 if it holds at rest) and the next at which it rises above it; `None` where no
+/// spin up to [`MAX_SPIN`] does so.
+pub fn spin_limits(
+    axes: [f64; 3],
+    cohesion: f64,
+    phi: f64,
+    criterion: &dyn YieldCriterion,
+) -> (Option<f64>, Option<f64>) {
+    let excess =
+        |w: f64| averaged_demand(ellipsoid_averaged_stress(axes, w), criterion, phi) - cohesion;
+    let holds = |w: f64| excess(w) <= 0.0;
+    let crossing = |from: f64, want_hold: bool| -> Option<f64> {
+        let n = ((MAX_SPIN - from) / SCAN_STEP).ceil() as usize;
+        let mut lo = from;
+        for i in 1..=n {
+            let hi = (from + i as f64 * SCAN_STEP).min(MAX_SPIN);
+            if holds(hi) == want_hold {
+                let (mut a, mut b) = (lo, hi);
+                while b - a > 1e-12 {
+                    let m = 0.5 * (a + b);
+                    if holds(m) == want_hold { b = m } else { a = m }
+                }
+                return Some(b);
+            }
+            lo = hi;
+        }
+        None
+    };
+    let lower = if holds(0.0) {
+        Some(0.0)
+    } else {
+        crossing(0.0, true)
+    };
+    let upper = lower.and_then(|l| crossing(l, false));
+    (lower, upper)
+}
+
+/// One curve: the family, the friction angle (degrees) and per aspect ratio the (lower,
+/// upper) spin limits.
+pub type Curve = (Family, f64, Vec<(f64, (Option<f64>, Option<f64>))>);
+
+/// What to compute: the criterion, the cohesion, the friction angles (degrees, each in
+/// (0, 90)) and the number of aspect ratios (at least 3).
+pub struct SpinLimits<'a> {
+    /// The yield criterion.
+    pub criterion: &'a dyn YieldCriterion,
+    /// Normalised cohesion, ≥ 0.
+    pub cohesion: f64,
+    /// Friction angles, degrees.
+    pub friction_angles_deg: Vec<f64>,
+    /// Aspect ratios sampled from [`SMALLEST_RATIO`] to 1.
+    pub samples: usize,
+}
+
+impl SpinLimits<'_> {
+    fn check(&self) -> Result<(), ConfigError> {
+        if self.cohesion.is_nan() || self.cohesion < 0.0 {
+            return Err(ConfigError::new(
+                "--cohesion",
+                format!("got {}; expected a number ≥ 0", self.cohesion),
+            ));
+        }
+        if self.friction_angles_deg.is_empty() {
+            return Err(ConfigError::new(
+                "--friction-angles",
+                "empty; give angles in degrees, each in (0, 90), e.g. 20,30,40",
+            ));
+        }
+        if let Some(bad) = self
+            .friction_angles_deg
+            .iter()
+            .find(|&&p| !(p > 0.0 && p < 90.0))
+        {
+            return Err(ConfigError::new(
+                "--friction-angles",
+                format!("got {bad}; each angle must be in (0, 90) degrees"),
+            ));
+        }
+        if self.samples < 3 {
+            return Err(ConfigError::new(
+                "--samples",
+                format!("got {}; at least 3 aspect ratios are needed", self.samples),
+            ));
+        }
+        Ok(())
+    }
+
+    fn ratios(&self) -> Vec<f64> {
+        let n = self.samples;
+        (0..n)
+            .map(|i| SMALLEST_RATIO + (1.0 - SMALLEST_RATIO) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+
+    /// Per family and friction angle, the (aspect ratio, (lower, upper limit)) curve.
+    pub fn curves(&self) -> Vec<Curve> {
+        let mut out = Vec::new();
+        for family in [Family::Oblate, Family::Prolate] {
+            for &deg in &self.friction_angles_deg {
+                let curve = self
+                    .ratios()
+                    .into_iter()
+                    .map(|q| {
+                        let limits = spin_limits(
+                            family.axes(q),
+                            self.cohesion,
+                            deg.to_radians(),
+                            self.criterion,
+                        );
+                        (q, limits)
+                    })
+                    .collect();
+                out.push((family, deg, curve));
+            }
+        }
+        out
+    }
+
+    /// Compute and write the CSV and the figure into `out`; the files written.
+    pub fn write(&self, out: &Path) -> Result<Vec<PathBuf>, ConfigError> {
+        self.check()?;
+        std::fs::create_dir_all(out).map_err(|e| {
+            ConfigError::new("--out", format!("cannot create {}: {e}", out.display()))
+        })?;
+        let curves = self.curves();
+        let mut csv = String::from(
+            "family,aspect_ratio,friction_angle_deg,cohesion,lower_limit_spin,upper_limit_spin\n",
+        );
+        let text = |w: &Option<f64>| w.map_or(String::new(), |w| w.to_string());
+        for (family, deg, curve) in &curves {
+            for (q, (lo, hi)) in curve {
+                let _ = writeln!(
+                    csv,
+                    "{},{q},{deg},{},{},{}",
+                    family.name(),
+                    self.cohesion,
+                    text(lo),
+                    text(hi)
+                );
+            }
+        }
+        let csv_path = out.join("spin_limits.csv");
+        write_atomic(&csv_path, csv.as_bytes())
+            .map_err(|e| ConfigError::new("--out", format!("cannot write {e}")))?;
+        let stem = out.join("spin_limits");
+        write_figure(&stem, &self.panels(&curves)).map_err(|e| {
+            ConfigError::new("--out", format!("cannot write {}: {e}", stem.display()))
+        })?;
+        Ok(vec![
+            csv_path,
+            stem.with_extension("png"),
+            stem.with_extension("svg"),
+        ])
+    }
+
+    fn panels(&self, curves: &[Curve]) -> Vec<Panel> {
+        [Family::Oblate, Family::Prolate]
+            .into_iter()
+            .map(|family| Panel {
+                title: format!(
+                    "{} ellipsoids, {}, c = {}: spin limits (upper bold, lower thin)",
+                    family.name(),
+                    self.criterion.label(),
+                    self.cohesion
+                ),
+                x_label: match family {
+                    Family::Oblate => "aspect ratio c/a (a = b)".into(),
+                    Family::Prolate => "aspect ratio b/a (b = c)".into(),
+                },
+                y_label: "spin / sqrt(π G ρ)".into(),
+                x_range: Some((SMALLEST_RATIO, 1.0)),
+                y_range: None,
+                series: curves
+                    .iter()
+                    .filter(|(f, _, _)| *f == family)
+                    .enumerate()
+                    .flat_map(|(k, (_, deg, curve))| {
+                        // a lower limit of 0 (holds at rest) is not drawn
+                        let lower = curve
+                            .iter()
+                            .map(|&(q, (lo, _))| (q, lo.filter(|&w| w > 0.0).unwrap_or(f64::NAN)));
+                        let upper = curve
+                            .iter()
+                            .map(|&(q, (_, hi))| (q, hi.unwrap_or(f64::NAN)));
+                        [
+                            Series {
+                                label: format!("φ = {deg}°"),
+                                points: upper.collect(),
+                                stroke: Stroke::Bold,
+                                color: k,
+                            },
+                            Series {
+                                label: String::new(),
+                                points: lower.collect(),
+                                stroke: Stroke::Thin,
+                                color: k,
+                            },
+                        ]
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+}
+
+/// `talus analytic spin-limits`: build the criterion (`mohr-coulomb` by default, or a
+/// registered name or inline table) and write the curves; the lines to print.
+pub fn run_cli(
+    criterion: Option<&str>,
+    cohesion: f64,
+    friction_angles_deg: &[f64],
+    samples: usize,
+    out: &Path,
+) -> Result<String, ConfigError> {
+    use talus_core::config::{build_plugin_by_name, build_plugin_from_option};
+    use talus_core::registry::Category;
+    let criterion: Box<dyn YieldCriterion> = match criterion {
+        Some(text) => build_plugin_from_option(Category::YieldCriterion, text, "--criterion")?,
+        None => build_plugin_by_name(
+            Category::YieldCriterion,
+            crate::analytic_cmd::DEFAULT_CRITERION,
+            "--criterion",
+        )?,
+    };
+    let files = SpinLimits {
+        criterion: criterion.as_ref(),
+        cohesion,
+        friction_angles_deg: friction_angles_deg.to_vec(),
+        samples,
+    }
+    .write(out)?;
+    Ok(files
+        .iter()
+        .map(|p| format!("wrote {}", p.display()))
+        .collect::<Vec<_>>()
+        .join("\n"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use talus_core::config::build_plugin_by_name;
+    use talus_core::registry::Category;
+    use talus_plugins as _;
+
+    fn mohr_coulomb() -> Box<dyn YieldCriterion> {
+        build_plugin_by_name(Category::YieldCriterion, "mohr-coulomb", "t").unwrap()
+    }
+
+    /// A cohesionless sphere: σ̄ = ((Ω² − 4/3)/5, same, −4/15), and Mohr-Coulomb's
+    /// σ1 − σ3 + (σ1 + σ3) sin φ = 0 gives Ω² = 8 sin φ / (3 (1 + sin φ)) in closed form;
+    /// both families end there at q = 1.
+    #[test]
+    fn the_cohesionless_sphere_limit_in_closed_form() {
+        let mc = mohr_coulomb();
+        for deg in [10.0f64, 30.0, 45.0] {
+            let s = deg.to_radians().sin();
+            let want = (8.0 * s / (3.0 * (1.0 + s))).sqrt();
+            for family in [Family::Oblate, Family::Prolate] {
+                let (lo, hi) = spin_limits(family.axes(1.0), 0.0, deg.to_radians(), mc.as_ref());
+                assert_eq!(lo, Some(0.0));
+                let w = hi.unwrap();
+                assert!((w - want).abs() < 1e-9, "{deg}: {w} vs {want}");
+            }
+        }
+    }
+
+    /// Friction and cohesion both raise the limit; at fixed φ an elongated prolate body
+    /// fails at a lower spin than the sphere (its long axis carries the centrifugal load).
+    #[test]
+    fn limits_grow_with_strength_and_fall_with_elongation() {
+        let mc = mohr_coulomb();
+        let spin = |family: Family, q, c, deg: f64| {
+            spin_limits(family.axes(q), c, deg.to_radians(), mc.as_ref())
+                .1
+                .unwrap()
+        };
+        for family in [Family::Oblate, Family::Prolate] {
+            for q in [0.4, 0.7] {
+                assert!(spin(family, q, 0.0, 20.0) < spin(family, q, 0.0, 40.0));
+                assert!(spin(family, q, 0.0, 30.0) < spin(family, q, 0.05, 30.0));
+            }
+        }
+        assert!(spin(Family::Prolate, 0.5, 0.0, 30.0) < spin(Family::Prolate, 1.0, 0.0, 30.0));
+    }
+
+    /// A cohesionless oblate body flatter than its friction allows fails at rest and holds
+    /// only from a lower limit up; at that limit and at the upper one the averaged stress sits
+    /// exactly on the Mohr-Coulomb surface.
+    #[test]
+    fn a_flat_cohesionless_body_needs_spin_to_stand() {
+        let mc = mohr_coulomb();
+        let phi = 20f64.to_radians();
+        let axes = Family::Oblate.axes(0.35);
+        let (lo, hi) = spin_limits(axes, 0.0, phi, mc.as_ref());
+        let (lo, hi) = (lo.unwrap(), hi.unwrap());
+        assert!(lo > 0.1 && hi > lo + 0.1, "{lo} {hi}");
+        for w in [lo, hi] {
+            let d = averaged_demand(ellipsoid_averaged_stress(axes, w), mc.as_ref(), phi);
+            assert!(d.abs() < 1e-9, "demand {d} at {w}");
+        }
+        let d = averaged_demand(
+            ellipsoid_averaged_stress(axes, 0.5 * (lo + hi)),
+            mc.as_ref(),
+            phi,
+        );
+        assert!(d < 0.0);
+    }
+
+    #[test]
+    fn bad_requests_name_the_flag() {
+        let mc = mohr_coulomb();
+        let base = || SpinLimits {
+            criterion: mc.as_ref(),
+            cohesion: 0.0,
+            friction_angles_deg: vec![30.0],
+            samples: 11,
+        };
+        let mut s = base();
+        s.friction_angles_deg = vec![30.0, 95.0];
+        assert!(
+            s.check()
+                .unwrap_err()
+                .to_string()
+                .contains("--friction-angles")
+        );
+        let mut s = base();
+        s.samples = 2;
+        assert!(s.check().unwrap_err().to_string().contains("--samples"));
+        let mut s = base();
+        s.cohesion = -0.1;
+        assert!(s.check().unwrap_err().to_string().contains("--cohesion"));
+        assert!(base().check().is_ok());
+    }
+}
