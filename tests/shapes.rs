@@ -14,6 +14,19 @@ fn json(args: &[&str]) -> Value {
     serde_json::from_str(&out).unwrap()
 }
 
+/// `analytic critical-spin --config cfg --cohesion 0.1` fails with every needle in its error.
+fn critical_spin_fails_with(cfg: &str, needles: &[&str]) {
+    let args = [
+        "analytic",
+        "critical-spin",
+        "--config",
+        cfg,
+        "--cohesion",
+        "0.1",
+    ];
+    assert_fails_with(&args, needles);
+}
+
 fn study(dir: &std::path::Path, name: &str, text: &str) -> String {
     std::fs::create_dir_all(dir).unwrap();
     let p = dir.join(name);
@@ -156,17 +169,7 @@ fn bad_shapes_are_clear_errors() {
         ),
     ] {
         let cfg = study(&dir, "bad.toml", text);
-        assert_fails_with(
-            &[
-                "analytic",
-                "critical-spin",
-                "--config",
-                &cfg,
-                "--cohesion",
-                "0.1",
-            ],
-            &needles,
-        );
+        critical_spin_fails_with(&cfg, &needles);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -264,17 +267,7 @@ fn bad_meshes_are_clear_errors() {
             "bad.toml",
             &format!("[shape]\nmodel = \"mesh\"\nfile = \"{file}\"\n"),
         );
-        assert_fails_with(
-            &[
-                "analytic",
-                "critical-spin",
-                "--config",
-                &cfg,
-                "--cohesion",
-                "0.1",
-            ],
-            &needles,
-        );
+        critical_spin_fails_with(&cfg, &needles);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
