@@ -76,16 +76,12 @@ impl MeshBody {
         let (vertices, faces) = (merged.vertices().to_vec(), merged.indices().to_vec());
         let raw: Vec<V3> = vertices.iter().map(|v| [v.x, v.y, v.z]).collect();
         // orientation and closure first: parry's mass properties assume both
-        Polyhedron::new(raw.clone(), faces.clone()).map_err(|e| e.to_string())?;
+        let checked = Polyhedron::new(raw, faces.clone()).map_err(|e| e.to_string())?;
         let mass = MassProperties::from_trimesh(1.0, &vertices, &faces);
         let volume = mass.mass();
         let s = (4.0 * std::f64::consts::PI / 3.0 / volume).cbrt();
         let c = mass.local_com;
-        let centred: Vec<V3> = raw
-            .iter()
-            .map(|v| [(v[0] - c.x) * s, (v[1] - c.y) * s, (v[2] - c.z) * s])
-            .collect();
-        let polyhedron = Polyhedron::new(centred, faces).map_err(|e| e.to_string())?;
+        let polyhedron = checked.moved([c.x, c.y, c.z], s);
         let inertia = mass.reconstruct_inertia_matrix();
         let i = Matrix3::from_fn(|r, k| inertia.col(k)[r]) * s.powi(5);
         let second = Matrix3::identity() * (i.trace() / 2.0) - i;

@@ -187,6 +187,15 @@ impl Polyhedron {
         Ok(p)
     }
 
+    /// The same body moved by −`origin` and scaled by `scale` > 0 about the new origin: the
+    /// normals, and so the dyads, do not change.
+    pub fn moved(mut self, origin: V3, scale: f64) -> Self {
+        for v in &mut self.vertices {
+            *v = [0, 1, 2].map(|k| (v[k] - origin[k]) * scale);
+        }
+        self
+    }
+
     /// The vertices.
     pub fn vertices(&self) -> &[V3] {
         &self.vertices
