@@ -20,7 +20,7 @@
 use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use talus_core::analytic::critical_spin::MAX_SPIN;
+use talus_core::analytic::critical_spin::first_spin_after;
 use talus_core::error::ConfigError;
 use talus_core::io::write_atomic;
 use talus_core::shape::{averaged_demand, ellipsoid_averaged_stress, equal_volume_axes};
@@ -73,29 +73,12 @@ pub fn spin_limits(
     let excess =
         |w: f64| averaged_demand(ellipsoid_averaged_stress(axes, w), criterion, phi) - cohesion;
     let holds = |w: f64| excess(w) <= 0.0;
-    let crossing = |from: f64, want_hold: bool| -> Option<f64> {
-        let n = ((MAX_SPIN - from) / SCAN_STEP).ceil() as usize;
-        let mut lo = from;
-        for i in 1..=n {
-            let hi = (from + i as f64 * SCAN_STEP).min(MAX_SPIN);
-            if holds(hi) == want_hold {
-                let (mut a, mut b) = (lo, hi);
-                while b - a > 1e-12 {
-                    let m = 0.5 * (a + b);
-                    if holds(m) == want_hold { b = m } else { a = m }
-                }
-                return Some(b);
-            }
-            lo = hi;
-        }
-        None
-    };
     let lower = if holds(0.0) {
         Some(0.0)
     } else {
-        crossing(0.0, true)
+        first_spin_after(0.0, SCAN_STEP, holds)
     };
-    let upper = lower.and_then(|l| crossing(l, false));
+    let upper = lower.and_then(|l| first_spin_after(l, SCAN_STEP, |w| !holds(w)));
     (lower, upper)
 }
 

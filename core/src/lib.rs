@@ -21,6 +21,7 @@ pub mod config;
 pub mod dem;
 pub mod error;
 pub mod experiment;
+pub mod fem;
 pub mod io;
 pub mod lab;
 pub mod layout;

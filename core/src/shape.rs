@@ -40,6 +40,32 @@ pub trait Shape: Send + Sync + Debug {
         Some(ellipsoid_averaged_stress(axes, spin))
     }
 
+    /// The self-gravity of the homogeneous body at the normalised point `x` inside it, per
+    /// unit mass and normalised by π G ρ R (it points inward); `None` if the shape cannot
+    /// compute it. For an ellipsoid gᵢ = −2 Aᵢ xᵢ (the sphere: −(4/3) x).
+    fn gravity(&self, x: [f64; 3]) -> Option<[f64; 3]> {
+        let coeff = gravity_coefficients(self.ellipsoid_axes()?);
+        Some([0, 1, 2].map(|i| -2.0 * coeff[i] * x[i]))
+    }
+
+    /// The distance from the centroid to the surface along the unit vector `direction`
+    /// (normalised), for shapes that are star-shaped about their centroid; `None` otherwise.
+    /// The finite-element mesh of the body is a ball stretched along each ray to this radius.
+    fn surface_radius(&self, direction: [f64; 3]) -> Option<f64> {
+        let axes = self.ellipsoid_axes()?;
+        let q: f64 = (0..3).map(|i| (direction[i] / axes[i]).powi(2)).sum();
+        Some(1.0 / q.sqrt())
+    }
+
+    /// Why the shape cannot give [`Shape::surface_radius`] (e.g. a mesh that is not
+    /// star-shaped about its centroid), or `Ok` if it can.
+    fn radial_surface_check(&self) -> Result<(), String> {
+        match self.surface_radius([0.0, 0.0, 1.0]) {
+            Some(_) => Ok(()),
+            None => Err(format!("{} has no radial surface function", self.label())),
+        }
+    }
+
     /// Extra checks beyond the registry's ranges.
     fn validate(&self) -> Result<(), String> {
         Ok(())

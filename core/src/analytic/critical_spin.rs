@@ -29,19 +29,32 @@ pub struct RegionCriticalSpins {
 /// The smallest spin in [0, MAX_SPIN] with `demand(spin) >= cohesion`, by a scan and then
 /// bisection to 1e-12. `Some(0.0)` if the demand already exceeds the cohesion at rest.
 pub fn first_crossing(demand: impl Fn(f64) -> f64, cohesion: f64) -> Option<f64> {
-    let excess = |w: f64| demand(w) - cohesion;
-    if excess(0.0) >= 0.0 {
+    first_spin_where(|w| demand(w) - cohesion >= 0.0)
+}
+
+/// The smallest spin in [0, MAX_SPIN] at which `reached` holds (`Some(0.0)` if it holds at
+/// rest), by [`first_spin_after`] with the scan step of the critical spins.
+pub fn first_spin_where(reached: impl Fn(f64) -> bool) -> Option<f64> {
+    if reached(0.0) {
         return Some(0.0);
     }
-    let n = (MAX_SPIN / SCAN_STEP).round() as usize;
-    let mut lo = 0.0;
+    first_spin_after(0.0, SCAN_STEP, reached)
+}
+
+/// The first spin in (`from`, MAX_SPIN] at which `reached` holds: a scan in steps of `step`
+/// finds the first sample where it does, and bisection between it and the sample before
+/// narrows the change to 1e-12. `None` if no sample holds. A predicate that changes more
+/// than once within one step is seen at its first change only where a sample shows it.
+pub fn first_spin_after(from: f64, step: f64, reached: impl Fn(f64) -> bool) -> Option<f64> {
+    let n = ((MAX_SPIN - from) / step).ceil() as usize;
+    let mut lo = from;
     for i in 1..=n {
-        let hi = i as f64 * SCAN_STEP;
-        if excess(hi) >= 0.0 {
+        let hi = (from + i as f64 * step).min(MAX_SPIN);
+        if reached(hi) {
             let (mut a, mut b) = (lo, hi);
             while b - a > 1e-12 {
                 let m = 0.5 * (a + b);
-                if excess(m) >= 0.0 {
+                if reached(m) {
                     b = m;
                 } else {
                     a = m;

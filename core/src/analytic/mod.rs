@@ -10,11 +10,15 @@
 //!   seed's "highest cohesion") and the upper bound (yield of the region-averaged stress,
 //!   Holsapple 2008: the seed's "lowest cohesion").
 //! - [`critical_spin`]: for a given cohesion, the smallest spin at which each bound is reached.
+//! - [`shape_field`], [`shape_bounds`]: the same for a body of any star-shaped
+//!   [`crate::shape::Shape`], from a finite-element field ([`crate::fem`]).
 //! - [`study`]: a whole limit-analysis study (layout, criterion, parameters) read from TOML.
 
 pub mod bounds;
 pub mod critical_spin;
 pub mod elastic;
+pub mod shape_bounds;
+pub mod shape_field;
 pub mod study;
 
 /// Spin at which a loose grain on the equator of a sphere is lofted, sqrt(4/3) (normalised).

@@ -20,6 +20,7 @@ use super::polyhedron::{Polyhedron, V3};
 use nalgebra::{Matrix3, SymmetricEigen};
 use parry3d_f64::mass_properties::MassProperties;
 use parry3d_f64::math::Vector;
+use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -62,6 +63,10 @@ pub struct MeshBody {
     gravity_moment: Matrix3<f64>,
     /// (1/V) ∫ x x⊥ᵀ dV.
     spin_moment: Matrix3<f64>,
+    /// The normalised surface, for ray casts from the centroid.
+    surface: TriMesh,
+    /// `Err` (the first face that faces the centroid) if the body is not star-shaped about it.
+    star_shaped: Result<(), String>,
 }
 
 impl MeshBody {
@@ -96,7 +101,16 @@ impl MeshBody {
         let v = 4.0 * std::f64::consts::PI / 3.0;
         let spin_moment = Matrix3::from_fn(|k, a| if a < 2 { second[(k, a)] / v } else { 0.0 });
         let gravity_moment = gravity_moment(&polyhedron) / (std::f64::consts::PI * v);
+        let points = polyhedron
+            .vertices()
+            .iter()
+            .map(|p| Vector::new(p[0], p[1], p[2]));
+        let surface = TriMesh::new(points.collect(), polyhedron.faces().to_vec())
+            .map_err(|e| format!("not a usable triangle mesh: {e}"))?;
+        let star_shaped = star_shaped_about_origin(&polyhedron);
         Ok(MeshBody {
+            surface,
+            star_shaped,
             polyhedron,
             radius: scale * (3.0 * volume / (4.0 * std::f64::consts::PI)).cbrt(),
             tilt_deg,
@@ -110,6 +124,30 @@ impl MeshBody {
         let m = self.gravity_moment + self.spin_moment * (spin * spin);
         (m + m.transpose()) * 0.5
     }
+}
+
+/// `Ok` if every face's plane has the origin strictly on its inner side (the origin is in
+/// the kernel of the polyhedron: each ray from it leaves the body through one face); else
+/// the first face that does not, as a message.
+fn star_shaped_about_origin(p: &Polyhedron) -> Result<(), String> {
+    for (f, t) in p.faces().iter().enumerate() {
+        let [a, b, c] = t.map(|i| nalgebra::Vector3::from(p.vertices()[i as usize]));
+        let n = (b - a).cross(&(c - a));
+        // height of the origin below the face plane, relative to the face's size
+        let height = a.dot(&n) / n.norm();
+        if height <= 1e-9 * (b - a).norm().max((c - a).norm()) {
+            return Err(format!(
+                "the mesh is not star-shaped about its centroid: face {} (vertices {} {} {}, \
+                 1-based) faces the centroid, so a ray from it crosses the surface more than \
+                 once; the finite-element field needs a star-shaped body",
+                f + 1,
+                t[0] + 1,
+                t[1] + 1,
+                t[2] + 1
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Angle between +z and the principal axis of `inertia` nearest to it, degrees.
@@ -186,6 +224,28 @@ impl Shape for Mesh {
         let m = self.body()?.averaged_stress_tensor(spin);
         let e = SymmetricEigen::new(m).eigenvalues;
         Some([e[0], e[1], e[2]])
+    }
+
+    fn gravity(&self, x: [f64; 3]) -> Option<[f64; 3]> {
+        let (_, g) = self.body()?.polyhedron.field(x);
+        Some(g.map(|c| c / std::f64::consts::PI))
+    }
+
+    fn surface_radius(&self, direction: [f64; 3]) -> Option<f64> {
+        let body = self.body()?;
+        body.star_shaped.as_ref().ok()?;
+        let ray = Ray::new(
+            Vector::ZERO,
+            Vector::new(direction[0], direction[1], direction[2]),
+        );
+        body.surface.cast_local_ray(&ray, 1e3, false)
+    }
+
+    fn radial_surface_check(&self) -> Result<(), String> {
+        match self.body() {
+            Some(b) => b.star_shaped.clone(),
+            None => Err("the mesh file has not been read".into()),
+        }
     }
 
     fn validate(&self) -> Result<(), String> {

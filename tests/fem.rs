@@ -1,0 +1,182 @@
+//! The finite-element stress field of a spinning, self-gravitating body
+//! (`talus::core::fem`, `ShapeField`) against the closed forms it must reproduce: the
+//! Dobrovolskis field of the sphere, Holsapple's averaged stress of the ellipsoid, and the
+//! symmetries and balance of the discrete solution.
+
+use nalgebra::Vector3;
+use talus::core::analytic::bounds::region_bounds;
+use talus::core::analytic::elastic::ElasticField;
+use talus::core::analytic::shape_bounds::shape_region_bounds;
+use talus::core::analytic::shape_field::ShapeField;
+use talus::core::layout::{Material, Region};
+use talus::core::shape::ellipsoid_averaged_stress;
+use talus::plugins::shapes::ellipsoid::Ellipsoid;
+use talus::plugins::shapes::sphere::Sphere;
+use talus::plugins::yield_criteria::MohrCoulomb;
+
+const NU: f64 = 0.25;
+const SPIN: f64 = 0.6;
+const PHI: f64 = 35.0 * std::f64::consts::PI / 180.0;
+
+fn region(name: &str, inner: f64, outer: f64) -> Region {
+    Region {
+        name: name.into(),
+        inner_radius: inner,
+        outer_radius: outer,
+        material: Material { cohesion: 0.0 },
+    }
+}
+
+fn core_shell(rb: f64) -> Vec<Region> {
+    vec![region("core", 0.0, rb), region("shell", rb, 1.0)]
+}
+
+/// The largest nodal stress error of region `r` against the sphere's closed form at
+/// `SPIN`, relative to the largest closed-form stress component there.
+fn sphere_nodal_error(field: &ShapeField, r: usize) -> f64 {
+    let exact = ElasticField::new(SPIN, NU);
+    let (mut err, mut scale) = (0.0f64, 0.0f64);
+    for (k, &node) in field.gravity[r].nodes.iter().enumerate() {
+        let x = field.mesh.nodes[node as usize];
+        let s = exact.stress(&Vector3::new(x[0], x[1], x[2]));
+        let want = [
+            s[(0, 0)],
+            s[(1, 1)],
+            s[(2, 2)],
+            s[(1, 2)],
+            s[(0, 2)],
+            s[(0, 1)],
+        ];
+        let got = field.nodal_voigt(r, k, SPIN);
+        for c in 0..6 {
+            err = err.max((got[c] - want[c]).abs());
+            scale = scale.max(want[c].abs());
+        }
+    }
+    err / scale
+}
+
+/// Quadratic elements converge at second order in the stress: refining from 4 to 8 levels
+/// cuts the worst nodal error (at the surface) by at least 3 (2² = 4 in the limit).
+#[test]
+fn sphere_field_converges_at_second_order() {
+    let errors: Vec<f64> = [4usize, 8]
+        .iter()
+        .map(|&n| {
+            sphere_nodal_error(
+                &ShapeField::solve(&Sphere {}, &core_shell(0.5), NU, n).unwrap(),
+                1,
+            )
+        })
+        .collect();
+    let rate = (errors[0] / errors[1]).log2();
+    assert!(
+        errors[1] < 0.01 && rate > 1.6,
+        "errors {errors:?}, rate {rate:.2}"
+    );
+}
+
+/// At 8 levels (about 10⁵ unknowns) the bounds of a core and a shell match the closed form
+/// to 1e-3 (normalised by π ρ² G R²): the upper-bound (averaged) cohesion, the averaged
+/// principal stresses and the global lower-bound cohesion (measured: 3e-4 for the core,
+/// 3e-5 for the shell).
+#[test]
+fn sphere_bounds_match_the_closed_form() {
+    let regions = core_shell(0.5);
+    let field = ShapeField::solve(&Sphere {}, &regions, NU, 8).unwrap();
+    let exact = ElasticField::new(SPIN, NU);
+    let mc = MohrCoulomb::default();
+    for (r, reg) in regions.iter().enumerate() {
+        let want = region_bounds(&exact, reg, &mc, PHI);
+        let got = shape_region_bounds(&field, r, SPIN, &mc, PHI);
+        let (lo, hi) = (want.lowest_cohesion, want.highest_cohesion_global);
+        assert!(
+            (got.lowest_cohesion - lo).abs() < 1e-3,
+            "{}: {got:?} {want:?}",
+            reg.name
+        );
+        assert!(
+            (got.highest_cohesion_global - hi).abs() < 1e-3,
+            "{}: {got:?} {want:?}",
+            reg.name
+        );
+        for c in 0..3 {
+            let (a, b) = (
+                got.average_principal_stress[c],
+                want.average_principal_stress[c],
+            );
+            assert!(
+                (a - b).abs() < 1e-3 * b.abs().max(0.1),
+                "{}: {a} vs {b}",
+                reg.name
+            );
+        }
+    }
+}
+
+/// Holsapple's identity ∫σ dV = ∫x⊗f dV holds for the discrete solution of an ellipsoid:
+/// its averaged stress is the closed form to 1e-3 at a coarse mesh, along x, y, z, and the
+/// field keeps the ellipsoid's mirror symmetries.
+#[test]
+fn ellipsoid_average_matches_holsapple_and_is_symmetric() {
+    let shape = Ellipsoid {
+        axes: [1.0, 0.8, 0.6],
+    };
+    let field = ShapeField::solve(&shape, &[region("body", 0.0, 1.0)], NU, 6).unwrap();
+    let axes = talus::core::shape::equal_volume_axes(shape.axes);
+    let want = ellipsoid_averaged_stress(axes, SPIN);
+    let got = field.average_voigt(0, SPIN);
+    let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for c in 0..3 {
+        assert!(
+            (got[c] - want[c]).abs() < 1e-3 * scale,
+            "σ̄[{c}] = {} vs {}",
+            got[c],
+            want[c]
+        );
+    }
+    for (c, shear) in got.iter().enumerate().skip(3) {
+        assert!(shear.abs() < 1e-9 * scale, "shear average {c}: {shear}");
+    }
+    assert!(
+        field.imbalance.iter().all(|i| *i < 1e-9),
+        "{:?}",
+        field.imbalance
+    );
+    mirror_symmetry(&field);
+}
+
+/// Under x → −x the field maps σ_xy, σ_xz to their negatives and keeps the rest (to 1e-6:
+/// the solve's round-off; a mesh or load that broke the symmetry would show at 1e-3).
+fn mirror_symmetry(field: &ShapeField) {
+    let r = &field.gravity[0];
+    let index: std::collections::HashMap<[i64; 3], usize> = r
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| (key(field.mesh.nodes[n as usize]), k))
+        .collect();
+    let mut checked = 0;
+    for (k, &n) in r.nodes.iter().enumerate() {
+        let x = field.mesh.nodes[n as usize];
+        let Some(&m) = index.get(&key([-x[0], x[1], x[2]])) else {
+            continue;
+        };
+        let (a, b) = (field.nodal_voigt(0, k, SPIN), field.nodal_voigt(0, m, SPIN));
+        let sign = [1.0, 1.0, 1.0, 1.0, -1.0, -1.0];
+        for c in 0..6 {
+            assert!(
+                (a[c] - sign[c] * b[c]).abs() < 1e-6,
+                "node {x:?} component {c}: {} vs {}",
+                a[c],
+                b[c]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > r.nodes.len() / 2, "only {checked} mirrored pairs");
+}
+
+fn key(x: [f64; 3]) -> [i64; 3] {
+    x.map(|c| (c * 1e9).round() as i64)
+}
