@@ -295,10 +295,6 @@ pub fn run_critical_spin(
     let r = resolve(args)?;
     let cohesion = check("--cohesion", cohesion, COHESION_RANGE)?;
     let core_cohesion = check("--core-cohesion", core_cohesion, COHESION_RANGE)?;
-    if let Some(shape) = &r.file.shape {
-        let c = cohesion.unwrap_or_else(|| r.study.layout.regions()[0].material.cohesion);
-        return crate::shape_cmd::critical_spin(&r, shape.as_ref(), c, args.json);
-    }
     if cohesion.is_none() && !has_file_layout {
         return Err(ConfigError::new(
             "--cohesion",
@@ -320,7 +316,7 @@ pub fn run_critical_spin(
     }
     let regions = r.study.layout.regions();
     let n = regions.len();
-    let spins = r.study.critical_spins(|g| {
+    let cohesion_of = |g: &Region| {
         let outer = g.outer_radius == 1.0;
         if outer {
             cohesion.unwrap_or(g.material.cohesion)
@@ -333,7 +329,11 @@ pub fn run_critical_spin(
                 })
                 .unwrap_or(g.material.cohesion)
         }
-    });
+    };
+    if let Some(shape) = r.file.shape.as_deref() {
+        return crate::shape_cmd::critical_spin(&r, shape, &cohesion_of, args.json);
+    }
+    let spins = r.study.critical_spins(cohesion_of);
     debug_assert_eq!(spins.len(), n);
     Ok(if args.json {
         serde_json::to_string_pretty(&critical_json(&r, &spins)).expect("json")

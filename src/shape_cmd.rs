@@ -1,18 +1,31 @@
-//! `talus analytic bounds|critical-spin` on a study file with a `[shape]` table: the upper
-//! bound of a homogeneous body of that shape from its closed-form volume-averaged stress
-//! (`talus_core::shape`), with the sphere's JSON keys plus `shape`. The lower bound needs the
-//! body's pointwise stress field, which talus has in closed form only for the sphere: for a
-//! sphere it is the elastic field's, for other shapes it is `null` with a `lower_bound_note`.
+//! `talus analytic bounds|critical-spin` on a study file with a `[shape]` table, with the
+//! sphere's JSON keys (`shell`, `core`, ...) plus `shape` and, for shapes other than the
+//! sphere, `fem`.
+//!
+//! - The **sphere** uses the closed-form elastic field, every layout included, as without
+//!   a `[shape]`.
+//! - **Any other shape** uses the finite-element field ([`ShapeField`]) at the study's
+//!   `fem.resolution`: the layout's regions are scaled copies of the surface at its radius
+//!   fractions. Lower bounds are the most demanding node of each region. Upper bounds come
+//!   from the region-averaged stress: in closed form (`average_source = "closed form"`) for
+//!   a region that is the whole body of a shape that has one (ellipsoid, polyhedron),
+//!   otherwise from the finite elements.
 
-use crate::analytic_cmd::Resolved;
+use crate::analytic_cmd::{
+    Resolved, bounds_json, bounds_text, critical_json, critical_text, region_key,
+};
+use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
+use std::time::Instant;
 use talus_core::analytic::critical_spin::first_crossing;
+use talus_core::analytic::shape_bounds::{
+    ShapeRegionBounds, ShapeRegionSpins, shape_region_bounds, shape_region_spins,
+};
+use talus_core::analytic::shape_field::{DEFAULT_RESOLUTION, ShapeField};
 use talus_core::error::ConfigError;
+use talus_core::layout::Region;
 use talus_core::shape::{Shape, averaged_demand};
-
-/// Why a shape other than the sphere has no lower bound yet.
-const NO_LOWER_BOUND: &str =
-    "the lower bound needs the pointwise stress field, solved only for the sphere so far";
+use talus_core::stress::PrincipalStresses;
 
 /// Whether the shape is the sphere (equal axes), whose elastic field is known.
 fn is_sphere(shape: &dyn Shape) -> bool {
@@ -21,30 +34,66 @@ fn is_sphere(shape: &dyn Shape) -> bool {
         .is_some_and(|a| a.iter().all(|x| (x - 1.0).abs() < 1e-12))
 }
 
-/// Refuse what a shape cannot do yet: layouts with more than one region.
-fn homogeneous_only(r: &Resolved) -> Result<(), ConfigError> {
-    if r.study.layout.regions().len() > 1 {
-        return Err(ConfigError::new(
-            "layout",
-            "a layout with a core on a [shape] needs the finite-element stress field, not \
-             available yet; use a homogeneous layout (or no layout) with a shape",
-        ));
-    }
-    Ok(())
+/// The solved field and what the output says about it.
+struct Solved {
+    field: ShapeField,
+    resolution: usize,
+    seconds: f64,
 }
 
-/// The averaged stress of `shape` at `spin`, or an error naming the shape.
-fn averaged(shape: &dyn Shape, spin: f64) -> Result<[f64; 3], ConfigError> {
-    shape.averaged_stress(spin).ok_or_else(|| {
-        ConfigError::new(
-            "shape",
-            format!("{} cannot compute its averaged stress", shape.label()),
-        )
+/// Solve the finite-element field of `shape` for the study's layout, with a spinner on a
+/// terminal.
+fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
+    let resolution = r.file.fem_resolution.unwrap_or(DEFAULT_RESOLUTION);
+    let bar = ProgressBar::new_spinner()
+        .with_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"))
+        .with_message(format!(
+            "finite elements of {}, {resolution} levels",
+            shape.label()
+        ));
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let start = Instant::now();
+    let field = ShapeField::solve(
+        shape,
+        &r.study.layout.regions(),
+        r.study.poisson_ratio,
+        resolution,
+    );
+    bar.finish_and_clear();
+    let key = if r.file.fem_resolution.is_some() {
+        "fem.resolution"
+    } else {
+        "shape"
+    };
+    Ok(Solved {
+        field: field.map_err(|m| ConfigError::new(key, m))?,
+        resolution,
+        seconds: start.elapsed().as_secs_f64(),
     })
 }
 
+/// The `fem` object of the output.
+fn fem_json(s: &Solved) -> Value {
+    json!({
+        "resolution": s.resolution,
+        "unknowns": s.field.unknowns,
+        "elements": s.field.mesh.elements.len(),
+        "load_imbalance": s.field.imbalance,
+        "seconds": s.seconds,
+        "regions": "scaled copies of the surface at the layout's radius fractions",
+    })
+}
+
+/// The closed-form averaged stress (along x, y, z) of `region` at `spin`, where it exists:
+/// the region is the whole body and the shape has one.
+fn closed_form_average(shape: &dyn Shape, region: &Region, spin: f64) -> Option<[f64; 3]> {
+    (region.inner_radius == 0.0 && region.outer_radius == 1.0)
+        .then(|| shape.averaged_stress(spin))
+        .flatten()
+}
+
 fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Value> {
-    let mut m = crate::analytic_cmd::header(r);
+    let mut m = serde_json::Map::new();
     m.insert("shape".into(), json!(shape.label()));
     m.insert(
         "shape_table".into(),
@@ -52,8 +101,16 @@ fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Valu
     );
     m.insert("axes_equal_volume".into(), json!(shape.ellipsoid_axes()));
     m.insert("shape_facts".into(), shape.describe());
-    m.insert("core".into(), Value::Null);
+    let _ = r;
     m
+}
+
+/// Merge the shape's keys into a JSON object of the sphere's form.
+fn with_shape(mut v: Value, r: &Resolved, shape: &dyn Shape) -> String {
+    if let Some(obj) = v.as_object_mut() {
+        obj.extend(shape_header(r, shape));
+    }
+    serde_json::to_string_pretty(&v).expect("json")
 }
 
 /// `analytic bounds` on a shape.
@@ -63,95 +120,155 @@ pub fn bounds(
     spin: f64,
     as_json: bool,
 ) -> Result<String, ConfigError> {
-    homogeneous_only(r)?;
-    let stress = averaged(shape, spin)?;
-    let phi = r.study.friction_angle;
-    let lowest = averaged_demand(stress, r.study.criterion.as_ref(), phi);
-    let (highest, global) = if is_sphere(shape) {
-        let b = &r.study.bounds(spin)[0];
-        (Some(b.highest_cohesion), Some(b.highest_cohesion_global))
-    } else {
-        (None, None)
-    };
-    if !as_json {
-        return Ok(format!(
-            "{} at spin {spin} (normalised), friction angle {:.1} deg, {}; tension positive\n\
-             averaged stress (x, y, z) {:.5} {:.5} {:.5}\n\
-             lowest cohesion (averaged stress, upper bound) {lowest:.5}\n\
-             highest cohesion (pointwise, lower bound) {}\n",
-            shape.label(),
-            phi.to_degrees(),
-            r.study.criterion.label(),
-            stress[0],
-            stress[1],
-            stress[2],
-            highest.map_or(format!("not available: {NO_LOWER_BOUND}"), |h| format!(
-                "{h:.5}"
-            ))
-        ));
+    if is_sphere(shape) {
+        let b = r.study.bounds(spin);
+        return Ok(if as_json {
+            with_shape(bounds_json(r, spin, &b), r, shape)
+        } else {
+            format!("{}\n{}", shape.label(), bounds_text(r, spin, &b))
+        });
     }
-    let mut out = shape_header(r, shape);
+    let solved = solve_field(r, shape)?;
+    let regions = r.study.layout.regions();
+    let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
+    let rows: Vec<(ShapeRegionBounds, bool)> = (0..regions.len())
+        .map(|i| {
+            let mut b = shape_region_bounds(&solved.field, i, spin, crit, phi);
+            let closed = closed_form_average(shape, &regions[i], spin);
+            if let Some(avg) = closed {
+                b.average_principal_stress = PrincipalStresses::from_unsorted(avg).0;
+                b.lowest_cohesion = averaged_demand(avg, crit, phi);
+            }
+            (b, closed.is_some())
+        })
+        .collect();
+    if !as_json {
+        return Ok(shape_bounds_text(r, shape, spin, &solved, &rows));
+    }
+    let mut out = crate::analytic_cmd::header(r);
     out.insert("spin".into(), json!(spin));
-    out.insert(
-        "shell".into(),
-        json!({
-            "region": "body",
-            "average_principal_stress": stress,
-            "lowest_cohesion": lowest,
-            "highest_cohesion": highest,
-            "highest_cohesion_global": global,
-            "lower_bound_note": if highest.is_none() { Some(NO_LOWER_BOUND) } else { None },
-        }),
-    );
-    Ok(serde_json::to_string_pretty(&Value::Object(out)).expect("json"))
+    out.insert("core".into(), Value::Null);
+    for (i, (b, closed)) in rows.iter().enumerate() {
+        let mut v = serde_json::to_value(b).expect("bounds serialise");
+        v["average_source"] = json!(source(*closed));
+        out.insert(region_key(&regions, i), v);
+    }
+    out.insert("fem".into(), fem_json(&solved));
+    Ok(with_shape(Value::Object(out), r, shape))
 }
 
-/// `analytic critical-spin` on a shape, for the body's cohesion `cohesion`.
+fn source(closed: bool) -> &'static str {
+    if closed {
+        "closed form"
+    } else {
+        "finite elements"
+    }
+}
+
+fn shape_bounds_text(
+    r: &Resolved,
+    shape: &dyn Shape,
+    spin: f64,
+    solved: &Solved,
+    rows: &[(ShapeRegionBounds, bool)],
+) -> String {
+    let regions = r.study.layout.regions();
+    let mut s = format!(
+        "{} at spin {spin} (normalised), friction angle {:.1} deg, {}; tension positive\n\
+         finite elements: {} levels, {} unknowns, {:.1} s\n",
+        shape.label(),
+        r.study.friction_angle.to_degrees(),
+        r.study.criterion.label(),
+        solved.resolution,
+        solved.field.unknowns,
+        solved.seconds
+    );
+    for (i, (b, closed)) in rows.iter().enumerate() {
+        let at = b.highest_cohesion_global_location;
+        s += &format!(
+            "{:<6} lowest cohesion (averaged stress, {}) {:.5}\n       \
+             highest cohesion over the region {:.5} at ({:.3}, {:.3}, {:.3}), lat {:.1} deg\n",
+            region_key(&regions, i),
+            source(*closed),
+            b.lowest_cohesion,
+            b.highest_cohesion_global,
+            at.position[0],
+            at.position[1],
+            at.position[2],
+            at.latitude_deg
+        );
+    }
+    s
+}
+
+/// `analytic critical-spin` on a shape; `cohesion_of` gives each region's cohesion.
 pub fn critical_spin(
     r: &Resolved,
     shape: &dyn Shape,
-    cohesion: f64,
+    cohesion_of: &dyn Fn(&Region) -> f64,
     as_json: bool,
 ) -> Result<String, ConfigError> {
-    homogeneous_only(r)?;
-    averaged(shape, 0.0)?;
-    let phi = r.study.friction_angle;
-    let crit = r.study.criterion.as_ref();
-    let upper = first_crossing(
-        |w| averaged_demand(shape.averaged_stress(w).expect("checked"), crit, phi),
-        cohesion,
-    );
-    let lower = if is_sphere(shape) {
-        r.study.critical_spins(|_| cohesion)[0].lower_bound_spin
-    } else {
-        None
-    };
-    let fmt = |w: Option<f64>| w.map_or("not reached".to_string(), |w| format!("{w:.5}"));
-    if !as_json {
-        return Ok(format!(
-            "{} with cohesion {cohesion}, friction angle {:.1} deg, {}\n\
-             upper-bound spin (averaged stress) {}\nlower-bound spin (pointwise) {}\n",
-            shape.label(),
-            phi.to_degrees(),
-            crit.label(),
-            fmt(upper),
-            if is_sphere(shape) {
-                fmt(lower)
-            } else {
-                format!("not available: {NO_LOWER_BOUND}")
-            }
-        ));
+    if is_sphere(shape) {
+        let spins = r.study.critical_spins(cohesion_of);
+        return Ok(if as_json {
+            with_shape(critical_json(r, &spins), r, shape)
+        } else {
+            format!("{}\n{}", shape.label(), critical_text(r, &spins))
+        });
     }
-    let mut out = shape_header(r, shape);
-    out.insert(
-        "shell".into(),
-        json!({
-            "region": "body",
-            "cohesion": cohesion,
-            "upper_bound_spin": upper,
-            "lower_bound_spin": lower,
-            "lower_bound_note": if is_sphere(shape) { None } else { Some(NO_LOWER_BOUND) },
-        }),
+    let solved = solve_field(r, shape)?;
+    let regions = r.study.layout.regions();
+    let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
+    let rows: Vec<(ShapeRegionSpins, bool)> = regions
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let c = cohesion_of(g);
+            let mut s = shape_region_spins(&solved.field, i, c, crit, phi);
+            let closed = closed_form_average(shape, g, 0.0).is_some();
+            if closed {
+                s.upper_bound_spin = first_crossing(
+                    |w| averaged_demand(shape.averaged_stress(w).expect("checked"), crit, phi),
+                    c,
+                );
+            }
+            (s, closed)
+        })
+        .collect();
+    if !as_json {
+        return Ok(shape_spins_text(r, shape, &rows));
+    }
+    let mut out = crate::analytic_cmd::header(r);
+    out.insert("core".into(), Value::Null);
+    for (i, (s, closed)) in rows.iter().enumerate() {
+        let mut v = serde_json::to_value(s).expect("spins serialise");
+        v["average_source"] = json!(source(*closed));
+        out.insert(region_key(&regions, i), v);
+    }
+    out.insert("fem".into(), fem_json(&solved));
+    Ok(with_shape(Value::Object(out), r, shape))
+}
+
+fn shape_spins_text(r: &Resolved, shape: &dyn Shape, rows: &[(ShapeRegionSpins, bool)]) -> String {
+    let regions = r.study.layout.regions();
+    let fmt = |w: Option<f64>| w.map_or("not reached".to_string(), |w| format!("{w:.5}"));
+    let mut s = format!(
+        "{}, friction angle {:.1} deg, {}; spins normalised by sqrt(pi G rho)\n",
+        shape.label(),
+        r.study.friction_angle.to_degrees(),
+        r.study.criterion.label()
     );
-    Ok(serde_json::to_string_pretty(&Value::Object(out)).expect("json"))
+    for (i, (c, closed)) in rows.iter().enumerate() {
+        s += &format!(
+            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region; at the seed's point {}), \
+             upper-bound spin {} ({})\n",
+            region_key(&regions, i),
+            c.cohesion,
+            fmt(c.lower_bound_spin_global),
+            fmt(c.lower_bound_spin),
+            fmt(c.upper_bound_spin),
+            source(*closed)
+        );
+    }
+    s
 }

@@ -128,7 +128,7 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
     let cfg = study(
         &dir,
         "ellipsoid.toml",
-        "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.7, 0.6]\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n",
+        "fem = { resolution = 6 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.7, 0.6]\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n",
     );
     let ell = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);
     let w = ell["shell"]["upper_bound_spin"].as_f64().unwrap();
@@ -136,8 +136,9 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
         w < sphere["shell"]["upper_bound_spin"].as_f64().unwrap(),
         "{ell}"
     );
+    let lower = ell["shell"]["lower_bound_spin_global"].as_f64().unwrap();
     assert!(
-        ell["shell"]["lower_bound_spin"].is_null() && ell["shape"].is_string(),
+        lower < w && ell["shape"].is_string() && ell["fem"]["unknowns"].as_u64() > Some(10_000),
         "{ell}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -164,8 +165,16 @@ fn bad_shapes_are_clear_errors() {
             vec!["shape.model", "\"ellipsoid\""],
         ),
         (
-            "[shape]\nmodel = \"sphere\"\n[layout]\nmodel = \"core-shell\"\ncore_radius = 0.5\n",
-            vec!["layout", "finite-element"],
+            "fem = { resolution = 1 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n",
+            vec!["fem.resolution", "[2, 24]"],
+        ),
+        (
+            "fem = { resolution = 4.5 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n",
+            vec!["fem.resolution", "whole number"],
+        ),
+        (
+            "fem = { levels = 4 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n",
+            vec!["fem.levels", "resolution"],
         ),
     ] {
         let cfg = study(&dir, "bad.toml", text);
@@ -253,6 +262,8 @@ fn bad_meshes_are_clear_errors() {
     )
     .unwrap();
     std::fs::write(dir.join("text.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    // a crescent (both poles bent towards +x): its horns look back at the centroid
+    mesh_file(&dir, "crescent.obj", |d| [d[0] + 2.5 * d[2] * d[2], d[1], 1.5 * d[2]]);
     for (file, needles) in [
         ("missing.obj", vec!["shape", "missing.obj", "cannot read"]),
         (
@@ -261,6 +272,10 @@ fn bad_meshes_are_clear_errors() {
         ),
         ("tilted.obj", vec!["shape", "tilted.obj", "principal axis"]),
         ("text.obj", vec!["text.obj line 2", "outside 1..=1"]),
+        (
+            "crescent.obj",
+            vec!["shape", "crescent.obj", "not star-shaped", "face"],
+        ),
     ] {
         let cfg = study(
             &dir,
@@ -268,6 +283,50 @@ fn bad_meshes_are_clear_errors() {
             &format!("[shape]\nmodel = \"mesh\"\nfile = \"{file}\"\n"),
         );
         critical_spin_fails_with(&cfg, &needles);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An ellipsoid with a core: the finite-element field gives both regions' bounds and
+/// critical spins under the sphere's keys, each lower bound below its upper bound, and the
+/// core's averaged stress from the finite elements.
+#[test]
+fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
+    let dir = std::env::temp_dir().join(format!("talus-fem-core-{}", std::process::id()));
+    let cfg = study(
+        &dir,
+        "core.toml",
+        "fem = { resolution = 6 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n\
+         [layout]\nmodel = \"core-shell\"\ncore_radius = 0.5\ncore = { cohesion = 0.2 }\n\
+         shell = { cohesion = 0.05 }\n",
+    );
+    let b = json(&[
+        "analytic", "bounds", "--config", &cfg, "--spin", "0.8", "--json",
+    ]);
+    for key in ["core", "shell"] {
+        let r = &b[key];
+        let (lo, hi) = (
+            r["lowest_cohesion"].as_f64().unwrap(),
+            r["highest_cohesion_global"].as_f64().unwrap(),
+        );
+        assert!(
+            lo <= hi && r["average_source"] == "finite elements",
+            "{key}: {r}"
+        );
+        assert!(
+            r["highest_cohesion_global_location"]["position"].is_array(),
+            "{r}"
+        );
+    }
+    assert_eq!(b["fem"]["resolution"], 6);
+    let s = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);
+    for (key, c) in [("core", 0.2), ("shell", 0.05)] {
+        let r = &s[key];
+        let (lo, up) = (
+            r["lower_bound_spin_global"].as_f64().unwrap(),
+            r["upper_bound_spin"].as_f64().unwrap(),
+        );
+        assert!(lo <= up && r["cohesion"].as_f64() == Some(c), "{key}: {r}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -58,7 +58,9 @@ impl ShapeField {
         poisson_ratio: f64,
         resolution: usize,
     ) -> Result<Self, String> {
-        shape.radial_surface_check()?;
+        shape
+            .radial_surface_check()
+            .map_err(|m| format!("{}: {m}", shape.label()))?;
         let boundaries: Vec<f64> = regions.iter().map(|r| r.outer_radius).collect();
         let (levels, region_of_level) = level_radii(&boundaries, resolution);
         let mesh = build(&levels, &region_of_level, &|u| shape.surface_radius(u))

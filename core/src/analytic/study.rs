@@ -123,6 +123,9 @@ pub struct AnalyticFile {
     pub figures: FigureSpec,
     /// `shape` (absent: the sphere of the elastic analysis).
     pub shape: Option<Box<dyn crate::shape::Shape>>,
+    /// `fem.resolution`: levels of the finite-element mesh of a shape from the centre to
+    /// the surface (absent: [`crate::analytic::shape_field::DEFAULT_RESOLUTION`]).
+    pub fem_resolution: Option<usize>,
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -135,6 +138,7 @@ const TOP_KEYS: &[&str] = &[
     "units",
     "figures",
     "shape",
+    "fem",
 ];
 
 impl AnalyticFile {
@@ -206,8 +210,34 @@ impl AnalyticFile {
                 .map_err(|m| ConfigError::new("shape", m))?;
             out.shape = Some(shape);
         }
+        if let Some(v) = t.get("fem") {
+            out.fem_resolution = Some(parse_fem(v)?);
+        }
         Ok(out)
     }
+}
+
+/// The `[fem]` table: `resolution`, a whole number of levels in
+/// [`crate::analytic::shape_field::RESOLUTION_RANGE`].
+fn parse_fem(v: &toml::Value) -> Result<usize, ConfigError> {
+    use crate::analytic::shape_field::RESOLUTION_RANGE;
+    let t = v
+        .as_table()
+        .ok_or_else(|| ConfigError::new("fem", "expected a table { resolution }"))?;
+    reject_unknown_keys(t, "fem", &["resolution"])?;
+    let n = optional_number(t, "resolution", "fem", RESOLUTION_RANGE)?.ok_or_else(|| {
+        ConfigError::new(
+            "fem.resolution",
+            format!("missing; expected a whole number in {RESOLUTION_RANGE}"),
+        )
+    })?;
+    if n.fract() != 0.0 {
+        return Err(ConfigError::new(
+            "fem.resolution",
+            format!("got {n}; expected a whole number of levels in {RESOLUTION_RANGE}"),
+        ));
+    }
+    Ok(n as usize)
 }
 
 fn build_criterion(v: &toml::Value, key: &str) -> Result<Box<dyn YieldCriterion>, ConfigError> {
