@@ -264,7 +264,11 @@ pub fn bounds_text(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> String {
 }
 
 /// Run `bounds`.
-pub fn run_bounds(spin: Option<f64>, args: &CommonArgs) -> Result<String, ConfigError> {
+pub fn run_bounds(
+    spin: Option<f64>,
+    vtu: Option<&std::path::Path>,
+    args: &CommonArgs,
+) -> Result<String, ConfigError> {
     let r = resolve(args)?;
     let spin = check("--spin", spin, SPIN_RANGE)?
         .or(r.file.spin)
@@ -275,7 +279,13 @@ pub fn run_bounds(spin: Option<f64>, args: &CommonArgs) -> Result<String, Config
             )
         })?;
     if let Some(shape) = &r.file.shape {
-        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, args.json);
+        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, vtu, args.json);
+    }
+    if vtu.is_some() {
+        return Err(ConfigError::new(
+            "--vtu",
+            "writes the finite-element mesh of a study's [shape]; give a --config file with one",
+        ));
     }
     let bounds = r.study.bounds(spin);
     Ok(if args.json {

@@ -91,6 +91,10 @@ pub enum AnalyticCommand {
         /// Normalised spin Ω = ω / sqrt(π G ρ).
         #[arg(long, value_parser = finite, allow_hyphen_values = true)]
         spin: Option<f64>,
+        /// Write the finite-element mesh of the study's `[shape]` with its stress and
+        /// demand (cohesion at yield) at the spin to this `.vtu` file (not overwritten).
+        #[arg(long)]
+        vtu: Option<PathBuf>,
         /// Shared options.
         #[command(flatten)]
         common: CommonArgs,
@@ -332,7 +336,9 @@ pub fn main() -> ExitCode {
             }
         },
         Command::Analytic { command } => match command {
-            AnalyticCommand::Bounds { spin, common } => analytic_cmd::run_bounds(*spin, common),
+            AnalyticCommand::Bounds { spin, vtu, common } => {
+                analytic_cmd::run_bounds(*spin, vtu.as_deref(), common)
+            }
             AnalyticCommand::CriticalSpin {
                 cohesion,
                 core_cohesion,

@@ -10,19 +10,22 @@
 //!   from the region-averaged stress: in closed form (`average_source = "closed form"`) for
 //!   a region that is the whole body of a shape that has one (ellipsoid, polyhedron),
 //!   otherwise from the finite elements.
+//! - `--vtu FILE` writes the finite-element mesh with its stress and demand fields.
 
 use crate::analytic_cmd::{
     Resolved, bounds_json, bounds_text, critical_json, critical_text, region_key,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
+use std::path::Path;
 use std::time::Instant;
 use talus_core::analytic::critical_spin::first_crossing;
 use talus_core::analytic::shape_bounds::{
     ShapeRegionBounds, ShapeRegionSpins, shape_region_bounds, shape_region_spins,
 };
-use talus_core::analytic::shape_field::{DEFAULT_RESOLUTION, ShapeField};
+use talus_core::analytic::shape_field::{DEFAULT_RESOLUTION, ShapeField, principal};
 use talus_core::error::ConfigError;
+use talus_core::fem::vtu::{NodeField, vtu_string};
 use talus_core::layout::Region;
 use talus_core::shape::{Shape, averaged_demand};
 use talus_core::stress::PrincipalStresses;
@@ -118,9 +121,16 @@ pub fn bounds(
     r: &Resolved,
     shape: &dyn Shape,
     spin: f64,
+    vtu: Option<&Path>,
     as_json: bool,
 ) -> Result<String, ConfigError> {
+    if let Some(path) = vtu {
+        check_new_file(path)?;
+    }
     if is_sphere(shape) {
+        if let Some(path) = vtu {
+            write_vtu(path, r, &solve_field(r, shape)?.field, spin)?;
+        }
         let b = r.study.bounds(spin);
         return Ok(if as_json {
             with_shape(bounds_json(r, spin, &b), r, shape)
@@ -129,6 +139,9 @@ pub fn bounds(
         });
     }
     let solved = solve_field(r, shape)?;
+    if let Some(path) = vtu {
+        write_vtu(path, r, &solved.field, spin)?;
+    }
     let regions = r.study.layout.regions();
     let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
     let rows: Vec<(ShapeRegionBounds, bool)> = (0..regions.len())
@@ -155,6 +168,45 @@ pub fn bounds(
     }
     out.insert("fem".into(), fem_json(&solved));
     Ok(with_shape(Value::Object(out), r, shape))
+}
+
+/// Refuse to overwrite `path`.
+fn check_new_file(path: &Path) -> Result<(), ConfigError> {
+    if path.exists() {
+        return Err(ConfigError::new(
+            "--vtu",
+            format!("{} exists; remove it or name another file", path.display()),
+        ));
+    }
+    Ok(())
+}
+
+/// Write the mesh of `field` with, at every node, the stress at `spin` and the cohesion
+/// the study's criterion demands there (a node on a region boundary takes the outer
+/// region's values).
+fn write_vtu(path: &Path, r: &Resolved, field: &ShapeField, spin: f64) -> Result<(), ConfigError> {
+    let n = field.mesh.nodes.len();
+    let (mut stress, mut demand) = (vec![[0.0; 6]; n], vec![0.0; n]);
+    for (i, region) in field.gravity.iter().enumerate() {
+        for (k, &node) in region.nodes.iter().enumerate() {
+            let s = field.nodal_voigt(i, k, spin);
+            stress[node as usize] = s;
+            demand[node as usize] = r
+                .study
+                .criterion
+                .cohesion_at_yield(&principal(&s), r.study.friction_angle);
+        }
+    }
+    let text = vtu_string(
+        &field.mesh,
+        &[
+            NodeField::Tensor("stress".into(), stress),
+            NodeField::Scalar("demand".into(), demand),
+            NodeField::Scalar("radius_fraction".into(), field.mesh.node_fraction.clone()),
+        ],
+    );
+    talus_core::io::write_atomic(path, text.as_bytes())
+        .map_err(|e| ConfigError::new("--vtu", format!("cannot write {}: {e}", path.display())))
 }
 
 fn source(closed: bool) -> &'static str {

@@ -263,7 +263,9 @@ fn bad_meshes_are_clear_errors() {
     .unwrap();
     std::fs::write(dir.join("text.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
     // a crescent (both poles bent towards +x): its horns look back at the centroid
-    mesh_file(&dir, "crescent.obj", |d| [d[0] + 2.5 * d[2] * d[2], d[1], 1.5 * d[2]]);
+    mesh_file(&dir, "crescent.obj", |d| {
+        [d[0] + 2.5 * d[2] * d[2], d[1], 1.5 * d[2]]
+    });
     for (file, needles) in [
         ("missing.obj", vec!["shape", "missing.obj", "cannot read"]),
         (

@@ -8,6 +8,7 @@
 //! - [`elasticity`]: assembly and the sparse Cholesky solve (faer) of the two load cases,
 //!   self-gravity and spin.
 //! - [`recovery`]: nodal and region-averaged stresses.
+//! - [`vtu`]: the mesh and its fields for ParaView.
 //!
 //! Normalisation as in [`crate::analytic`]: lengths by the equal-volume radius R, stress by
 //! π ρ² G R², body force per unit volume by π ρ² G R; Young's modulus 1. Tension positive.
@@ -17,3 +18,4 @@ pub mod elasticity;
 pub mod quadrature;
 pub mod recovery;
 pub mod tet10;
+pub mod vtu;
