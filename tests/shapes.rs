@@ -332,3 +332,65 @@ fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The averaged stress of a region does not depend on how the body sits in the mesh: a
+/// faceted ellipsoid and the same one turned 30° about the spin axis give the core's
+/// averaged principal stresses (finite elements) to 1e-3; `--vtu` writes the mesh once
+/// and refuses to overwrite it.
+#[test]
+fn averaged_stress_is_invariant_to_turning_the_body() {
+    let dir = std::env::temp_dir().join(format!("talus-fem-turn-{}", std::process::id()));
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    mesh_file(&dir, "straight.obj", |d| [1.3 * d[0], d[1], 0.7 * d[2]]);
+    mesh_file(&dir, "turned.obj", |d| {
+        let p = [1.3 * d[0], d[1], 0.7 * d[2]];
+        [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]]
+    });
+    let layout = "fem = { resolution = 5 }\n[layout]\nmodel = \"core-shell\"\ncore_radius = 0.6\n";
+    let averages = |file: &str, vtu: Option<&str>| {
+        let cfg = study(
+            &dir,
+            &format!("{file}.toml"),
+            &format!("{layout}[shape]\nmodel = \"mesh\"\nfile = \"{file}\"\n"),
+        );
+        let mut args = vec![
+            "analytic", "bounds", "--config", &cfg, "--spin", "0.7", "--json",
+        ];
+        if let Some(v) = vtu {
+            args.extend(["--vtu", v]);
+        }
+        let b = json(&args);
+        b["core"]["average_principal_stress"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect::<Vec<f64>>()
+    };
+    let vtu = dir.join("turned.vtu");
+    let vtu = vtu.to_str().unwrap();
+    let (a, b) = (
+        averages("straight.obj", None),
+        averages("turned.obj", Some(vtu)),
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-3, "{a:?} vs {b:?}");
+    }
+    let text = std::fs::read_to_string(vtu).unwrap();
+    assert!(text.contains("Name=\"demand\"") && text.contains("NumberOfComponents=\"9\""));
+    let cfg = dir.join("turned.obj.toml");
+    assert_fails_with(
+        &[
+            "analytic",
+            "bounds",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--spin",
+            "0.7",
+            "--vtu",
+            vtu,
+        ],
+        &["--vtu", "exists"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

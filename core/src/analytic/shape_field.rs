@@ -167,9 +167,20 @@ fn node_gravity(shape: &dyn Shape, mesh: &BodyMesh) -> Result<Vec<[f64; 3]>, Str
     mesh.nodes
         .par_iter()
         .map(|&x| {
-            shape
+            let g = shape
                 .gravity(x)
-                .ok_or_else(|| format!("{} cannot compute its self-gravity", shape.label()))
+                .ok_or_else(|| format!("{} cannot compute its self-gravity", shape.label()))?;
+            if g.iter().all(|c| c.is_finite()) {
+                Ok(g)
+            } else {
+                Err(format!(
+                    "the self-gravity of {} is not finite at ({:.4}, {:.4}, {:.4})",
+                    shape.label(),
+                    x[0],
+                    x[1],
+                    x[2]
+                ))
+            }
         })
         .collect()
 }

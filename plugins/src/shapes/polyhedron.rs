@@ -226,6 +226,11 @@ impl Polyhedron {
             let (a, b) = (*a as usize, *b as usize);
             let length = norm(sub(r[b], r[a]));
             let sum = dist[a] + dist[b];
+            if sum - length <= 1e-14 * length {
+                // x on the edge (a mesh node on the surface): E·r vanishes as the distance d
+                // to the edge while the logarithm grows as ln(1/d²), so the term's limit is 0
+                continue;
+            }
             let l = ((sum + length) / (sum - length)).ln();
             let er = apply(e, r[a]);
             u += 0.5 * dot(r[a], er) * l;
