@@ -266,7 +266,7 @@ pub fn bounds_text(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> String {
 /// Run `bounds`.
 pub fn run_bounds(
     spin: Option<f64>,
-    vtu: Option<&std::path::Path>,
+    outputs: crate::shape_cmd::Outputs<'_>,
     args: &CommonArgs,
 ) -> Result<String, ConfigError> {
     let r = resolve(args)?;
@@ -279,12 +279,12 @@ pub fn run_bounds(
             )
         })?;
     if let Some(shape) = &r.file.shape {
-        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, vtu, args.json);
+        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, outputs, args.json);
     }
-    if vtu.is_some() {
+    if let Some(option) = outputs.option() {
         return Err(ConfigError::new(
-            "--vtu",
-            "writes the finite-element mesh of a study's [shape]; give a --config file with one",
+            option,
+            "draws the finite-element field of a study's [shape]; give a --config file with one",
         ));
     }
     let bounds = r.study.bounds(spin);

@@ -95,6 +95,10 @@ pub enum AnalyticCommand {
         /// demand (cohesion at yield) at the spin to this `.vtu` file (not overwritten).
         #[arg(long)]
         vtu: Option<PathBuf>,
+        /// Write stress-demand maps of the study's `[shape]` at the spin (meridian and
+        /// equatorial slices, PNG and SVG) into this directory (files not overwritten).
+        #[arg(long)]
+        maps: Option<PathBuf>,
         /// Shared options.
         #[command(flatten)]
         common: CommonArgs,
@@ -336,9 +340,19 @@ pub fn main() -> ExitCode {
             }
         },
         Command::Analytic { command } => match command {
-            AnalyticCommand::Bounds { spin, vtu, common } => {
-                analytic_cmd::run_bounds(*spin, vtu.as_deref(), common)
-            }
+            AnalyticCommand::Bounds {
+                spin,
+                vtu,
+                maps,
+                common,
+            } => analytic_cmd::run_bounds(
+                *spin,
+                crate::shape_cmd::Outputs {
+                    vtu: vtu.as_deref(),
+                    maps: maps.as_deref(),
+                },
+                common,
+            ),
             AnalyticCommand::CriticalSpin {
                 cohesion,
                 core_cohesion,

@@ -17,6 +17,7 @@ pub use talus_plugins as plugins;
 pub mod analytic_cmd;
 pub mod bed;
 pub mod cli;
+pub mod demand_maps;
 pub mod experiment_cmd;
 pub mod figures;
 pub mod jobs;

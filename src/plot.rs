@@ -9,7 +9,7 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         let _ = plotters::style::register_font(
             "sans-serif",
@@ -275,7 +275,10 @@ pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
 
 /// Run `draw` on a temporary sibling of `path` with the same extension, then rename it over
 /// `path`; errors name `path`, and the temporary is removed on failure.
-fn atomically(path: &Path, draw: impl FnOnce(&Path) -> Result<(), String>) -> Result<(), String> {
+pub(crate) fn atomically(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), String> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -10,7 +10,8 @@
 //!   from the region-averaged stress: in closed form (`average_source = "closed form"`) for
 //!   a region that is the whole body of a shape that has one (ellipsoid, polyhedron),
 //!   otherwise from the finite elements.
-//! - `--vtu FILE` writes the finite-element mesh with its stress and demand fields.
+//! - `--vtu FILE` writes the finite-element mesh with its stress and demand fields,
+//!   `--maps DIR` the demand on the meridian and equatorial slices.
 
 use crate::analytic_cmd::{
     Resolved, bounds_json, bounds_text, critical_json, critical_text, region_key,
@@ -121,15 +122,13 @@ pub fn bounds(
     r: &Resolved,
     shape: &dyn Shape,
     spin: f64,
-    vtu: Option<&Path>,
+    outputs: Outputs<'_>,
     as_json: bool,
 ) -> Result<String, ConfigError> {
-    if let Some(path) = vtu {
-        check_new_file(path)?;
-    }
+    outputs.check_new()?;
     if is_sphere(shape) {
-        if let Some(path) = vtu {
-            write_vtu(path, r, &solve_field(r, shape)?.field, spin)?;
+        if outputs.option().is_some() {
+            outputs.write(r, shape, &solve_field(r, shape)?.field, spin)?;
         }
         let b = r.study.bounds(spin);
         return Ok(if as_json {
@@ -139,9 +138,7 @@ pub fn bounds(
         });
     }
     let solved = solve_field(r, shape)?;
-    if let Some(path) = vtu {
-        write_vtu(path, r, &solved.field, spin)?;
-    }
+    outputs.write(r, shape, &solved.field, spin)?;
     let regions = r.study.layout.regions();
     let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
     let rows: Vec<(ShapeRegionBounds, bool)> = (0..regions.len())
@@ -170,21 +167,76 @@ pub fn bounds(
     Ok(with_shape(Value::Object(out), r, shape))
 }
 
-/// Refuse to overwrite `path`.
-fn check_new_file(path: &Path) -> Result<(), ConfigError> {
-    if path.exists() {
-        return Err(ConfigError::new(
-            "--vtu",
-            format!("{} exists; remove it or name another file", path.display()),
-        ));
-    }
-    Ok(())
+/// The files `analytic bounds` may write besides its report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Outputs<'a> {
+    /// `--vtu`: the mesh with its fields.
+    pub vtu: Option<&'a Path>,
+    /// `--maps`: a directory for the demand maps.
+    pub maps: Option<&'a Path>,
 }
 
-/// Write the mesh of `field` with, at every node, the stress at `spin` and the cohesion
-/// the study's criterion demands there (a node on a region boundary takes the outer
-/// region's values).
-fn write_vtu(path: &Path, r: &Resolved, field: &ShapeField, spin: f64) -> Result<(), ConfigError> {
+impl Outputs<'_> {
+    /// The first option given, for errors.
+    pub fn option(&self) -> Option<&'static str> {
+        if self.vtu.is_some() {
+            Some("--vtu")
+        } else if self.maps.is_some() {
+            Some("--maps")
+        } else {
+            None
+        }
+    }
+
+    /// Refuse to overwrite any file these outputs would write.
+    fn check_new(&self) -> Result<(), ConfigError> {
+        let maps = self
+            .maps
+            .map(crate::demand_maps::map_files)
+            .unwrap_or_default();
+        let named = self.vtu.map(|p| ("--vtu", p.to_path_buf()));
+        for (option, path) in named
+            .into_iter()
+            .chain(maps.into_iter().map(|p| ("--maps", p)))
+        {
+            if path.exists() {
+                return Err(ConfigError::new(
+                    option,
+                    format!("{} exists; remove it or name another file", path.display()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Write what was asked for from `field` at `spin`.
+    fn write(
+        &self,
+        r: &Resolved,
+        shape: &dyn Shape,
+        field: &ShapeField,
+        spin: f64,
+    ) -> Result<(), ConfigError> {
+        if let Some(path) = self.vtu {
+            write_vtu(path, r, field, spin)?;
+        }
+        if let Some(dir) = self.maps {
+            let (_, demand) = node_demand(r, field, spin);
+            let label = format!(
+                "{} at spin {spin}, {}",
+                shape.label(),
+                r.study.criterion.label()
+            );
+            crate::demand_maps::write_maps(dir, &field.mesh, &demand, &label)
+                .map_err(|m| ConfigError::new("--maps", m))?;
+        }
+        Ok(())
+    }
+}
+
+/// At every node of `field`: the stress at `spin` and the cohesion the study's criterion
+/// demands there (a node on a region boundary takes the outer region's values).
+pub fn node_demand(r: &Resolved, field: &ShapeField, spin: f64) -> (Vec<[f64; 6]>, Vec<f64>) {
     let n = field.mesh.nodes.len();
     let (mut stress, mut demand) = (vec![[0.0; 6]; n], vec![0.0; n]);
     for (i, region) in field.gravity.iter().enumerate() {
@@ -197,6 +249,12 @@ fn write_vtu(path: &Path, r: &Resolved, field: &ShapeField, spin: f64) -> Result
                 .cohesion_at_yield(&principal(&s), r.study.friction_angle);
         }
     }
+    (stress, demand)
+}
+
+/// Write the mesh of `field` with its stress and demand at `spin` (see [`node_demand`]).
+fn write_vtu(path: &Path, r: &Resolved, field: &ShapeField, spin: f64) -> Result<(), ConfigError> {
+    let (stress, demand) = node_demand(r, field, spin);
     let text = vtu_string(
         &field.mesh,
         &[

@@ -336,7 +336,7 @@ fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
 /// The averaged stress of a region does not depend on how the body sits in the mesh: a
 /// faceted ellipsoid and the same one turned 30° about the spin axis give the core's
 /// averaged principal stresses (finite elements) to 1e-3; `--vtu` writes the mesh once
-/// and refuses to overwrite it.
+/// and refuses to overwrite it; `--maps` writes both slices as PNG and SVG.
 #[test]
 fn averaged_stress_is_invariant_to_turning_the_body() {
     let dir = std::env::temp_dir().join(format!("talus-fem-turn-{}", std::process::id()));
@@ -373,6 +373,24 @@ fn averaged_stress_is_invariant_to_turning_the_body() {
         averages("straight.obj", None),
         averages("turned.obj", Some(vtu)),
     );
+    let maps = dir.join("maps");
+    let cfg = dir.join("straight.obj.toml");
+    let (code, _, err) = talus(&[
+        "analytic",
+        "bounds",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--spin",
+        "0.7",
+        "--maps",
+        maps.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for stem in ["demand-meridian", "demand-equator"] {
+        let png = std::fs::read(maps.join(format!("{stem}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "{stem}.png");
+        assert!(maps.join(format!("{stem}.svg")).exists());
+    }
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).abs() < 1e-3, "{a:?} vs {b:?}");
     }

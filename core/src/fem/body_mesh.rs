@@ -180,6 +180,19 @@ fn freudenthal_elements(l: i64, region_of_level: &[usize]) -> (Vec<[u32; 10]>, V
 }
 
 impl BodyMesh {
+    /// The grid's half-width 2L: grid points q have coordinates in [−2L, 2L] (the cells'
+    /// corners at even q, the mid-edge nodes at odd ones).
+    pub fn grid_half(&self) -> i64 {
+        2 * (self.levels.len() as i64 - 1)
+    }
+
+    /// The node at grid point `q` (each coordinate in [−2L, 2L]). The grid's coordinate
+    /// planes are the body's: the nodes with q_y = 0 lie on y = 0, those with q_z = 0 on z = 0.
+    pub fn grid_node(&self, q: [i64; 3]) -> usize {
+        let half = self.grid_half();
+        grid_index(q, half, 2 * half + 1) as usize
+    }
+
     /// The nodes in a nested-dissection order of the grid (George 1973): the box of grid
     /// points is cut by a plane of nodes on a cell boundary across its longest side, each
     /// half ordered the same way, the plane last. No element joins the two halves, so a
