@@ -13,7 +13,7 @@
 //! Aspect ratio q from [`SMALLEST_RATIO`] to 1 (the sphere), spins normalised by sqrt(π G ρ),
 //! cohesion by π ρ² G R² with R the radius of the sphere of equal volume. Writes
 //! `spin_limits.csv` (family, aspect_ratio, friction_angle_deg, cohesion, lower_limit_spin,
-//! upper_limit_spin; both empty where no spin up to [`MAX_SPIN`] holds the body, the upper
+//! upper_limit_spin; both empty where no spin up to [`MAX_SPIN`](talus_core::analytic::critical_spin::MAX_SPIN) holds the body, the upper
 //! one empty where none breaks it) and `spin_limits.png/svg` (upper limits bold, lower limits
 //! thin).
 
@@ -63,7 +63,7 @@ const SCAN_STEP: f64 = 0.002;
 /// (equal-volume units) with cohesion `cohesion` and friction angle `phi` (radians) holds
 /// under `criterion`: the first spin at which the averaged stress's demand falls to the
 /// cohesion (0 if it holds at rest) and the next at which it rises above it; `None` where no
-/// spin up to [`MAX_SPIN`] does so.
+/// spin up to [`MAX_SPIN`](talus_core::analytic::critical_spin::MAX_SPIN) does so.
 pub fn spin_limits(
     axes: [f64; 3],
     cohesion: f64,
