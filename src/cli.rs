@@ -127,6 +127,10 @@ pub enum AnalyticCommand {
         /// Aspect ratios sampled from 0.2 to 1 (at least 3).
         #[arg(long, default_value_t = 41)]
         samples: usize,
+        /// Also the elastic lower-bound spin of each body from its finite-element field at
+        /// this many levels (one solve per family and aspect ratio; 4-6 is quick).
+        #[arg(long)]
+        fem: Option<usize>,
         /// Yield criterion: a registered name, or an inline TOML table with its parameters
         /// [default: mohr-coulomb].
         #[arg(long)]
@@ -362,6 +366,7 @@ pub fn main() -> ExitCode {
                 cohesion,
                 friction_angles,
                 samples,
+                fem,
                 criterion,
                 out,
             } => crate::spin_limits::run_cli(
@@ -369,6 +374,7 @@ pub fn main() -> ExitCode {
                 *cohesion,
                 friction_angles,
                 *samples,
+                *fem,
                 out,
             ),
             AnalyticCommand::Figures { config, out } => {

@@ -21,10 +21,14 @@ use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use talus_core::analytic::critical_spin::first_spin_after;
+use talus_core::analytic::shape_bounds::shape_region_spins;
+use talus_core::analytic::shape_field::{RESOLUTION_RANGE, ShapeField};
 use talus_core::error::ConfigError;
 use talus_core::io::write_atomic;
+use talus_core::layout::{Material, Region};
 use talus_core::shape::{averaged_demand, ellipsoid_averaged_stress, equal_volume_axes};
 use talus_core::yield_criterion::YieldCriterion;
+use talus_plugins::shapes::ellipsoid::Ellipsoid;
 
 /// Smallest aspect ratio sampled.
 pub const SMALLEST_RATIO: f64 = 0.2;
@@ -97,7 +101,14 @@ pub struct SpinLimits<'a> {
     pub friction_angles_deg: Vec<f64>,
     /// Aspect ratios sampled from [`SMALLEST_RATIO`] to 1.
     pub samples: usize,
+    /// With `Some(levels)`, also the elastic lower-bound spin of each body (the first spin
+    /// at which any node of its finite-element field yields, Poisson's ratio
+    /// [`crate::analytic_cmd::DEFAULT_POISSON`]) at that resolution.
+    pub fem_resolution: Option<usize>,
 }
+
+/// Per family and friction angle, the (aspect ratio, elastic lower-bound spin) curve.
+pub type ElasticCurve = (Family, f64, Vec<(f64, Option<f64>)>);
 
 impl SpinLimits<'_> {
     fn check(&self) -> Result<(), ConfigError> {
@@ -123,6 +134,14 @@ impl SpinLimits<'_> {
                 format!("got {bad}; each angle must be in (0, 90) degrees"),
             ));
         }
+        if let Some(n) = self.fem_resolution
+            && !RESOLUTION_RANGE.admits(n as f64)
+        {
+            return Err(ConfigError::new(
+                "--fem",
+                format!("got {n}; expected a whole number of levels in {RESOLUTION_RANGE}"),
+            ));
+        }
         if self.samples < 3 {
             return Err(ConfigError::new(
                 "--samples",
@@ -130,6 +149,51 @@ impl SpinLimits<'_> {
             ));
         }
         Ok(())
+    }
+
+    /// The elastic lower-bound curves (empty without a resolution): one finite-element
+    /// solve per family and aspect ratio, every friction angle on it.
+    ///
+    /// A body the radial mesh cannot resolve (too elongated: its elements fold) has no value
+    /// at that ratio; `unresolved` collects those as "family q".
+    pub fn elastic_curves(&self, unresolved: &mut Vec<String>) -> Vec<ElasticCurve> {
+        let Some(levels) = self.fem_resolution else {
+            return Vec::new();
+        };
+        let body = [Region {
+            name: "body".into(),
+            inner_radius: 0.0,
+            outer_radius: 1.0,
+            material: Material {
+                cohesion: self.cohesion,
+            },
+        }];
+        let mut out = Vec::new();
+        for family in [Family::Oblate, Family::Prolate] {
+            let mut per_angle: Vec<Vec<(f64, Option<f64>)>> =
+                vec![Vec::new(); self.friction_angles_deg.len()];
+            for q in self.ratios() {
+                let shape = Ellipsoid {
+                    axes: family.axes(q),
+                };
+                let field =
+                    ShapeField::solve(&shape, &body, crate::analytic_cmd::DEFAULT_POISSON, levels);
+                if field.is_err() {
+                    unresolved.push(format!("{} {q:.3}", family.name()));
+                }
+                for (k, deg) in self.friction_angles_deg.iter().enumerate() {
+                    let spin = field.as_ref().ok().and_then(|f| {
+                        shape_region_spins(f, 0, self.cohesion, self.criterion, deg.to_radians())
+                            .lower_bound_spin_global
+                    });
+                    per_angle[k].push((q, spin));
+                }
+            }
+            for (k, curve) in per_angle.into_iter().enumerate() {
+                out.push((family, self.friction_angles_deg[k], curve));
+            }
+        }
+        out
     }
 
     fn ratios(&self) -> Vec<f64> {
@@ -163,26 +227,32 @@ impl SpinLimits<'_> {
         out
     }
 
-    /// Compute and write the CSV and the figure into `out`; the files written.
-    pub fn write(&self, out: &Path) -> Result<Vec<PathBuf>, ConfigError> {
+    /// Compute and write the CSV and the figure into `out`; the files written, and the bodies
+    /// the finite elements could not resolve (see [`SpinLimits::elastic_curves`]).
+    pub fn write(&self, out: &Path) -> Result<(Vec<PathBuf>, Vec<String>), ConfigError> {
         self.check()?;
         std::fs::create_dir_all(out).map_err(|e| {
             ConfigError::new("--out", format!("cannot create {}: {e}", out.display()))
         })?;
         let curves = self.curves();
+        let mut unresolved = Vec::new();
+        let elastic = self.elastic_curves(&mut unresolved);
         let mut csv = String::from(
-            "family,aspect_ratio,friction_angle_deg,cohesion,lower_limit_spin,upper_limit_spin\n",
+            "family,aspect_ratio,friction_angle_deg,cohesion,lower_limit_spin,upper_limit_spin,\
+             elastic_lower_bound_spin\n",
         );
         let text = |w: &Option<f64>| w.map_or(String::new(), |w| w.to_string());
-        for (family, deg, curve) in &curves {
-            for (q, (lo, hi)) in curve {
+        for (c, (family, deg, curve)) in curves.iter().enumerate() {
+            for (i, (q, (lo, hi))) in curve.iter().enumerate() {
+                let fem = elastic.get(c).and_then(|e| e.2[i].1);
                 let _ = writeln!(
                     csv,
-                    "{},{q},{deg},{},{},{}",
+                    "{},{q},{deg},{},{},{},{}",
                     family.name(),
                     self.cohesion,
                     text(lo),
-                    text(hi)
+                    text(hi),
+                    text(&fem)
                 );
             }
         }
@@ -190,22 +260,23 @@ impl SpinLimits<'_> {
         write_atomic(&csv_path, csv.as_bytes())
             .map_err(|e| ConfigError::new("--out", format!("cannot write {e}")))?;
         let stem = out.join("spin_limits");
-        write_figure(&stem, &self.panels(&curves)).map_err(|e| {
+        write_figure(&stem, &self.panels(&curves, &elastic)).map_err(|e| {
             ConfigError::new("--out", format!("cannot write {}: {e}", stem.display()))
         })?;
-        Ok(vec![
+        let files = vec![
             csv_path,
             stem.with_extension("png"),
             stem.with_extension("svg"),
-        ])
+        ];
+        Ok((files, unresolved))
     }
 
-    fn panels(&self, curves: &[Curve]) -> Vec<Panel> {
+    fn panels(&self, curves: &[Curve], elastic: &[ElasticCurve]) -> Vec<Panel> {
         [Family::Oblate, Family::Prolate]
             .into_iter()
             .map(|family| Panel {
                 title: format!(
-                    "{} ellipsoids, {}, c = {}: spin limits (upper bold, lower thin)",
+                    "{}, {}, c = {} (upper bold, lower thin)",
                     family.name(),
                     self.criterion.label(),
                     self.cohesion
@@ -244,10 +315,34 @@ impl SpinLimits<'_> {
                             },
                         ]
                     })
+                    .chain(elastic_series(elastic, family))
                     .collect(),
             })
             .collect()
     }
+}
+
+/// The dashed elastic lower-bound series of `family`, coloured as its friction angle's
+/// averaged-stress limits.
+fn elastic_series(elastic: &[ElasticCurve], family: Family) -> Vec<Series> {
+    elastic
+        .iter()
+        .filter(|(f, _, _)| *f == family)
+        .enumerate()
+        .map(|(k, (_, _, curve))| Series {
+            label: if k == 0 {
+                "elastic lower bound (FEM)".into()
+            } else {
+                String::new()
+            },
+            points: curve
+                .iter()
+                .map(|&(q, w)| (q, w.unwrap_or(f64::NAN)))
+                .collect(),
+            stroke: Stroke::Dashed,
+            color: k,
+        })
+        .collect()
 }
 
 /// `talus analytic spin-limits`: build the criterion (`mohr-coulomb` by default, or a
@@ -257,6 +352,7 @@ pub fn run_cli(
     cohesion: f64,
     friction_angles_deg: &[f64],
     samples: usize,
+    fem_resolution: Option<usize>,
     out: &Path,
 ) -> Result<String, ConfigError> {
     use talus_core::config::{build_plugin_by_name, build_plugin_from_option};
@@ -274,13 +370,21 @@ pub fn run_cli(
         cohesion,
         friction_angles_deg: friction_angles_deg.to_vec(),
         samples,
+        fem_resolution,
     }
     .write(out)?;
-    Ok(files
+    let (files, unresolved) = files;
+    let mut lines: Vec<String> = files
         .iter()
         .map(|p| format!("wrote {}", p.display()))
-        .collect::<Vec<_>>()
-        .join("\n"))
+        .collect();
+    if !unresolved.is_empty() {
+        lines.push(format!(
+            "no elastic lower bound (the radial mesh folds on bodies this elongated) for: {}",
+            unresolved.join(", ")
+        ));
+    }
+    Ok(lines.join("\n"))
 }
 
 #[cfg(test)]
@@ -362,6 +466,7 @@ mod tests {
             cohesion: 0.0,
             friction_angles_deg: vec![30.0],
             samples: 11,
+            fem_resolution: None,
         };
         let mut s = base();
         s.friction_angles_deg = vec![30.0, 95.0];
@@ -377,6 +482,58 @@ mod tests {
         let mut s = base();
         s.cohesion = -0.1;
         assert!(s.check().unwrap_err().to_string().contains("--cohesion"));
+        let mut s = base();
+        s.fem_resolution = Some(1);
+        assert!(s.check().unwrap_err().to_string().contains("--fem"));
         assert!(base().check().is_ok());
+    }
+
+    /// The elastic lower bound of the q = 1 body is the sphere's closed-form one (to 2e-3 at
+    /// 6 levels), below the averaged-stress upper limit; the flattest oblate body (q = 0.2)
+    /// folds the radial mesh and is reported, not given a number.
+    #[test]
+    fn the_elastic_lower_bound_of_the_round_body_is_the_spheres() {
+        use talus_core::analytic::critical_spin::region_critical_spins;
+        let mc = mohr_coulomb();
+        let s = SpinLimits {
+            criterion: mc.as_ref(),
+            cohesion: 0.1,
+            friction_angles_deg: vec![35.0],
+            samples: 3,
+            fem_resolution: Some(6),
+        };
+        let mut unresolved = Vec::new();
+        let elastic = s.elastic_curves(&mut unresolved);
+        let body = Region {
+            name: "body".into(),
+            inner_radius: 0.0,
+            outer_radius: 1.0,
+            material: Material { cohesion: 0.1 },
+        };
+        let phi = 35f64.to_radians();
+        let want = region_critical_spins(
+            &body,
+            0.1,
+            mc.as_ref(),
+            phi,
+            crate::analytic_cmd::DEFAULT_POISSON,
+        )
+        .lower_bound_spin_global
+        .unwrap();
+        let (_, upper) = spin_limits(Family::Oblate.axes(1.0), 0.1, phi, mc.as_ref());
+        for (family, _, curve) in &elastic {
+            let (q, got) = curve[2];
+            let got = got.unwrap();
+            assert!(
+                q == 1.0 && (got - want).abs() < 2e-3,
+                "{family:?}: {got} vs {want}"
+            );
+            assert!(got < upper.unwrap());
+        }
+        assert!(
+            unresolved.contains(&"oblate 0.200".to_string()),
+            "{unresolved:?}"
+        );
+        assert!(elastic[0].2[0].1.is_none());
     }
 }

@@ -67,7 +67,12 @@ impl ShapeField {
             .map_err(|m| format!("{}: {m}", shape.label()))?;
         let node_gravity = node_gravity(shape, &mesh)?;
         let u = solve(&mesh, poisson_ratio, &node_gravity).map_err(|m| {
-            format!("{m}: the mesh at resolution {resolution} does not resolve {}; raise the resolution", shape.label())
+            format!(
+                "{m}: the mesh at resolution {resolution} does not resolve {}; raise the \
+                 resolution, or the body is too elongated for a mesh stretched along rays \
+                 (ellipsoids with an axis ratio below about 0.3 fold it at any resolution)",
+                shape.label()
+            )
         })?;
         if u.imbalance.iter().any(|i| i.is_nan() || i.abs() >= 0.05) {
             return Err(format!(
