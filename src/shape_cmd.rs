@@ -96,7 +96,7 @@ fn closed_form_average(shape: &dyn Shape, region: &Region, spin: f64) -> Option<
         .flatten()
 }
 
-fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Value> {
+fn shape_header(shape: &dyn Shape) -> serde_json::Map<String, Value> {
     let mut m = serde_json::Map::new();
     m.insert("shape".into(), json!(shape.label()));
     m.insert(
@@ -105,16 +105,39 @@ fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Valu
     );
     m.insert("axes_equal_volume".into(), json!(shape.ellipsoid_axes()));
     m.insert("shape_facts".into(), shape.describe());
-    let _ = r;
     m
 }
 
 /// Merge the shape's keys into a JSON object of the sphere's form.
-fn with_shape(mut v: Value, r: &Resolved, shape: &dyn Shape) -> String {
+fn with_shape(mut v: Value, shape: &dyn Shape) -> String {
     if let Some(obj) = v.as_object_mut() {
-        obj.extend(shape_header(r, shape));
+        obj.extend(shape_header(shape));
     }
     serde_json::to_string_pretty(&v).expect("json")
+}
+
+/// The JSON of a finite-element result: the sphere's header, one object per region (with
+/// its `average_source`), `fem` and the shape's keys; `spin` where the result is at one.
+fn fem_report<T: serde::Serialize>(
+    r: &Resolved,
+    shape: &dyn Shape,
+    solved: &Solved,
+    spin: Option<f64>,
+    rows: &[(T, bool)],
+) -> String {
+    let regions = r.study.layout.regions();
+    let mut out = crate::analytic_cmd::header(r);
+    if let Some(spin) = spin {
+        out.insert("spin".into(), json!(spin));
+    }
+    out.insert("core".into(), Value::Null);
+    for (i, (row, closed)) in rows.iter().enumerate() {
+        let mut v = serde_json::to_value(row).expect("region results serialise");
+        v["average_source"] = json!(source(*closed));
+        out.insert(region_key(&regions, i), v);
+    }
+    out.insert("fem".into(), fem_json(solved));
+    with_shape(Value::Object(out), shape)
 }
 
 /// `analytic bounds` on a shape.
@@ -132,7 +155,7 @@ pub fn bounds(
         }
         let b = r.study.bounds(spin);
         return Ok(if as_json {
-            with_shape(bounds_json(r, spin, &b), r, shape)
+            with_shape(bounds_json(r, spin, &b), shape)
         } else {
             format!("{}\n{}", shape.label(), bounds_text(r, spin, &b))
         });
@@ -155,16 +178,7 @@ pub fn bounds(
     if !as_json {
         return Ok(shape_bounds_text(r, shape, spin, &solved, &rows));
     }
-    let mut out = crate::analytic_cmd::header(r);
-    out.insert("spin".into(), json!(spin));
-    out.insert("core".into(), Value::Null);
-    for (i, (b, closed)) in rows.iter().enumerate() {
-        let mut v = serde_json::to_value(b).expect("bounds serialise");
-        v["average_source"] = json!(source(*closed));
-        out.insert(region_key(&regions, i), v);
-    }
-    out.insert("fem".into(), fem_json(&solved));
-    Ok(with_shape(Value::Object(out), r, shape))
+    Ok(fem_report(r, shape, &solved, Some(spin), &rows))
 }
 
 /// The files `analytic bounds` may write besides its report.
@@ -217,11 +231,14 @@ impl Outputs<'_> {
         field: &ShapeField,
         spin: f64,
     ) -> Result<(), ConfigError> {
+        if self.option().is_none() {
+            return Ok(());
+        }
+        let (stress, demand) = node_demand(r, field, spin);
         if let Some(path) = self.vtu {
-            write_vtu(path, r, field, spin)?;
+            write_vtu(path, field, stress, &demand)?;
         }
         if let Some(dir) = self.maps {
-            let (_, demand) = node_demand(r, field, spin);
             let label = format!(
                 "{} at spin {spin}, {}",
                 shape.label(),
@@ -252,14 +269,18 @@ pub fn node_demand(r: &Resolved, field: &ShapeField, spin: f64) -> (Vec<[f64; 6]
     (stress, demand)
 }
 
-/// Write the mesh of `field` with its stress and demand at `spin` (see [`node_demand`]).
-fn write_vtu(path: &Path, r: &Resolved, field: &ShapeField, spin: f64) -> Result<(), ConfigError> {
-    let (stress, demand) = node_demand(r, field, spin);
+/// Write the mesh of `field` with the nodal `stress` and `demand` of [`node_demand`].
+fn write_vtu(
+    path: &Path,
+    field: &ShapeField,
+    stress: Vec<[f64; 6]>,
+    demand: &[f64],
+) -> Result<(), ConfigError> {
     let text = vtu_string(
         &field.mesh,
         &[
             NodeField::Tensor("stress".into(), stress),
-            NodeField::Scalar("demand".into(), demand),
+            NodeField::Scalar("demand".into(), demand.to_vec()),
             NodeField::Scalar("radius_fraction".into(), field.mesh.node_fraction.clone()),
         ],
     );
@@ -321,7 +342,7 @@ pub fn critical_spin(
     if is_sphere(shape) {
         let spins = r.study.critical_spins(cohesion_of);
         return Ok(if as_json {
-            with_shape(critical_json(r, &spins), r, shape)
+            with_shape(critical_json(r, &spins), shape)
         } else {
             format!("{}\n{}", shape.label(), critical_text(r, &spins))
         });
@@ -348,15 +369,7 @@ pub fn critical_spin(
     if !as_json {
         return Ok(shape_spins_text(r, shape, &rows));
     }
-    let mut out = crate::analytic_cmd::header(r);
-    out.insert("core".into(), Value::Null);
-    for (i, (s, closed)) in rows.iter().enumerate() {
-        let mut v = serde_json::to_value(s).expect("spins serialise");
-        v["average_source"] = json!(source(*closed));
-        out.insert(region_key(&regions, i), v);
-    }
-    out.insert("fem".into(), fem_json(&solved));
-    Ok(with_shape(Value::Object(out), r, shape))
+    Ok(fem_report(r, shape, &solved, None, &rows))
 }
 
 fn shape_spins_text(r: &Resolved, shape: &dyn Shape, rows: &[(ShapeRegionSpins, bool)]) -> String {

@@ -11,7 +11,7 @@ use crate::fem::recovery::{RegionStress, Voigt, region_stresses};
 use crate::layout::Region;
 use crate::shape::Shape;
 use crate::stress::PrincipalStresses;
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::Matrix3;
 
 /// Allowed finite-element resolutions (levels from the centre to the surface).
 pub const RESOLUTION_RANGE: crate::registry::ParamKind =
@@ -161,9 +161,9 @@ fn combine(gravity: &Voigt, spin: &Voigt, w: f64) -> Voigt {
 
 /// The principal values of a Voigt stress.
 pub fn principal(s: &Voigt) -> PrincipalStresses {
-    let m = Matrix3::new(s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2]);
-    let e = SymmetricEigen::new(m).eigenvalues;
-    PrincipalStresses::from_unsorted([e[0], e[1], e[2]])
+    PrincipalStresses::of(&Matrix3::new(
+        s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2],
+    ))
 }
 
 /// The shape's self-gravity at every node, or the reason it cannot be had.
