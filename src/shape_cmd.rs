@@ -38,6 +38,23 @@ fn is_sphere(shape: &dyn Shape) -> bool {
         .is_some_and(|a| a.iter().all(|x| (x - 1.0).abs() < 1e-12))
 }
 
+/// Whether the study is the sphere's closed-form case: a spherical body whose interior
+/// boundaries (the core shape's scaled copies) are spheres too.
+fn closed_form_case(r: &Resolved, shape: &dyn Shape) -> bool {
+    is_sphere(shape) && r.file.core_shape.as_deref().is_none_or(is_sphere)
+}
+
+/// What the interior region boundaries are, for the output.
+fn regions_description(r: &Resolved) -> String {
+    match r.file.core_shape.as_deref() {
+        None => "scaled copies of the surface at the layout's radius fractions".into(),
+        Some(c) => format!(
+            "interior boundaries: {} scaled to the layout's radius fractions",
+            c.label()
+        ),
+    }
+}
+
 /// The solved field and what the output says about it.
 struct Solved {
     field: ShapeField,
@@ -57,34 +74,40 @@ fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
         ));
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let start = Instant::now();
+    let core = r.file.core_shape.as_deref();
     let field = ShapeField::solve(
         shape,
+        core,
         &r.study.layout.regions(),
         r.study.poisson_ratio,
         resolution,
     );
     bar.finish_and_clear();
-    let key = if r.file.fem_resolution.is_some() {
-        "fem.resolution"
-    } else {
-        "shape"
+    let key = |m: &str| {
+        if core.is_some() && m.contains("core shape") {
+            "core_shape"
+        } else if r.file.fem_resolution.is_some() {
+            "fem.resolution"
+        } else {
+            "shape"
+        }
     };
     Ok(Solved {
-        field: field.map_err(|m| ConfigError::new(key, m))?,
+        field: field.map_err(|m| ConfigError::new(key(&m), m))?,
         resolution,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
 
 /// The `fem` object of the output.
-fn fem_json(s: &Solved) -> Value {
+fn fem_json(r: &Resolved, s: &Solved) -> Value {
     json!({
         "resolution": s.resolution,
         "unknowns": s.field.unknowns,
         "elements": s.field.mesh.elements.len(),
         "load_imbalance": s.field.imbalance,
         "seconds": s.seconds,
-        "regions": "scaled copies of the surface at the layout's radius fractions",
+        "regions": regions_description(r),
     })
 }
 
@@ -96,9 +119,11 @@ fn closed_form_average(shape: &dyn Shape, region: &Region, spin: f64) -> Option<
         .flatten()
 }
 
-fn shape_header(shape: &dyn Shape) -> serde_json::Map<String, Value> {
+fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Value> {
     let mut m = serde_json::Map::new();
     m.insert("shape".into(), json!(shape.label()));
+    let core = r.file.core_shape.as_deref();
+    m.insert("core_shape".into(), json!(core.map(|c| c.label())));
     m.insert(
         "shape_table".into(),
         serde_json::to_value(shape).unwrap_or(Value::Null),
@@ -109,9 +134,9 @@ fn shape_header(shape: &dyn Shape) -> serde_json::Map<String, Value> {
 }
 
 /// Merge the shape's keys into a JSON object of the sphere's form.
-fn with_shape(mut v: Value, shape: &dyn Shape) -> String {
+fn with_shape(r: &Resolved, mut v: Value, shape: &dyn Shape) -> String {
     if let Some(obj) = v.as_object_mut() {
-        obj.extend(shape_header(shape));
+        obj.extend(shape_header(r, shape));
     }
     serde_json::to_string_pretty(&v).expect("json")
 }
@@ -136,8 +161,8 @@ fn fem_report<T: serde::Serialize>(
         v["average_source"] = json!(source(*closed));
         out.insert(region_key(&regions, i), v);
     }
-    out.insert("fem".into(), fem_json(solved));
-    with_shape(Value::Object(out), shape)
+    out.insert("fem".into(), fem_json(r, solved));
+    with_shape(r, Value::Object(out), shape)
 }
 
 /// `analytic bounds` on a shape.
@@ -149,13 +174,13 @@ pub fn bounds(
     as_json: bool,
 ) -> Result<String, ConfigError> {
     outputs.check_new()?;
-    if is_sphere(shape) {
+    if closed_form_case(r, shape) {
         if outputs.option().is_some() {
             outputs.write(r, shape, &solve_field(r, shape)?.field, spin)?;
         }
         let b = r.study.bounds(spin);
         return Ok(if as_json {
-            with_shape(bounds_json(r, spin, &b), shape)
+            with_shape(r, bounds_json(r, spin, &b), shape)
         } else {
             format!("{}\n{}", shape.label(), bounds_text(r, spin, &b))
         });
@@ -339,10 +364,10 @@ pub fn critical_spin(
     cohesion_of: &dyn Fn(&Region) -> f64,
     as_json: bool,
 ) -> Result<String, ConfigError> {
-    if is_sphere(shape) {
+    if closed_form_case(r, shape) {
         let spins = r.study.critical_spins(cohesion_of);
         return Ok(if as_json {
-            with_shape(critical_json(r, &spins), shape)
+            with_shape(r, critical_json(r, &spins), shape)
         } else {
             format!("{}\n{}", shape.label(), critical_text(r, &spins))
         });

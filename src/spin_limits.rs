@@ -154,8 +154,8 @@ impl SpinLimits<'_> {
     /// The elastic lower-bound curves (empty without a resolution): one finite-element
     /// solve per family and aspect ratio, every friction angle on it.
     ///
-    /// A body the radial mesh cannot resolve (too elongated: its elements fold) has no value
-    /// at that ratio; `unresolved` collects those as "family q".
+    /// A body the mesh cannot resolve (its elements fold) has no value at that ratio;
+    /// `unresolved` collects those as "family q".
     pub fn elastic_curves(&self, unresolved: &mut Vec<String>) -> Vec<ElasticCurve> {
         let Some(levels) = self.fem_resolution else {
             return Vec::new();
@@ -176,8 +176,13 @@ impl SpinLimits<'_> {
                 let shape = Ellipsoid {
                     axes: family.axes(q),
                 };
-                let field =
-                    ShapeField::solve(&shape, &body, crate::analytic_cmd::DEFAULT_POISSON, levels);
+                let field = ShapeField::solve(
+                    &shape,
+                    None,
+                    &body,
+                    crate::analytic_cmd::DEFAULT_POISSON,
+                    levels,
+                );
                 if field.is_err() {
                     unresolved.push(format!("{} {q:.3}", family.name()));
                 }
@@ -380,7 +385,7 @@ pub fn run_cli(
         .collect();
     if !unresolved.is_empty() {
         lines.push(format!(
-            "no elastic lower bound (the radial mesh folds on bodies this elongated) for: {}",
+            "no elastic lower bound (the finite-element mesh folds) for: {}",
             unresolved.join(", ")
         ));
     }
@@ -489,8 +494,9 @@ mod tests {
     }
 
     /// The elastic lower bound of the q = 1 body is the sphere's closed-form one (to 2e-3 at
-    /// 6 levels), below the averaged-stress upper limit; the flattest oblate body (q = 0.2)
-    /// folds the radial mesh and is reported, not given a number.
+    /// 6 levels), below the averaged-stress upper limit; the flattest bodies (q = 0.2, which
+    /// folded a mesh stretched along the ball's own rays) resolve, the point bound below the
+    /// average's wherever both exist.
     #[test]
     fn the_elastic_lower_bound_of_the_round_body_is_the_spheres() {
         use talus_core::analytic::critical_spin::region_critical_spins;
@@ -530,10 +536,14 @@ mod tests {
             );
             assert!(got < upper.unwrap());
         }
-        assert!(
-            unresolved.contains(&"oblate 0.200".to_string()),
-            "{unresolved:?}"
-        );
-        assert!(elastic[0].2[0].1.is_none());
+        assert!(unresolved.is_empty(), "{unresolved:?}");
+        for (family, _, curve) in &elastic {
+            let (q, got) = curve[0];
+            let (_, upper) = spin_limits(family.axes(q), 0.1, phi, mc.as_ref());
+            assert!(q == 0.2 && got.is_some(), "{family:?} {q}: {got:?}");
+            if let (Some(g), Some(u)) = (got, upper) {
+                assert!(g <= u + 1e-9, "{family:?} {q}: lower {g} above upper {u}");
+            }
+        }
     }
 }

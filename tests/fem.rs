@@ -64,7 +64,7 @@ fn sphere_field_converges_at_second_order() {
         .iter()
         .map(|&n| {
             sphere_nodal_error(
-                &ShapeField::solve(&Sphere {}, &core_shell(0.5), NU, n).unwrap(),
+                &ShapeField::solve(&Sphere {}, None, &core_shell(0.5), NU, n).unwrap(),
                 1,
             )
         })
@@ -83,7 +83,7 @@ fn sphere_field_converges_at_second_order() {
 #[test]
 fn sphere_bounds_match_the_closed_form() {
     let regions = core_shell(0.5);
-    let field = ShapeField::solve(&Sphere {}, &regions, NU, 8).unwrap();
+    let field = ShapeField::solve(&Sphere {}, None, &regions, NU, 8).unwrap();
     let exact = ElasticField::new(SPIN, NU);
     let mc = MohrCoulomb::default();
     for (r, reg) in regions.iter().enumerate() {
@@ -122,7 +122,7 @@ fn ellipsoid_average_matches_holsapple_and_is_symmetric() {
     let shape = Ellipsoid {
         axes: [1.0, 0.8, 0.6],
     };
-    let field = ShapeField::solve(&shape, &[region("body", 0.0, 1.0)], NU, 6).unwrap();
+    let field = ShapeField::solve(&shape, None, &[region("body", 0.0, 1.0)], NU, 6).unwrap();
     let axes = talus::core::shape::equal_volume_axes(shape.axes);
     let want = ellipsoid_averaged_stress(axes, SPIN);
     let got = field.average_voigt(0, SPIN);
@@ -179,4 +179,91 @@ fn mirror_symmetry(field: &ShapeField) {
 
 fn key(x: [f64; 3]) -> [i64; 3] {
     x.map(|c| (c * 1e9).round() as i64)
+}
+
+/// The whole-body average of `field` (region averages weighted by their volumes) against
+/// Holsapple's closed form of `axes` at `SPIN`, relative to its largest component.
+fn whole_body_average_error(field: &ShapeField, axes: [f64; 3]) -> f64 {
+    let want = ellipsoid_averaged_stress(talus::core::shape::equal_volume_axes(axes), SPIN);
+    let volume: f64 = field.gravity.iter().map(|r| r.volume).sum();
+    let got: Vec<f64> = (0..3)
+        .map(|c| {
+            (0..field.regions.len())
+                .map(|r| field.average_voigt(r, SPIN)[c] * field.gravity[r].volume)
+                .sum::<f64>()
+                / volume
+        })
+        .collect();
+    let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (0..3)
+        .map(|c| (got[c] - want[c]).abs() / scale)
+        .fold(0.0, f64::max)
+}
+
+/// A prolate body of axis ratio 0.25 folded the mesh stretched along the ball's rays at any
+/// resolution; warped by the body's axes (an affine map for an ellipsoid) it solves, and
+/// its averaged stress is Holsapple's closed form to 1e-3.
+#[test]
+fn an_elongated_ellipsoid_solves_and_matches_holsapple() {
+    let axes = [1.0, 0.25, 0.25];
+    let field = ShapeField::solve(
+        &Ellipsoid { axes },
+        None,
+        &[region("body", 0.0, 1.0)],
+        NU,
+        6,
+    )
+    .unwrap();
+    let error = whole_body_average_error(&field, axes);
+    assert!(error < 1e-3, "averaged stress off by {error:.2e}");
+}
+
+/// A spherical core of radius 0.5 in the ellipsoid 1 : 0.8 : 0.6: the core region is that
+/// ball (volume 4π/3 · 0.5³ to 1e-3; a core shaped like the surface would have the same
+/// volume, so the test also asks that its nodes lie on the sphere), and the two regions'
+/// volume-weighted averages add up to Holsapple's whole-body average.
+#[test]
+fn a_spherical_core_in_an_ellipsoid_is_a_ball_and_the_regions_add_up() {
+    let axes = [1.0, 0.8, 0.6];
+    let field = ShapeField::solve(
+        &Ellipsoid { axes },
+        Some(&Sphere {}),
+        &core_shell(0.5),
+        NU,
+        6,
+    )
+    .unwrap();
+    let ball = 4.0 * std::f64::consts::PI / 3.0 * 0.125;
+    let core_volume = field.gravity[0].volume;
+    assert!(
+        (core_volume / ball - 1.0).abs() < 1e-3,
+        "core volume {core_volume} against {ball}"
+    );
+    let on_boundary = field.gravity[0]
+        .nodes
+        .iter()
+        .map(|&n| n as usize)
+        .filter(|&n| (field.mesh.node_fraction[n] - 0.5).abs() < 1e-12);
+    for n in on_boundary {
+        let x = field.mesh.nodes[n];
+        let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        assert!((r - 0.5).abs() < 1e-12, "core boundary node at radius {r}");
+    }
+    let error = whole_body_average_error(&field, axes);
+    assert!(error < 1e-3, "region averages add up to {error:.2e} off");
+}
+
+/// A spherical core that reaches outside the body is refused, naming the core shape.
+#[test]
+fn a_core_reaching_outside_the_body_is_refused() {
+    let axes = [1.0, 0.8, 0.6];
+    let err = ShapeField::solve(
+        &Ellipsoid { axes },
+        Some(&Sphere {}),
+        &core_shell(0.9),
+        NU,
+        4,
+    )
+    .unwrap_err();
+    assert!(err.contains("core shape") && err.contains("0.9"), "{err}");
 }

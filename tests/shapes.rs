@@ -333,6 +333,53 @@ fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `[core_shape]` reaches the solve: a spherical core of radius 0.5 in the ellipsoid
+/// 1 : 0.8 : 0.6 is named in the output and averages a different stress from the scaled-copy
+/// core of the same radius fraction; a core that reaches the surface, and a core shape
+/// without a body shape, are errors naming `core_shape`.
+#[test]
+fn a_spherical_core_shape_reaches_the_finite_elements() {
+    let dir = std::env::temp_dir().join(format!("talus-core-shape-{}", std::process::id()));
+    let body = "fem = { resolution = 4 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n";
+    let layout = |rb: f64| {
+        format!(
+            "[layout]\nmodel = \"core-shell\"\ncore_radius = {rb}\ncore = {{ cohesion = 0.2 }}\n\
+             shell = {{ cohesion = 0.05 }}\n"
+        )
+    };
+    let sphere_core = "[core_shape]\nmodel = \"sphere\"\n";
+    let with_core = study(
+        &dir,
+        "a.toml",
+        &format!("{body}{sphere_core}{}", layout(0.5)),
+    );
+    let scaled = study(&dir, "b.toml", &format!("{body}{}", layout(0.5)));
+    let bounds = |cfg: &str| {
+        json(&[
+            "analytic", "bounds", "--config", cfg, "--spin", "0.8", "--json",
+        ])
+    };
+    let (a, b) = (bounds(&with_core), bounds(&scaled));
+    assert!(a["core_shape"].as_str().unwrap().contains("sphere"), "{a}");
+    assert!(b["core_shape"].is_null(), "{b}");
+    let avg = |v: &Value| v["core"]["average_principal_stress"][2].as_f64().unwrap();
+    assert!(
+        (avg(&a) - avg(&b)).abs() > 1e-3,
+        "{} vs {}",
+        avg(&a),
+        avg(&b)
+    );
+    let too_big = study(
+        &dir,
+        "c.toml",
+        &format!("{body}{sphere_core}{}", layout(0.9)),
+    );
+    critical_spin_fails_with(&too_big, &["core_shape", "0.9"]);
+    let alone = study(&dir, "d.toml", &format!("{sphere_core}{}", layout(0.5)));
+    critical_spin_fails_with(&alone, &["core_shape", "[shape]"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// The averaged stress of a region does not depend on how the body sits in the mesh: a
 /// faceted ellipsoid and the same one turned 30° about the spin axis give the core's
 /// averaged principal stresses (finite elements) to 1e-3; `--vtu` writes the mesh once

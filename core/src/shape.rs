@@ -57,6 +57,15 @@ pub trait Shape: Send + Sync + Debug {
         Some(1.0 / q.sqrt())
     }
 
+    /// The body's rough semi-axes along x, y, z (any scale), by which the finite-element
+    /// mesh warps the ball's directions before it casts its rays
+    /// ([`crate::fem::body_mesh::RayMap`]): an elongated body then gets elements that follow
+    /// it, and an ellipsoid an affine map of the ball that never folds. Default: the
+    /// ellipsoid's axes, or `[1, 1, 1]`.
+    fn mesh_warp(&self) -> [f64; 3] {
+        self.ellipsoid_axes().unwrap_or([1.0; 3])
+    }
+
     /// Why the shape cannot give [`Shape::surface_radius`] (e.g. a mesh that is not
     /// star-shaped about its centroid), or `Ok` if it can.
     fn radial_surface_check(&self) -> Result<(), String> {

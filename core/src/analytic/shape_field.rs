@@ -1,11 +1,12 @@
 //! The elastic stress field of a spinning, self-gravitating body of any star-shaped
-//! [`Shape`], by finite elements ([`crate::fem`]); its regions are scaled copies of the
-//! surface at the layout's radius fractions.
+//! [`Shape`], by finite elements ([`crate::fem`]). Its regions are bounded by the layout's
+//! radius fractions b: an interior boundary is the core shape (a second [`Shape`], e.g. a
+//! sphere, or by default the body's own surface) scaled by b, the last the body's surface.
 //!
 //! The field is linear in the loads, so it is solved once for self-gravity and once for the
 //! centrifugal force per unit Ω²: σ(Ω) = σ_g + Ω² σ_c at every spin.
 
-use crate::fem::body_mesh::{BodyMesh, build, level_radii};
+use crate::fem::body_mesh::{BodyMesh, RayMap, build, level_radii};
 use crate::fem::elasticity::solve;
 use crate::fem::recovery::{RegionStress, Voigt, region_stresses};
 use crate::layout::Region;
@@ -25,8 +26,9 @@ pub const DEFAULT_RESOLUTION: usize = 8;
 pub struct ShapePoint {
     /// Position (normalised by the equal-volume radius; spin about +z).
     pub position: [f64; 3],
-    /// The radius fraction t: the point lies on the surface scaled by t (0 = the centre,
-    /// 1 = the surface); the layout's region radii are such fractions.
+    /// The level fraction t (0 = the centre, 1 = the surface): a region boundary at radius
+    /// fraction b is the level t = b, and with no core shape the point lies on the surface
+    /// scaled by t.
     pub radius_fraction: f64,
     /// Latitude in degrees (0 at the equator, 90 at the +z pole).
     pub latitude_deg: f64,
@@ -51,9 +53,12 @@ pub struct ShapeField {
 
 impl ShapeField {
     /// Mesh `shape` with about `resolution` levels (region boundaries of `regions` on
-    /// levels), solve with Poisson's ratio `poisson_ratio`. `Err` is a message for the user.
+    /// levels, interior ones on `core` scaled by their radius fraction, or on scaled copies
+    /// of the surface without one), solve with Poisson's ratio `poisson_ratio`. `Err` is a
+    /// message for the user.
     pub fn solve(
         shape: &dyn Shape,
+        core: Option<&dyn Shape>,
         regions: &[Region],
         poisson_ratio: f64,
         resolution: usize,
@@ -61,17 +66,26 @@ impl ShapeField {
         shape
             .radial_surface_check()
             .map_err(|m| format!("{}: {m}", shape.label()))?;
+        if let Some(c) = core {
+            c.radial_surface_check()
+                .map_err(|m| format!("core shape {}: {m}", c.label()))?;
+        }
         let boundaries: Vec<f64> = regions.iter().map(|r| r.outer_radius).collect();
         let (levels, region_of_level) = level_radii(&boundaries, resolution);
-        let mesh = build(&levels, &region_of_level, &|u| shape.surface_radius(u))
-            .map_err(|m| format!("{}: {m}", shape.label()))?;
+        let radius = |t: f64, d: [f64; 3]| ray_radius(shape, core, &boundaries, t, d);
+        let rays = RayMap {
+            warp: shape.mesh_warp(),
+            radius: &radius,
+        };
+        let mesh = build(&levels, &region_of_level, &rays)?;
         let node_gravity = node_gravity(shape, &mesh)?;
         let u = solve(&mesh, poisson_ratio, &node_gravity).map_err(|m| {
             format!(
                 "{m}: the mesh at resolution {resolution} does not resolve {}; raise the \
-                 resolution, or the body is too elongated for a mesh stretched along rays \
-                 (ellipsoids with an axis ratio below about 0.3 fold it at any resolution)",
-                shape.label()
+                 resolution, or the body is too far from its warp ellipsoid (semi-axes \
+                 {:.3?}) for a mesh laid along rays",
+                shape.label(),
+                shape.mesh_warp()
             )
         })?;
         if u.imbalance.iter().any(|i| i.is_nan() || i.abs() >= 0.05) {
@@ -153,6 +167,58 @@ impl ShapeField {
             })
             .expect("a region has nodes")
     }
+}
+
+/// The distance along the unit direction `d` at level fraction `t`: linear in t between the
+/// region boundaries at fractions `boundaries` (the last 1, on the body's surface; interior
+/// ones on `core` or the surface, scaled by their fraction). `Err` if a surface has no
+/// distance along `d`, or an interior boundary does not lie strictly inside the next.
+fn ray_radius(
+    shape: &dyn Shape,
+    core: Option<&dyn Shape>,
+    boundaries: &[f64],
+    t: f64,
+    d: [f64; 3],
+) -> Result<f64, String> {
+    let along = |s: &dyn Shape, what: &str| {
+        s.surface_radius(d)
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .ok_or_else(|| {
+                format!(
+                    "{what} {} has no surface along the ray ({:.4}, {:.4}, {:.4})",
+                    s.label(),
+                    d[0],
+                    d[1],
+                    d[2]
+                )
+            })
+    };
+    let surface = along(shape, "the body")?;
+    let (mut inner_t, mut inner_r) = (0.0, 0.0);
+    for (i, &b) in boundaries.iter().enumerate() {
+        let last = i + 1 == boundaries.len();
+        let r = match (last, core) {
+            (true, _) => surface,
+            (false, None) => b * surface,
+            (false, Some(c)) => b * along(c, "the core shape")?,
+        };
+        if r <= inner_r || (!last && r >= surface) {
+            return Err(format!(
+                "the region boundary at radius fraction {b} of core shape {} does not lie \
+                 strictly between its neighbours along the ray ({:.4}, {:.4}, {:.4}): make \
+                 the core smaller or the body's surface reach beyond it everywhere",
+                core.map_or(shape.label(), |c| c.label()),
+                d[0],
+                d[1],
+                d[2]
+            ));
+        }
+        if t <= b || last {
+            return Ok(inner_r + (t - inner_t) / (b - inner_t) * (r - inner_r));
+        }
+        (inner_t, inner_r) = (b, r);
+    }
+    Err("a layout has at least one region".into())
 }
 
 fn combine(gravity: &Voigt, spin: &Voigt, w: f64) -> Voigt {

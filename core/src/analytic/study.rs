@@ -123,6 +123,9 @@ pub struct AnalyticFile {
     pub figures: FigureSpec,
     /// `shape` (absent: the sphere of the elastic analysis).
     pub shape: Option<Box<dyn crate::shape::Shape>>,
+    /// `core_shape`: the shape of every interior region boundary, scaled to the boundary's
+    /// radius fraction (absent: scaled copies of `shape`). Needs `shape`.
+    pub core_shape: Option<Box<dyn crate::shape::Shape>>,
     /// `fem.resolution`: levels of the finite-element mesh of a shape from the centre to
     /// the surface (absent: [`crate::analytic::shape_field::DEFAULT_RESOLUTION`]).
     pub fem_resolution: Option<usize>,
@@ -138,6 +141,7 @@ const TOP_KEYS: &[&str] = &[
     "units",
     "figures",
     "shape",
+    "core_shape",
     "fem",
 ];
 
@@ -202,19 +206,36 @@ impl AnalyticFile {
             out.figures = parse_figures(v)?;
         }
         if let Some(v) = t.get("shape") {
-            let mut shape =
-                config::build_plugin::<dyn crate::shape::Shape>(Category::Shape, v, "shape")?;
-            shape.validate().map_err(|m| ConfigError::new("shape", m))?;
-            shape
-                .load_files(base)
-                .map_err(|m| ConfigError::new("shape", m))?;
-            out.shape = Some(shape);
+            out.shape = Some(build_shape(v, "shape", base)?);
+        }
+        if let Some(v) = t.get("core_shape") {
+            if out.shape.is_none() {
+                return Err(ConfigError::new(
+                    "core_shape",
+                    "needs a [shape] table, the body's shape (model = \"sphere\" for a ball)",
+                ));
+            }
+            out.core_shape = Some(build_shape(v, "core_shape", base)?);
         }
         if let Some(v) = t.get("fem") {
             out.fem_resolution = Some(parse_fem(v)?);
         }
         Ok(out)
     }
+}
+
+/// A shape plugin from the table at `key`, validated, its files read relative to `base`.
+fn build_shape(
+    v: &toml::Value,
+    key: &str,
+    base: &Path,
+) -> Result<Box<dyn crate::shape::Shape>, ConfigError> {
+    let mut shape = config::build_plugin::<dyn crate::shape::Shape>(Category::Shape, v, key)?;
+    shape.validate().map_err(|m| ConfigError::new(key, m))?;
+    shape
+        .load_files(base)
+        .map_err(|m| ConfigError::new(key, m))?;
+    Ok(shape)
 }
 
 /// The `[fem]` table: `resolution`, a whole number of levels in

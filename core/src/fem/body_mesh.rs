@@ -4,19 +4,52 @@
 //! The cube [−1, 1]³ is cut into (2L)³ cells and each cell into the six tetrahedra of
 //! Freudenthal's (Kuhn's) triangulation, which is conforming across cells; with the mid-edge
 //! nodes the nodes are exactly the points of the grid of half-cells, (4L + 1)³ of them.
-//! A grid point q with ∞-norm level s is placed at radius t(s) along the direction of
+//! A grid point q with ∞-norm level s has the level fraction t(s) and the direction û of
 //! w = (tan(π qᵢ / 4s)) (the equiangular cubed sphere: the cube's shells become spheres of
-//! nearly uniform cells), and the ray is stretched to the surface: x = t · r(û) · û, with
-//! r(û) the shape's [`crate::shape::Shape::surface_radius`]. Levels t₀ = 0 < … < t_L = 1 are
-//! placed so that every region boundary of a layout is a level: regions are scaled copies of
-//! the surface, and every element lies in one region.
+//! nearly uniform cells). The direction is warped by the body's rough semi-axes W,
+//! d = W û / |W û|, and the node placed at x = ρ(t, d) · d, with ρ the distance along d
+//! of the level t ([`RayMap`]: for regions that are scaled copies of the surface
+//! ρ = t · r(d), r the shape's [`crate::shape::Shape::surface_radius`]). For an ellipsoid
+//! with W its semi-axes the map is the affine x = t W û, which never folds an element
+//! however elongated the body. Levels t₀ = 0 < … < t_L = 1 are placed so that every region
+//! boundary of a layout is a level, and every element lies in one region.
+
+/// How the ball's grid is laid onto the body: the direction warp and the distance along
+/// each ray at each level fraction.
+pub struct RayMap<'a> {
+    /// The body's rough semi-axes along x, y, z (any scale): the cubed sphere's direction û
+    /// becomes W û / |W û|. `[1, 1, 1]` leaves the directions as they are.
+    pub warp: [f64; 3],
+    /// The distance from the centre along the unit direction d at level fraction t ∈ (0, 1]
+    /// (normalised), increasing in t; `Err` says why there is none.
+    pub radius: &'a (dyn Fn(f64, [f64; 3]) -> Result<f64, String> + Sync),
+}
+
+impl RayMap<'_> {
+    /// Where grid direction `u` at level fraction `t` lands.
+    fn place(&self, t: f64, u: [f64; 3]) -> Result<[f64; 3], String> {
+        let w = [0, 1, 2].map(|k| self.warp[k] * u[k]);
+        let n = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let d = w.map(|c| c / n);
+        let r = (self.radius)(t, d)?;
+        if r.is_finite() && r > 0.0 {
+            Ok(d.map(|c| c * r))
+        } else {
+            Err(format!(
+                "no surface along the ray ({:.4}, {:.4}, {:.4})",
+                d[0], d[1], d[2]
+            ))
+        }
+    }
+}
 
 /// The mesh: node positions (normalised), ten-node elements, each element's region.
 #[derive(Debug, Clone)]
 pub struct BodyMesh {
     /// Node positions (normalised by the equal-volume radius).
     pub nodes: Vec<[f64; 3]>,
-    /// The radius fraction t of each node: the scaled copy of the surface it lies on.
+    /// The level fraction t of each node (0 at the centre, 1 on the surface; a region
+    /// boundary at radius fraction b is the level t = b).
     pub node_fraction: Vec<f64>,
     /// Elements, ten node indices each in [`super::tet10`] order.
     pub elements: Vec<[u32; 10]>,
@@ -65,14 +98,9 @@ fn place(q: [i64; 3], levels: &[f64]) -> (f64, [f64; 3]) {
     (t, w.map(|c| c / n))
 }
 
-/// Build the mesh with level radii `levels` (from [`level_radii`]) and `region_of_level`;
-/// `surface(û)` is the distance to the surface along û. `Err` if the surface function fails
-/// along some ray.
-pub fn build(
-    levels: &[f64],
-    region_of_level: &[usize],
-    surface: &(dyn Fn([f64; 3]) -> Option<f64> + Sync),
-) -> Result<BodyMesh, String> {
+/// Build the mesh with level radii `levels` (from [`level_radii`]) and `region_of_level`,
+/// laid onto the body by `rays`. `Err` if some ray has no distance.
+pub fn build(levels: &[f64], region_of_level: &[usize], rays: &RayMap) -> Result<BodyMesh, String> {
     use rayon::prelude::*;
     let l = (levels.len() - 1) as i64;
     let half = 2 * l;
@@ -85,15 +113,7 @@ pub fn build(
             if t == 0.0 {
                 return Ok(([0.0; 3], 0.0));
             }
-            let r = surface(u)
-                .filter(|r| r.is_finite() && *r > 0.0)
-                .ok_or_else(|| {
-                    format!(
-                        "no surface along the ray ({:.4}, {:.4}, {:.4})",
-                        u[0], u[1], u[2]
-                    )
-                })?;
-            Ok((u.map(|c| c * t * r), t))
+            Ok((rays.place(t, u)?, t))
         })
         .collect();
     let mut nodes = Vec::with_capacity(placed.len());
@@ -111,6 +131,15 @@ pub fn build(
         element_region,
         levels: levels.to_vec(),
     })
+}
+
+/// The ray map of the unit ball: no warp, ρ = t.
+#[cfg(test)]
+pub(crate) fn unit_ball() -> RayMap<'static> {
+    RayMap {
+        warp: [1.0; 3],
+        radius: &|t, _| Ok(t),
+    }
 }
 
 /// The six tetrahedra of every cell, positively oriented in cube coordinates, with their
@@ -257,7 +286,7 @@ mod tests {
     #[test]
     fn nested_dissection_orders_every_node_once() {
         let (levels, regions) = level_radii(&[1.0], 5);
-        let mesh = build(&levels, &regions, &|_| Some(1.0)).unwrap();
+        let mesh = build(&levels, &regions, &unit_ball()).unwrap();
         let mut order = mesh.nested_dissection();
         assert_eq!(order.len(), mesh.nodes.len());
         order.sort_unstable();
@@ -278,7 +307,7 @@ mod tests {
     #[test]
     fn the_ball_mesh_is_conforming_and_fills_the_ball() {
         let (levels, regions) = level_radii(&[1.0], 3);
-        let mesh = build(&levels, &regions, &|_| Some(1.0)).unwrap();
+        let mesh = build(&levels, &regions, &unit_ball()).unwrap();
         assert_eq!(mesh.nodes.len(), 13usize.pow(3));
         assert_eq!(mesh.elements.len(), 6 * 6usize.pow(3));
         // every face of an element is shared by exactly one other, or lies on the sphere

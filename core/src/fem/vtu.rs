@@ -85,12 +85,12 @@ fn write_field(s: &mut String, f: &NodeField) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fem::body_mesh::{build, level_radii};
+    use crate::fem::body_mesh::{build, level_radii, unit_ball};
 
     #[test]
     fn the_file_lists_every_node_and_element_once() {
         let (levels, regions) = level_radii(&[0.5, 1.0], 2);
-        let mesh = build(&levels, &regions, &|_| Some(1.0)).unwrap();
+        let mesh = build(&levels, &regions, &unit_ball()).unwrap();
         let field = NodeField::Scalar("demand".into(), vec![0.5; mesh.nodes.len()]);
         let s = vtu_string(&mesh, &[field]);
         assert!(s.contains(&format!("NumberOfPoints=\"{}\"", mesh.nodes.len())));

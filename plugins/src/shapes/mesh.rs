@@ -59,6 +59,9 @@ pub struct MeshBody {
     pub radius: f64,
     /// Angle between +z and the nearest principal axis of inertia, degrees.
     pub tilt_deg: f64,
+    /// Semi-axes along x, y, z of the ellipsoid with the body's second moments
+    /// (aₖ² = 5 ∫ xₖ² dV / V), normalised: the finite-element mesh's warp.
+    pub moment_axes: [f64; 3],
     /// (1/πV) ∫ x gᵀ dV (row k = xₖ), normalised.
     gravity_moment: Matrix3<f64>,
     /// (1/V) ∫ x x⊥ᵀ dV.
@@ -108,7 +111,9 @@ impl MeshBody {
         let surface = TriMesh::new(points.collect(), polyhedron.faces().to_vec())
             .map_err(|e| format!("not a usable triangle mesh: {e}"))?;
         let star_shaped = star_shaped_about_origin(&polyhedron);
+        let moment_axes = [0, 1, 2].map(|k| (5.0 * second[(k, k)] / v).sqrt());
         Ok(MeshBody {
+            moment_axes,
             surface,
             star_shaped,
             polyhedron,
@@ -241,6 +246,10 @@ impl Shape for Mesh {
         body.surface.cast_local_ray(&ray, 1e3, false)
     }
 
+    fn mesh_warp(&self) -> [f64; 3] {
+        self.body().map_or([1.0; 3], |b| b.moment_axes)
+    }
+
     fn radial_surface_check(&self) -> Result<(), String> {
         match self.body() {
             Some(b) => b.star_shaped.clone(),
@@ -349,6 +358,17 @@ mod tests {
             let (e2, e3) = (error(2), error(3));
             assert!(e3 < 2e-5, "{axes:?}: level 3 error {e3}");
             assert!(e2 / e3 > 3.0, "{axes:?}: {e2} then {e3}");
+        }
+    }
+
+    #[test]
+    fn moment_axes_of_an_ellipsoid_mesh_are_its_semi_axes() {
+        let axes = [1.3, 1.0, 0.7];
+        let want = equal_volume_axes(axes);
+        let b = body(3, axes, 0.0, 0.0).unwrap();
+        for k in 0..3 {
+            let rel = (b.moment_axes[k] / want[k] - 1.0).abs();
+            assert!(rel < 2e-3, "axis {k}: {:?} against {want:?}", b.moment_axes);
         }
     }
 
