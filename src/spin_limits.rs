@@ -340,9 +340,11 @@ fn elastic_series(elastic: &[ElasticCurve], family: Family) -> Vec<Series> {
             } else {
                 String::new()
             },
+            // 0 (the elastic field already demands more than c at rest) is not drawn: a
+            // line down to it would read as a limit that falls steeply with the ratio
             points: curve
                 .iter()
-                .map(|&(q, w)| (q, w.unwrap_or(f64::NAN)))
+                .map(|&(q, w)| (q, w.filter(|&w| w > 0.0).unwrap_or(f64::NAN)))
                 .collect(),
             stroke: Stroke::Dashed,
             color: k,
