@@ -96,7 +96,8 @@ pub enum AnalyticCommand {
         #[arg(long)]
         vtu: Option<PathBuf>,
         /// Write stress-demand maps of the study's `[shape]` at the spin (meridian and
-        /// equatorial slices, PNG and SVG) into this directory (files not overwritten).
+        /// equatorial slices and the surface, PNG and SVG) into this directory (files not
+        /// overwritten).
         #[arg(long)]
         maps: Option<PathBuf>,
         /// Shared options.

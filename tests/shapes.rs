@@ -433,7 +433,7 @@ fn averaged_stress_is_invariant_to_turning_the_body() {
         maps.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    for stem in ["demand-meridian", "demand-equator"] {
+    for stem in ["demand-meridian", "demand-equator", "demand-surface"] {
         let png = std::fs::read(maps.join(format!("{stem}.png"))).unwrap();
         assert!(png.starts_with(b"\x89PNG"), "{stem}.png");
         assert!(maps.join(format!("{stem}.svg")).exists());
