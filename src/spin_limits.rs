@@ -14,13 +14,15 @@
 //! cohesion by π ρ² G R² with R the radius of the sphere of equal volume. Writes
 //! `spin_limits.csv` (family, aspect_ratio, friction_angle_deg, cohesion, lower_limit_spin,
 //! upper_limit_spin; both empty where no spin up to [`MAX_SPIN`](talus_core::analytic::critical_spin::MAX_SPIN) holds the body, the upper
-//! one empty where none breaks it) and `spin_limits.png/svg` (upper limits bold, lower limits
-//! thin).
+//! one empty where none breaks it; elastic_lower_bound_spin, the exact elastic field's lower
+//! bound; fem_lower_bound_spin with `--fem N`) and `spin_limits.png/svg` (upper limits bold,
+//! lower limits thin, elastic lower bounds dashed, finite elements as markers).
 
 use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use talus_core::analytic::critical_spin::first_spin_after;
+use talus_core::analytic::ellipsoid_elastic::lower_bound_spin;
 use talus_core::analytic::shape_bounds::shape_region_spins;
 use talus_core::analytic::shape_field::{RESOLUTION_RANGE, ShapeField};
 use talus_core::error::ConfigError;
@@ -101,9 +103,10 @@ pub struct SpinLimits<'a> {
     pub friction_angles_deg: Vec<f64>,
     /// Aspect ratios sampled from [`SMALLEST_RATIO`] to 1.
     pub samples: usize,
-    /// With `Some(levels)`, also the elastic lower-bound spin of each body (the first spin
-    /// at which any node of its finite-element field yields, Poisson's ratio
-    /// [`crate::analytic_cmd::DEFAULT_POISSON`]) at that resolution.
+    /// With `Some(levels)`, also the finite elements' elastic lower-bound spin of each body
+    /// (the first spin at which any node of its finite-element field yields, Poisson's ratio
+    /// [`crate::analytic_cmd::DEFAULT_POISSON`]) at that resolution: a cross-check of the
+    /// exact field's ([`SpinLimits::exact_curves`]).
     pub fem_resolution: Option<usize>,
 }
 
@@ -151,7 +154,34 @@ impl SpinLimits<'_> {
         Ok(())
     }
 
-    /// The elastic lower-bound curves (empty without a resolution): one finite-element
+    /// The exact elastic lower-bound curves (`analytic::ellipsoid_elastic`: the first spin at
+    /// which some point of the body's exact elastic field yields, Poisson's ratio
+    /// [`crate::analytic_cmd::DEFAULT_POISSON`]), per family and friction angle.
+    pub fn exact_curves(&self) -> Vec<ElasticCurve> {
+        let mut out = Vec::new();
+        for family in [Family::Oblate, Family::Prolate] {
+            for &deg in &self.friction_angles_deg {
+                let curve = self
+                    .ratios()
+                    .into_iter()
+                    .map(|q| {
+                        let spin = lower_bound_spin(
+                            family.axes(q),
+                            self.cohesion,
+                            self.criterion,
+                            deg.to_radians(),
+                            crate::analytic_cmd::DEFAULT_POISSON,
+                        );
+                        (q, spin)
+                    })
+                    .collect();
+                out.push((family, deg, curve));
+            }
+        }
+        out
+    }
+
+    /// The finite-element lower-bound curves (empty without a resolution): one finite-element
     /// solve per family and aspect ratio, every friction angle on it.
     ///
     /// A body the mesh cannot resolve (its elements fold) has no value at that ratio;
@@ -241,22 +271,25 @@ impl SpinLimits<'_> {
         })?;
         let curves = self.curves();
         let mut unresolved = Vec::new();
-        let elastic = self.elastic_curves(&mut unresolved);
+        let exact = self.exact_curves();
+        let fem = self.elastic_curves(&mut unresolved);
         let mut csv = String::from(
             "family,aspect_ratio,friction_angle_deg,cohesion,lower_limit_spin,upper_limit_spin,\
-             elastic_lower_bound_spin\n",
+             elastic_lower_bound_spin,fem_lower_bound_spin\n",
         );
         let text = |w: &Option<f64>| w.map_or(String::new(), |w| w.to_string());
         for (c, (family, deg, curve)) in curves.iter().enumerate() {
             for (i, (q, (lo, hi))) in curve.iter().enumerate() {
-                let fem = elastic.get(c).and_then(|e| e.2[i].1);
+                let elastic = exact.get(c).and_then(|e| e.2[i].1);
+                let fem = fem.get(c).and_then(|e| e.2[i].1);
                 let _ = writeln!(
                     csv,
-                    "{},{q},{deg},{},{},{},{}",
+                    "{},{q},{deg},{},{},{},{},{}",
                     family.name(),
                     self.cohesion,
                     text(lo),
                     text(hi),
+                    text(&elastic),
                     text(&fem)
                 );
             }
@@ -265,7 +298,7 @@ impl SpinLimits<'_> {
         write_atomic(&csv_path, csv.as_bytes())
             .map_err(|e| ConfigError::new("--out", format!("cannot write {e}")))?;
         let stem = out.join("spin_limits");
-        write_figure(&stem, &self.panels(&curves, &elastic)).map_err(|e| {
+        write_figure(&stem, &self.panels(&curves, &exact, &fem)).map_err(|e| {
             ConfigError::new("--out", format!("cannot write {}: {e}", stem.display()))
         })?;
         let files = vec![
@@ -276,7 +309,7 @@ impl SpinLimits<'_> {
         Ok((files, unresolved))
     }
 
-    fn panels(&self, curves: &[Curve], elastic: &[ElasticCurve]) -> Vec<Panel> {
+    fn panels(&self, curves: &[Curve], exact: &[ElasticCurve], fem: &[ElasticCurve]) -> Vec<Panel> {
         [Family::Oblate, Family::Prolate]
             .into_iter()
             .map(|family| Panel {
@@ -320,23 +353,39 @@ impl SpinLimits<'_> {
                             },
                         ]
                     })
-                    .chain(elastic_series(elastic, family))
+                    .chain(elastic_series(
+                        exact,
+                        family,
+                        Stroke::Dashed,
+                        "elastic lower bound",
+                    ))
+                    .chain(elastic_series(
+                        fem,
+                        family,
+                        Stroke::Markers,
+                        "finite elements",
+                    ))
                     .collect(),
             })
             .collect()
     }
 }
 
-/// The dashed elastic lower-bound series of `family`, coloured as its friction angle's
-/// averaged-stress limits.
-fn elastic_series(elastic: &[ElasticCurve], family: Family) -> Vec<Series> {
+/// The elastic lower-bound series of `family` drawn as `stroke`, coloured as its friction
+/// angle's averaged-stress limits, the first labelled `label`.
+fn elastic_series(
+    elastic: &[ElasticCurve],
+    family: Family,
+    stroke: Stroke,
+    label: &str,
+) -> Vec<Series> {
     elastic
         .iter()
         .filter(|(f, _, _)| *f == family)
         .enumerate()
         .map(|(k, (_, _, curve))| Series {
             label: if k == 0 {
-                "elastic lower bound (FEM)".into()
+                label.to_string()
             } else {
                 String::new()
             },
@@ -346,7 +395,7 @@ fn elastic_series(elastic: &[ElasticCurve], family: Family) -> Vec<Series> {
                 .iter()
                 .map(|&(q, w)| (q, w.filter(|&w| w > 0.0).unwrap_or(f64::NAN)))
                 .collect(),
-            stroke: Stroke::Dashed,
+            stroke,
             color: k,
         })
         .collect()
@@ -495,12 +544,13 @@ mod tests {
         assert!(base().check().is_ok());
     }
 
-    /// The elastic lower bound of the q = 1 body is the sphere's closed-form one (to 2e-3 at
-    /// 6 levels), below the averaged-stress upper limit; the flattest bodies (q = 0.2, which
-    /// folded a mesh stretched along the ball's own rays) resolve, the point bound below the
+    /// The exact elastic lower bound of the q = 1 body is the sphere's closed-form one (to
+    /// 1e-4), below the averaged-stress upper limit; the finite elements at 6 levels follow
+    /// the exact bound within 3e-3 at every ratio, the flattest (q = 0.2, which folded a mesh
+    /// stretched along the ball's own rays) included; the point bound lies below the
     /// average's wherever both exist.
     #[test]
-    fn the_elastic_lower_bound_of_the_round_body_is_the_spheres() {
+    fn the_elastic_lower_bounds_are_the_spheres_and_agree_with_finite_elements() {
         use talus_core::analytic::critical_spin::region_critical_spins;
         let mc = mohr_coulomb();
         let s = SpinLimits {
@@ -511,7 +561,9 @@ mod tests {
             fem_resolution: Some(6),
         };
         let mut unresolved = Vec::new();
-        let elastic = s.elastic_curves(&mut unresolved);
+        let fem = s.elastic_curves(&mut unresolved);
+        let exact = s.exact_curves();
+        assert!(unresolved.is_empty(), "{unresolved:?}");
         let body = Region {
             name: "body".into(),
             inner_radius: 0.0,
@@ -528,23 +580,20 @@ mod tests {
         )
         .lower_bound_spin_global
         .unwrap();
-        let (_, upper) = spin_limits(Family::Oblate.axes(1.0), 0.1, phi, mc.as_ref());
-        for (family, _, curve) in &elastic {
+        for ((family, _, curve), (_, _, fem_curve)) in exact.iter().zip(&fem) {
             let (q, got) = curve[2];
             let got = got.unwrap();
             assert!(
-                q == 1.0 && (got - want).abs() < 2e-3,
+                q == 1.0 && (got - want).abs() < 1e-4,
                 "{family:?}: {got} vs {want}"
             );
-            assert!(got < upper.unwrap());
-        }
-        assert!(unresolved.is_empty(), "{unresolved:?}");
-        for (family, _, curve) in &elastic {
-            let (q, got) = curve[0];
-            let (_, upper) = spin_limits(family.axes(q), 0.1, phi, mc.as_ref());
-            assert!(q == 0.2 && got.is_some(), "{family:?} {q}: {got:?}");
-            if let (Some(g), Some(u)) = (got, upper) {
-                assert!(g <= u + 1e-9, "{family:?} {q}: lower {g} above upper {u}");
+            for (&(q, e), &(_, f)) in curve.iter().zip(fem_curve) {
+                let (e, f) = (e.unwrap(), f.unwrap());
+                assert!((e - f).abs() < 3e-3, "{family:?} {q}: exact {e}, fem {f}");
+                let (_, upper) = spin_limits(family.axes(q), 0.1, phi, mc.as_ref());
+                if let Some(u) = upper {
+                    assert!(e <= u + 1e-9, "{family:?} {q}: lower {e} above upper {u}");
+                }
             }
         }
     }

@@ -267,3 +267,59 @@ fn a_core_reaching_outside_the_body_is_refused() {
     .unwrap_err();
     assert!(err.contains("core shape") && err.contains("0.9"), "{err}");
 }
+
+/// The exact field of the triaxial ellipsoid (`analytic::ellipsoid_elastic`) is what the
+/// finite elements converge to, at second order as on the sphere: the worst nodal stress
+/// error (relative to the largest exact stress) falls from 4 to 8 levels by a rate above 1.6,
+/// and at 8 levels the finite elements' lower-bound cohesion is the exact field's largest
+/// demand over the same nodes to 1e-3.
+#[test]
+fn ellipsoid_field_converges_to_the_exact_triaxial_field() {
+    use talus::core::analytic::ellipsoid_elastic::EllipsoidElasticField;
+    use talus::core::stress::PrincipalStresses;
+    use talus::core::yield_criterion::YieldCriterion;
+    let shape = Ellipsoid {
+        axes: [1.0, 0.8, 0.6],
+    };
+    let axes = talus::core::shape::equal_volume_axes(shape.axes);
+    let exact = EllipsoidElasticField::new(axes, SPIN, NU).unwrap();
+    let regions = [region("body", 0.0, 1.0)];
+    let mc = MohrCoulomb::default();
+    let mut errors = Vec::new();
+    for n in [4usize, 8] {
+        let field = ShapeField::solve(&shape, None, &regions, NU, n).unwrap();
+        let (mut err, mut scale, mut exact_demand) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
+        for (k, &node) in field.gravity[0].nodes.iter().enumerate() {
+            let x = field.mesh.nodes[node as usize];
+            let s = exact.stress(&Vector3::new(x[0], x[1], x[2]));
+            let want = [
+                s[(0, 0)],
+                s[(1, 1)],
+                s[(2, 2)],
+                s[(1, 2)],
+                s[(0, 2)],
+                s[(0, 1)],
+            ];
+            let got = field.nodal_voigt(0, k, SPIN);
+            for c in 0..6 {
+                err = err.max((got[c] - want[c]).abs());
+                scale = scale.max(want[c].abs());
+            }
+            let demand = mc.cohesion_at_yield(&PrincipalStresses::of(&s), PHI);
+            exact_demand = exact_demand.max(demand);
+        }
+        errors.push(err / scale);
+        if n == 8 {
+            let got = shape_region_bounds(&field, 0, SPIN, &mc, PHI).highest_cohesion_global;
+            assert!(
+                (got - exact_demand).abs() < 1e-3,
+                "lower bound {got} against the exact field's {exact_demand}"
+            );
+        }
+    }
+    let rate = (errors[0] / errors[1]).log2();
+    assert!(
+        errors[1] < 0.01 && rate > 1.6,
+        "errors {errors:?}, rate {rate:.2}"
+    );
+}

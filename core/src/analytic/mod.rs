@@ -17,6 +17,7 @@
 pub mod bounds;
 pub mod critical_spin;
 pub mod elastic;
+pub mod ellipsoid_elastic;
 pub mod shape_bounds;
 pub mod shape_field;
 pub mod study;
