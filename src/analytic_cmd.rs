@@ -17,9 +17,9 @@ use talus_core::units::PhysicalScale;
 use talus_core::yield_criterion::YieldCriterion;
 use talus_plugins::layouts::CoreShell;
 
-/// Default friction angle, degrees (the seed's).
+/// Default friction angle, degrees (HSS15's).
 pub const DEFAULT_FRICTION_ANGLE_DEG: f64 = 35.0;
-/// Default Poisson's ratio (the seed's).
+/// Default Poisson's ratio (HSS15's).
 pub const DEFAULT_POISSON: f64 = 0.25;
 /// Default criterion.
 pub const DEFAULT_CRITERION: &str = "mohr-coulomb";

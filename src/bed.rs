@@ -1,4 +1,4 @@
-//! A granular bed for benchmarks: the model class of the seed (Hertz + dashpot + tangential
+//! A granular bed for benchmarks: the model class of HSS15 (Hertz + dashpot + tangential
 //! spring + rolling), periodic in x and y with a floor at z = 0 under uniform gravity, in the SI
 //! units of the LAMMPS benchmark bed (radii 0.025-0.035 m, density 2000 kg/m³,
 //! E = 5e7 Pa, ν = 0.25, g = 9.81 m/s², dt = 1e-4 s), so that talus and LAMMPS time the same bed.

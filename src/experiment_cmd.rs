@@ -326,7 +326,7 @@ fn run_label(r: &RunResult) -> String {
 }
 
 fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), String> {
-    // spin against time (seed Fig. 3)
+    // spin against time (HSS15 Fig. 3)
     let series: Vec<Series> = runs
         .iter()
         .map(|r| Series {
@@ -347,7 +347,7 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
             series,
         }],
     )?;
-    // peaks over the analytic bounds (seed Fig. 4), one panel per criterion
+    // peaks over the analytic bounds (HSS15 Fig. 4), one panel per criterion
     let phi = cfg.friction_angle_deg.to_radians();
     let y = runs.first().map(|r| r.shell_cohesion).unwrap_or(0.1);
     let radii: Vec<f64> = (0..=98).map(|k| k as f64 / 100.0).collect();
@@ -382,7 +382,7 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
         })
         .collect();
     write_figure(&out.join("peaks_vs_bounds"), &panels)?;
-    // displacement slices (seed Figs. 5-7)
+    // displacement slices (HSS15 Fig. 5-7)
     for r in runs {
         let dir = run_dir(out, r.case);
         let text =
@@ -477,7 +477,7 @@ fn measured_shell_curves(cfg: &ExperimentConfig, runs: &[RunResult], radii: &[f6
 
 /// A run's summary entry, plus `shell_cohesion_at_peak`: the range of bulk shell cohesion that
 /// would make the shell fail at the measured peak spin, [averaged-stress cohesion, elastic
-/// lower-bound cohesion at the seed's point] (the first criterion, the run's layout). A nominal
+/// lower-bound cohesion at HSS15's point] (the first criterion, the run's layout). A nominal
 /// cohesion outside it means the aggregate's bulk cohesion is not the nominal one.
 fn with_cohesion_bracket(cfg: &ExperimentConfig, r: &RunResult) -> serde_json::Value {
     let mut v = serde_json::to_value(r).expect("serialise");

@@ -1,11 +1,11 @@
-//! `talus analytic figures`: the analytic curves of the seed's Figures 2a, 2b and 4, for every
+//! `talus analytic figures`: the analytic curves of HSS15's Figures 2a, 2b and 4, for every
 //! criterion of the study side by side, as CSV (machines) and PNG + SVG (people).
 //!
 //! - Fig. 2a: shell cohesion against core radius at constant spins: lowest (averaged stress,
-//!   bold) and highest (most sensitive element at the seed's point, thin).
+//!   bold) and highest (most sensitive element at HSS15's point, thin).
 //! - Fig. 2b: the core's lowest cohesion (bold) and the shell's highest cohesion (thin).
 //! - Fig. 4: shell critical spins against core radius at a fixed shell cohesion: lower bound
-//!   (seed's point; and the maximum over the shell) and upper bound, with the seed's SSDEM peaks,
+//!   (HSS15's point; and the maximum over the shell) and upper bound, with HSS15's SSDEM peaks,
 //!   the lofting spin sqrt(4/3) and the escape spin sqrt(8/3).
 
 use crate::plot::{Panel, Series, Stroke, write_figure};
@@ -241,8 +241,8 @@ pub fn curve_of(
         .collect()
 }
 
-/// The seed's Figure 4 panel: upper and lower bounds of the shell against core radius, the
-/// seed's SSDEM peaks, the lofting and escape spins, plus `extra` series (e.g. talus's peaks).
+/// HSS15's Figure 4 panel: upper and lower bounds of the shell against core radius, the
+/// HSS15's SSDEM peaks, the lofting and escape spins, plus `extra` series (e.g. talus's peaks).
 pub fn critical_spin_panel(
     title: String,
     curves: &[(

@@ -408,7 +408,7 @@ fn shape_spins_text(r: &Resolved, shape: &dyn Shape, rows: &[(ShapeRegionSpins, 
     );
     for (i, (c, closed)) in rows.iter().enumerate() {
         s += &format!(
-            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region; at the seed's point {}), \
+            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region; at HSS15's point {}), \
              upper-bound spin {} ({})\n",
             region_key(&regions, i),
             c.cohesion,

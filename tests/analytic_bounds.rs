@@ -1,4 +1,4 @@
-//! Limit-analysis bounds and critical spins against the seed's published numbers and against
+//! Limit-analysis bounds and critical spins against HSS15's published numbers and against
 //! internal consistency (lower ≤ upper, DP = MC on averaged stress, roots are roots).
 
 use talus::core::analytic::SEED_SSDEM_PEAKS;
@@ -34,7 +34,7 @@ fn shell(rb: f64) -> Region {
 
 /// Seed §4.1 worked example at spin 1.3: "the range of cohesion of the surface shell as
 /// 0.04 - 0.3" (minimum of the lowest cohesion, reached as R_b → 1; maximum of the highest,
-/// at R_b = 0) and "that of the internal core as > 0.14". Values read off the seed's figure,
+/// at R_b = 0) and "that of the internal core as > 0.14". Values read off HSS15's figure,
 /// so the tolerance is that of reading a plot.
 #[test]
 fn seed_worked_example_at_spin_1_3() {
@@ -156,7 +156,7 @@ fn core_seed_point_is_the_centre_stress() {
     let expect = 0.5 * (s1 - s3) / PHI.cos() + 0.5 * (s1 + s3) * PHI.tan();
     assert_eq!(b[0].region, "core");
     assert!((b[0].highest_cohesion - expect).abs() < 1e-12);
-    // the interface governs the shell near failure spins (seed §2.2)
+    // the interface governs the shell near failure spins (HSS15 §2.2)
     assert!((b[1].highest_cohesion_global - b[1].highest_cohesion).abs() < 1e-9);
 }
 

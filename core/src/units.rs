@@ -1,4 +1,4 @@
-//! Conversion between the seed's normalised units and SI.
+//! Conversion between HSS15's normalised units and SI.
 //!
 //! Normalised spin Ω = ω / sqrt(π G ρ); normalised stress σ* = σ / (π ρ² G R²), with ρ the bulk
 //! density and R the body radius.

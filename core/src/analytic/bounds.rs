@@ -1,6 +1,6 @@
 //! Lower and upper bounds of the cohesion at failure, per region.
 //!
-//! Naming follows the seed: the **highest cohesion** of a region is its lower-bound condition
+//! Naming follows HSS15: the **highest cohesion** of a region is its lower-bound condition
 //! (the cohesion at which the most sensitive element of the elastic field just yields: a body
 //! with more cohesion is certainly safe); the **lowest cohesion** is its upper-bound condition
 //! (the cohesion at which the region-averaged stress yields, Holsapple 2008: a body with less
@@ -29,7 +29,7 @@ pub struct RegionBounds {
     /// Upper-bound condition: cohesion at which the region-averaged stress yields
     /// (normalised by π ρ² G R²; negative means no cohesion is needed).
     pub lowest_cohesion: f64,
-    /// Lower-bound condition at the seed's point: the inner equatorial boundary of a shell,
+    /// Lower-bound condition at HSS15's point: the inner equatorial boundary of a shell,
     /// or the centre of a solid region.
     pub highest_cohesion: f64,
     /// Where [`RegionBounds::highest_cohesion`] is evaluated.
@@ -43,7 +43,7 @@ pub struct RegionBounds {
     pub average_principal_stress: [f64; 3],
 }
 
-/// The seed's most sensitive point of a region: the inner equatorial boundary, or the centre.
+/// HSS15's most sensitive point of a region: the inner equatorial boundary, or the centre.
 pub fn seed_point(region: &Region) -> PointLocation {
     PointLocation {
         radius: region.inner_radius,
@@ -78,7 +78,7 @@ pub fn point_demand(
 ///
 /// The field depends on the point only through (r, |latitude|), so the search covers the
 /// quarter meridian; a 41 × 31 grid seeds a bounded pattern search from the best three grid
-/// points and from the seed's point, refined to 1e-9 in radius and latitude.
+/// points and from HSS15's point, refined to 1e-9 in radius and latitude.
 pub fn global_point_demand(
     field: &ElasticField,
     region: &Region,
@@ -95,7 +95,7 @@ pub fn global_point_demand(
     };
     let (nr, nl) = (41usize, 31usize);
     let grid = top_grid_points(nr, nl, (a, b), &at, criterion, friction_angle);
-    // the seed's point first, so that it is reported when it ties with the maximum
+    // HSS15's point first, so that it is reported when it ties with the maximum
     let mut starts: Vec<(f64, f64, f64)> = vec![(eval(a, 0.0), a, 0.0)];
     starts.extend(grid);
     let mut best = (f64::NEG_INFINITY, a, 0.0);

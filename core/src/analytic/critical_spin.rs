@@ -18,7 +18,7 @@ pub struct RegionCriticalSpins {
     pub region: String,
     /// The cohesion used (normalised by π ρ² G R²).
     pub cohesion: f64,
-    /// Lower-bound spin: the seed's most sensitive point first yields.
+    /// Lower-bound spin: HSS15's most sensitive point first yields.
     pub lower_bound_spin: Option<f64>,
     /// Lower-bound spin from the maximum over the whole region (≤ `lower_bound_spin`).
     pub lower_bound_spin_global: Option<f64>,

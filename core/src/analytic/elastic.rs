@@ -1,10 +1,10 @@
 //! The elastic stress field of a uniformly rotating, self-gravitating, homogeneous elastic
-//! sphere (Dobrovolskis 1982, Icarus 52:136; as printed in the seed, eqs. 2-10).
+//! sphere (Dobrovolskis 1982, Icarus 52:136; as printed in HSS15, eqs. 2-10).
 //!
 //! Body force per unit volume, normalised: b = (b_x x, b_x y, b_z z) with b_x = Ω² − 4/3 and
 //! b_z = −4/3 (self-gravity of a uniform sphere plus the centrifugal force of spin Ω about z).
 //!
-//! **Departure from the print.** The seed prints σ_xx = k1(1−r²) − k13 x² − k14 z² and
+//! **Departure from the print.** HSS15 print σ_xx = k1(1−r²) − k13 x² − k14 z² and
 //! σ_yy = k5(1−r²) − k13 y² − k15 z². Those violate the traction-free surface (the x-traction
 //! at r = 1 would be k13 x (y² − x²) ≠ 0). The field that satisfies equilibrium, the free
 //! surface and compatibility (all three are tested) has −k13 **y²** in σ_xx and −k13 **x²** in
@@ -99,7 +99,7 @@ impl ElasticField {
     /// The stress averaged over the spherical shell `inner ≤ r ≤ outer` (diagonal; the shear
     /// components average to zero). Closed form: with ⟨r²⟩ = (3/5)(b⁵ − a⁵)/(b³ − a³),
     /// σ̄_xx = k1(1 − ⟨r²⟩) − (k13 + k14)⟨r²⟩/3 and σ̄_zz = k9(1 − ⟨r²⟩) − 2 k14 ⟨r²⟩/3.
-    /// For (a, b) = (R_b, 1) and (0, R_b) this reduces to the seed's eqs. 15-18.
+    /// For (a, b) = (R_b, 1) and (0, R_b) this reduces to HSS15's eqs. 15-18.
     pub fn region_average(&self, inner: f64, outer: f64) -> Matrix3<f64> {
         let mean_r2 = mean_r_squared(inner, outer);
         let sxx = self.k1 * (1.0 - mean_r2) - (self.k13 + self.k14) * mean_r2 / 3.0;

@@ -16,7 +16,7 @@ pub struct ShapeRegionBounds {
     pub region: String,
     /// Upper-bound condition: the cohesion at which the region-averaged stress yields.
     pub lowest_cohesion: f64,
-    /// Lower-bound condition at the seed's point (the inner equatorial point on +x, or the
+    /// Lower-bound condition at HSS15's point (the inner equatorial point on +x, or the
     /// centre).
     pub highest_cohesion: f64,
     /// Where [`ShapeRegionBounds::highest_cohesion`] is evaluated.
@@ -83,7 +83,7 @@ pub struct ShapeRegionSpins {
     pub region: String,
     /// The cohesion used (normalised).
     pub cohesion: f64,
-    /// Lower-bound spin at the seed's point.
+    /// Lower-bound spin at HSS15's point.
     pub lower_bound_spin: Option<f64>,
     /// Lower-bound spin: the first spin at which any node of the region yields.
     pub lower_bound_spin_global: Option<f64>,

@@ -149,7 +149,7 @@ impl ShapeField {
         }
     }
 
-    /// The index (into region `region`'s nodes) of the seed's point of the region: the
+    /// The index (into region `region`'s nodes) of HSS15's point of the region: the
     /// node on its inner boundary on the +x axis (the inner equatorial point), or the
     /// centre of a solid region.
     pub fn seed_node(&self, region: usize) -> usize {

@@ -10,7 +10,7 @@
 //! | `rolling` | [`RollingModel`] | rolling-resistance torque on i, with per-contact history |
 //!
 //! The repulsive part F_r = max(F_e + F_d, 0) is clamped at zero by the engine: a dashpot never
-//! pulls grains together. (The seed prints f_d = −γ_n ξ̇ n̂ beside f_e = +k_n ξ^{3/2} n̂; read
+//! pulls grains together. (HSS15 print f_d = −γ_n ξ̇ n̂ beside f_e = +k_n ξ^{3/2} n̂; read
 //! with ξ̇ = dξ/dt that dashpot would be attractive during compression. talus's dashpot opposes
 //! the overlap rate.) Cohesion then acts toward the partner. The signed total normal force is
 //! F_n = F_r − F_c (positive = repulsive); on grain i it is −F_n n̂.

@@ -1,4 +1,4 @@
-//! Aggregate builder (seed §3): a random cloud of frictionless, cohesionless grains collapses
+//! Aggregate builder (HSS15 §3): a random cloud of frictionless, cohesionless grains collapses
 //! under its own gravity inside a rigid spherical wall that shrinks to the body radius; the
 //! aggregate settles (first with, then without the wall) and is quenched to rest.
 

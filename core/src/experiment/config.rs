@@ -73,7 +73,7 @@ fn d_mapping() -> CohesionMapping {
 pub struct AggregateSpec {
     /// Number of grains.
     pub particles: usize,
-    /// Smallest / largest grain radius (uniform distribution; seed 25:35).
+    /// Smallest / largest grain radius (uniform distribution; HSS15 25:35).
     #[serde(default = "d_ratio")]
     pub radius_ratio: f64,
     /// Random seed.
@@ -131,7 +131,7 @@ pub struct CohesionSpec {
     /// The mapping.
     #[serde(default = "d_mapping")]
     pub mapping: CohesionMapping,
-    /// σ_interface / σ_shell (seed 1.5).
+    /// σ_interface / σ_shell (HSS15 1.5).
     #[serde(default = "d_interface")]
     pub interface_factor: f64,
     /// A `talus lab` calibration (its output directory or `summary.json`): needed by the

@@ -64,9 +64,9 @@ pub struct ContactSpec {
     /// k_t / k_lin for tangential slots with `stiffness = "auto"` (k_lin: the normal
     /// stiffness dF/dξ at the target overlap).
     pub tangential_ratio: f64,
-    /// Sliding friction μ of the shorthand's tangential slot (seed 0.5).
+    /// Sliding friction μ of the shorthand's tangential slot (HSS15 0.5).
     pub friction: f64,
-    /// Rolling friction μ_r of the shorthand's rolling slot (seed 0.8).
+    /// Rolling friction μ_r of the shorthand's rolling slot (HSS15 0.8).
     pub rolling_friction: f64,
     /// Damping ratio of the shorthand's rolling slot.
     pub rolling_damping: f64,

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 pub struct RegionSpins {
     /// The region's bulk cohesion the bounds are computed for (normalised).
     pub cohesion: f64,
-    /// Lower bound at the seed's point (inner equator of a shell, centre of a core).
+    /// Lower bound at HSS15's point (inner equator of a shell, centre of a core).
     pub lower_bound_spin: Option<f64>,
     /// Lower bound from the maximum demand over the region.
     pub lower_bound_spin_global: Option<f64>,

@@ -1,4 +1,4 @@
-//! The rubble-pile spin-up experiment of the seed (§3, §4.2), built on the DEM engine:
+//! The rubble-pile spin-up experiment of HSS15 (§3, §4.2), built on the DEM engine:
 //!
 //! - [`scaling`]: the normalised unit system (R = 1, ρ_bulk = 1, π G ρ_bulk = 1), contact
 //!   stiffness from a target static overlap, time step, and the interparticle-to-bulk cohesion

@@ -125,7 +125,7 @@ pub fn prepare_aggregate(
 /// with two regions or more) under the experiment's first criterion, its friction angle and ν.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct AnalyticSpins {
-    /// Shell lower-bound spin (seed's point).
+    /// Shell lower-bound spin (HSS15's point).
     pub shell_lower_bound_spin: Option<f64>,
     /// Shell lower-bound spin (maximum over the shell).
     pub shell_lower_bound_spin_global: Option<f64>,

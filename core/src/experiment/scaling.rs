@@ -34,7 +34,7 @@ pub fn hertz_stiffness_for_overlap(
 }
 
 /// Interparticle tensile strength σ_yy that gives a bulk Mohr-Coulomb cohesion `c` by the Rumpf
-/// estimate: a cohesive contact pulls with F = π a² σ_yy (seed eq. 21, equal spheres), so the
+/// estimate: a cohesive contact pulls with F = π a² σ_yy (HSS15 eqs. 21, equal spheres), so the
 /// aggregate's isotropic tensile strength is σ_t = (1 − ε) Z σ_yy / 4; the MC uniaxial tensile
 /// strength is σ_t = 2 c cos φ / (1 + sin φ). Hence σ_yy = 8 c cos φ / ((1 − ε) Z (1 + sin φ)).
 /// A crude, order-unity estimate: the virtual laboratory measures c(σ_yy) itself (`docs/guide/lab.md`;

@@ -1,5 +1,5 @@
-//! Hertz normal force F_e = k_n ξ^{3/2} (seed eq. 19; k_n = (4/3) E* sqrt(R*) for a physical
-//! Young's modulus, but the seed uses one k_n for every pair, and so does this model).
+//! Hertz normal force F_e = k_n ξ^{3/2} (HSS15 eq. 19; k_n = (4/3) E* sqrt(R*) for a physical
+//! Young's modulus, but HSS15 use one k_n for every pair, and so does this model).
 
 use serde::{Deserialize, Serialize};
 use talus_core::dem::contact::{ContactChunk, ContactWork, NormalModel};

@@ -1,4 +1,4 @@
-//! Linear dashpot F_d = γ_n dξ/dt, opposing the overlap rate (seed §3, with the sign fixed:
+//! Linear dashpot F_d = γ_n dξ/dt, opposing the overlap rate (HSS15 §3, with the sign fixed:
 //! see `talus_core::dem::contact`).
 
 use serde::{Deserialize, Serialize};

@@ -1,5 +1,5 @@
 //! Tangential linear spring with history and a Coulomb cap (Silbert et al. 2001; Herrmann &
-//! Luding 1998; seed §3). Each step the spring u_t is turned rigidly into the current tangent
+//! Luding 1998; HSS15 §3). Each step the spring u_t is turned rigidly into the current tangent
 //! plane (length kept), advanced by v_t dt, and the trial force f* = −k_t u_t − γ_t v_t is
 //! capped at μ|F_n|; when capped, the spring is reset to reproduce the capped force
 //! (u_t = −(f + γ_t v_t)/k_t).

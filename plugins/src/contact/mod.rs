@@ -15,11 +15,11 @@ pub mod spring_limit;
 use serde::{Deserialize, Serialize};
 
 /// Which normal force bounds friction and rolling resistance: |F_n| of the total normal force
-/// (repulsive − cohesive, as the seed writes), or the repulsive part only.
+/// (repulsive − cohesive, as HSS15 write), or the repulsive part only.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CapForce {
-    /// |F_r − F_c| (seed §3).
+    /// |F_r − F_c| (HSS15 §3).
     #[default]
     Total,
     /// F_r (elastic + damping, clamped at 0).

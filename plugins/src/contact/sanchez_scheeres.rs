@@ -1,4 +1,4 @@
-//! Cohesion of Sánchez & Scheeres (seed eq. 21): f_c = 2π r1² r2² / (r1² + r2²) σ_yy toward the
+//! Cohesion of Sánchez & Scheeres (HSS15 eq. 21): f_c = 2π r1² r2² / (r1² + r2²) σ_yy toward the
 //! partner while in contact (π a² σ_yy for equal spheres).
 
 use serde::{Deserialize, Serialize};

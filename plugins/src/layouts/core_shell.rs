@@ -1,4 +1,4 @@
-//! A concentric core (r ≤ R_b) under a shell (R_b < r ≤ 1), the seed's test body.
+//! A concentric core (r ≤ R_b) under a shell (R_b < r ≤ 1), HSS15's test body.
 
 use serde::{Deserialize, Serialize};
 use talus_core::layout::{BodyLayout, MATERIAL_PARAMS, Material, Region};
@@ -27,7 +27,7 @@ fn default_shell() -> Material {
 }
 
 impl CoreShell {
-    /// A core-shell layout with the seed's materials (core 0.5, shell 0.1).
+    /// A core-shell layout with HSS15's materials (core 0.5, shell 0.1).
     pub fn new(core_radius: f64) -> Self {
         Self {
             core_radius,

@@ -1,8 +1,8 @@
-//! The seed's protocol: discrete spin increments Δω every hold time (seed §3: 5.5e-3 every
+//! HSS15's protocol: discrete spin increments Δω every hold time (HSS15 §3: 5.5e-3 every
 //! 3000 s, about 2 time units at ρ_b ≈ 2100 kg/m³), after a ramp to an initial spin.
 //!
 //! The ramp raises the spin from rest to `initial_spin` in steps of at most `ramp_increment`
-//! every `ramp_hold`. Starting near 0.9 is safe: every analytic bound of the seed's cases lies
+//! every `ramp_hold`. Starting near 0.9 is safe: every analytic bound of HSS15's cases lies
 //! above Ω = 1.07 (lower bounds 1.078-1.120 for shell cohesion 0.1, by `talus analytic
 //! critical-spin`), so the aggregate only responds elastically below it, and the ramp's steps
 //! are small enough that the transient they excite is damped within a hold.
@@ -113,7 +113,7 @@ inventory::submit! {
             ParamSpec { name: "initial_spin", unit: "sqrt(pi G rho)", default: None, kind: ParamKind::Number { min: 0.0, max: 3.0, min_inclusive: true, max_inclusive: true }, description: "spin reached by the ramp" },
             ParamSpec { name: "ramp_increment", unit: "sqrt(pi G rho)", default: Some("0.1"), kind: ParamKind::positive(), description: "largest ramp step" },
             ParamSpec { name: "ramp_hold", unit: "1/sqrt(pi G rho)", default: Some("0.5"), kind: ParamKind::positive(), description: "time between ramp steps" },
-            ParamSpec { name: "increment", unit: "sqrt(pi G rho)", default: None, kind: ParamKind::positive(), description: "spin increment after the ramp (seed 5.5e-3)" },
+            ParamSpec { name: "increment", unit: "sqrt(pi G rho)", default: None, kind: ParamKind::positive(), description: "spin increment after the ramp (HSS15 5.5e-3)" },
             ParamSpec { name: "hold", unit: "1/sqrt(pi G rho)", default: None, kind: ParamKind::positive(), description: "time between increments (seed ~2)" },
             ParamSpec { name: "stop_after_peak", unit: "1/sqrt(pi G rho)", default: None, kind: ParamKind::positive(), description: "stop this long after the last spin peak" },
             ParamSpec { name: "max_spin", unit: "sqrt(pi G rho)", default: Some("2.0"), kind: ParamKind::positive(), description: "highest scheduled spin" },

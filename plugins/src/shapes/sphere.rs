@@ -1,4 +1,4 @@
-//! The sphere: the shape of the seed's analysis, the ellipsoid with equal axes.
+//! The sphere: the shape of HSS15's analysis, the ellipsoid with equal axes.
 
 use serde::{Deserialize, Serialize};
 use talus_core::registry::{Category, PluginDescriptor};

@@ -1,4 +1,4 @@
-//! Mohr-Coulomb: (σ1 − σ3) sec φ + (σ1 + σ3) tan φ ≤ 2c (seed eq. 1; tension positive,
+//! Mohr-Coulomb: (σ1 − σ3) sec φ + (σ1 + σ3) tan φ ≤ 2c (HSS15 eq. 1; tension positive,
 //! σ1 the largest and σ3 the smallest principal stress).
 
 use serde::{Deserialize, Serialize};
