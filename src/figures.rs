@@ -58,12 +58,39 @@ fn radii(spec: &FigureSpec, start: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The figures are the sphere's (its closed-form field at every core radius): a study whose
+/// `[shape]` is not the sphere, or that has a `[core_shape]`, is refused rather than drawn as
+/// if it were one.
+fn refuse_shapes(file: &AnalyticFile) -> Result<(), ConfigError> {
+    let spherical = |s: &dyn talus_core::shape::Shape| {
+        s.ellipsoid_axes()
+            .is_some_and(|a| a.iter().all(|x| (x - 1.0).abs() < 1e-12))
+    };
+    let (key, label) = match (file.shape.as_deref(), file.core_shape.as_deref()) {
+        (Some(s), _) if !spherical(s) => ("shape", s.label()),
+        (_, Some(c)) if !spherical(c) => ("core_shape", c.label()),
+        _ => return Ok(()),
+    };
+    Err(ConfigError::new(
+        key,
+        format!(
+            "{label}: `analytic figures` draws HSS15's Figures 2a, 2b and 4 of the sphere; \
+             for this shape use `analytic bounds` or `analytic critical-spin` (one core radius \
+             each, by finite elements), or `analytic spin-limits` for ellipsoid families"
+        ),
+    ))
+}
+
 /// Generate all figures into `out`.
 pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError> {
     let mut file = match config {
         Some(p) => AnalyticFile::load(p)?,
         None => AnalyticFile::default(),
     };
+    refuse_shapes(&file).map_err(|e| match config {
+        Some(p) => e.in_file(p),
+        None => e,
+    })?;
     let phi = file
         .friction_angle_deg
         .unwrap_or(crate::analytic_cmd::DEFAULT_FRICTION_ANGLE_DEG)

@@ -180,6 +180,23 @@ fn bad_shapes_are_clear_errors() {
         let cfg = study(&dir, "bad.toml", text);
         critical_spin_fails_with(&cfg, &needles);
     }
+    let ellipsoid = study(
+        &dir,
+        "figures.toml",
+        "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n",
+    );
+    let out = dir.join("figures-out");
+    assert_fails_with(
+        &[
+            "analytic",
+            "figures",
+            "--config",
+            &ellipsoid,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["shape", "sphere", "spin-limits"],
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
