@@ -20,9 +20,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::time::Instant;
-use talus_core::analytic::critical_spin::first_crossing;
+use talus_core::analytic::critical_spin::{RegionCriticalSpins, first_crossing};
 use talus_core::analytic::shape_bounds::{
-    ShapeRegionBounds, ShapeRegionSpins, shape_region_bounds, shape_region_spins,
+    ShapeRegionBounds, shape_region_bounds, shape_region_spins,
 };
 use talus_core::analytic::shape_field::{DEFAULT_RESOLUTION, ShapeField, principal};
 use talus_core::error::ConfigError;
@@ -375,7 +375,7 @@ pub fn critical_spin(
     let solved = solve_field(r, shape)?;
     let regions = r.study.layout.regions();
     let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
-    let rows: Vec<(ShapeRegionSpins, bool)> = regions
+    let rows: Vec<(RegionCriticalSpins, bool)> = regions
         .iter()
         .enumerate()
         .map(|(i, g)| {
@@ -397,7 +397,11 @@ pub fn critical_spin(
     Ok(fem_report(r, shape, &solved, None, &rows))
 }
 
-fn shape_spins_text(r: &Resolved, shape: &dyn Shape, rows: &[(ShapeRegionSpins, bool)]) -> String {
+fn shape_spins_text(
+    r: &Resolved,
+    shape: &dyn Shape,
+    rows: &[(RegionCriticalSpins, bool)],
+) -> String {
     let regions = r.study.layout.regions();
     let fmt = |w: Option<f64>| w.map_or("not reached".to_string(), |w| format!("{w:.5}"));
     let mut s = format!(

@@ -6,6 +6,7 @@
 
 use super::critical_spin::{first_crossing, first_spin_where};
 use super::shape_field::{ShapeField, ShapePoint, principal};
+use crate::analytic::critical_spin::RegionCriticalSpins;
 use crate::yield_criterion::YieldCriterion;
 use rayon::prelude::*;
 
@@ -76,21 +77,6 @@ pub fn shape_region_bounds(
     }
 }
 
-/// Critical spins of one region of a shape for one cohesion.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ShapeRegionSpins {
-    /// Region name.
-    pub region: String,
-    /// The cohesion used (normalised).
-    pub cohesion: f64,
-    /// Lower-bound spin at HSS15's point.
-    pub lower_bound_spin: Option<f64>,
-    /// Lower-bound spin: the first spin at which any node of the region yields.
-    pub lower_bound_spin_global: Option<f64>,
-    /// Upper-bound spin: the region-averaged stress yields.
-    pub upper_bound_spin: Option<f64>,
-}
-
 /// Critical spins of region `region` with cohesion `cohesion`.
 pub fn shape_region_spins(
     field: &ShapeField,
@@ -98,7 +84,7 @@ pub fn shape_region_spins(
     cohesion: f64,
     criterion: &dyn YieldCriterion,
     friction_angle: f64,
-) -> ShapeRegionSpins {
+) -> RegionCriticalSpins {
     let seed = field.seed_node(region);
     let count = field.gravity[region].nodes.len();
     let any_node_yields = |w: f64| {
@@ -109,7 +95,7 @@ pub fn shape_region_spins(
                 .is_some()
         })
     };
-    ShapeRegionSpins {
+    RegionCriticalSpins {
         region: field.regions[region].name.clone(),
         cohesion,
         lower_bound_spin: first_crossing(
