@@ -90,7 +90,10 @@ pub fn spin_limits(
 
 /// One curve: the family, the friction angle (degrees) and per aspect ratio the (lower,
 /// upper) spin limits.
-pub type Curve = (Family, f64, Vec<(f64, (Option<f64>, Option<f64>))>);
+pub type Curve = FamilyCurve<(Option<f64>, Option<f64>)>;
+
+/// One family's curve at one friction angle (degrees): (aspect ratio, value) pairs.
+pub type FamilyCurve<T> = (Family, f64, Vec<(f64, T)>);
 
 /// What to compute: the criterion, the cohesion, the friction angles (degrees, each in
 /// (0, 90)) and the number of aspect ratios (at least 3).
@@ -111,7 +114,7 @@ pub struct SpinLimits<'a> {
 }
 
 /// Per family and friction angle, the (aspect ratio, elastic lower-bound spin) curve.
-pub type ElasticCurve = (Family, f64, Vec<(f64, Option<f64>)>);
+pub type ElasticCurve = FamilyCurve<Option<f64>>;
 
 impl SpinLimits<'_> {
     fn check(&self) -> Result<(), ConfigError> {
@@ -158,27 +161,15 @@ impl SpinLimits<'_> {
     /// which some point of the body's exact elastic field yields, Poisson's ratio
     /// [`crate::analytic_cmd::DEFAULT_POISSON`]), per family and friction angle.
     pub fn exact_curves(&self) -> Vec<ElasticCurve> {
-        let mut out = Vec::new();
-        for family in [Family::Oblate, Family::Prolate] {
-            for &deg in &self.friction_angles_deg {
-                let curve = self
-                    .ratios()
-                    .into_iter()
-                    .map(|q| {
-                        let spin = lower_bound_spin(
-                            family.axes(q),
-                            self.cohesion,
-                            self.criterion,
-                            deg.to_radians(),
-                            crate::analytic_cmd::DEFAULT_POISSON,
-                        );
-                        (q, spin)
-                    })
-                    .collect();
-                out.push((family, deg, curve));
-            }
-        }
-        out
+        self.per_curve(|family, deg, q| {
+            lower_bound_spin(
+                family.axes(q),
+                self.cohesion,
+                self.criterion,
+                deg.to_radians(),
+                crate::analytic_cmd::DEFAULT_POISSON,
+            )
+        })
     }
 
     /// The finite-element lower-bound curves (empty without a resolution): one finite-element
@@ -240,21 +231,26 @@ impl SpinLimits<'_> {
 
     /// Per family and friction angle, the (aspect ratio, (lower, upper limit)) curve.
     pub fn curves(&self) -> Vec<Curve> {
+        self.per_curve(|family, deg, q| {
+            spin_limits(
+                family.axes(q),
+                self.cohesion,
+                deg.to_radians(),
+                self.criterion,
+            )
+        })
+    }
+
+    /// `value(family, friction angle in degrees, aspect ratio)` at every ratio, per family
+    /// and friction angle (oblate first, angles in the given order).
+    fn per_curve<T>(&self, value: impl Fn(Family, f64, f64) -> T) -> Vec<FamilyCurve<T>> {
         let mut out = Vec::new();
         for family in [Family::Oblate, Family::Prolate] {
             for &deg in &self.friction_angles_deg {
                 let curve = self
                     .ratios()
                     .into_iter()
-                    .map(|q| {
-                        let limits = spin_limits(
-                            family.axes(q),
-                            self.cohesion,
-                            deg.to_radians(),
-                            self.criterion,
-                        );
-                        (q, limits)
-                    })
+                    .map(|q| (q, value(family, deg, q)))
                     .collect();
                 out.push((family, deg, curve));
             }
