@@ -149,6 +149,7 @@ fn fem_report<T: serde::Serialize>(
     solved: &Solved,
     spin: Option<f64>,
     rows: &[(T, bool)],
+    exact: Option<&[ExactBound]>,
 ) -> String {
     let regions = r.study.layout.regions();
     let mut out = crate::analytic_cmd::header(r);
@@ -159,6 +160,13 @@ fn fem_report<T: serde::Serialize>(
     for (i, (row, closed)) in rows.iter().enumerate() {
         let mut v = serde_json::to_value(row).expect("region results serialise");
         v["average_source"] = json!(source(*closed));
+        if let Some(e) = exact.and_then(|e| e.get(i)) {
+            v["exact"] = json!({
+                "highest_cohesion_global": e.highest_cohesion,
+                "position_first_octant": e.position,
+                "field": "exact elastic field of the ellipsoid (analytic::ellipsoid_elastic), sampled on an octant grid",
+            });
+        }
         out.insert(region_key(&regions, i), v);
     }
     out.insert("fem".into(), fem_json(r, solved));
@@ -200,10 +208,54 @@ pub fn bounds(
             (b, closed.is_some())
         })
         .collect();
+    let exact = exact_bounds(r, shape, spin);
     if !as_json {
-        return Ok(shape_bounds_text(r, shape, spin, &solved, &rows));
+        return Ok(shape_bounds_text(
+            r,
+            shape,
+            spin,
+            &solved,
+            &rows,
+            exact.as_deref(),
+        ));
     }
-    Ok(fem_report(r, shape, &solved, Some(spin), &rows))
+    Ok(fem_report(
+        r,
+        shape,
+        &solved,
+        Some(spin),
+        &rows,
+        exact.as_deref(),
+    ))
+}
+
+/// A region's lower-bound cohesion from the exact elastic field of an ellipsoid.
+struct ExactBound {
+    highest_cohesion: f64,
+    position: [f64; 3],
+}
+
+/// Per region, the exact field's lower bound, for an ellipsoid whose regions are scaled
+/// copies of its surface (no `[core_shape]`); `None` otherwise.
+fn exact_bounds(r: &Resolved, shape: &dyn Shape, spin: f64) -> Option<Vec<ExactBound>> {
+    use talus_core::analytic::ellipsoid_elastic::{EllipsoidElasticField, highest_demand};
+    if r.file.core_shape.is_some() {
+        return None;
+    }
+    let field = EllipsoidElasticField::new(shape.ellipsoid_axes()?, spin, r.study.poisson_ratio)?;
+    let (crit, phi) = (r.study.criterion.as_ref(), r.study.friction_angle);
+    r.study
+        .layout
+        .regions()
+        .iter()
+        .map(|g| {
+            let (c, x) = highest_demand(&field, g.inner_radius, g.outer_radius, crit, phi)?;
+            Some(ExactBound {
+                highest_cohesion: c,
+                position: [x.x, x.y, x.z],
+            })
+        })
+        .collect()
 }
 
 /// The files `analytic bounds` may write besides its report.
@@ -327,6 +379,7 @@ fn shape_bounds_text(
     spin: f64,
     solved: &Solved,
     rows: &[(ShapeRegionBounds, bool)],
+    exact: Option<&[ExactBound]>,
 ) -> String {
     let regions = r.study.layout.regions();
     let mut s = format!(
@@ -353,6 +406,13 @@ fn shape_bounds_text(
             at.position[2],
             at.latitude_deg
         );
+        if let Some(e) = exact.and_then(|e| e.get(i)) {
+            let x = e.position;
+            s += &format!(
+                "       exact field: highest {:.5} at (±{:.3}, ±{:.3}, ±{:.3})\n",
+                e.highest_cohesion, x[0], x[1], x[2]
+            );
+        }
     }
     s
 }
@@ -394,7 +454,7 @@ pub fn critical_spin(
     if !as_json {
         return Ok(shape_spins_text(r, shape, &rows));
     }
-    Ok(fem_report(r, shape, &solved, None, &rows))
+    Ok(fem_report(r, shape, &solved, None, &rows, None))
 }
 
 fn shape_spins_text(

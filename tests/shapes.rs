@@ -336,6 +336,9 @@ fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
             r["highest_cohesion_global_location"]["position"].is_array(),
             "{r}"
         );
+        // the exact triaxial field's bound, beside the finite elements' (6 levels)
+        let exact = r["exact"]["highest_cohesion_global"].as_f64().unwrap();
+        assert!((exact - hi).abs() < 2e-3, "{key}: exact {exact}, fem {hi}");
     }
     assert_eq!(b["fem"]["resolution"], 6);
     let s = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);

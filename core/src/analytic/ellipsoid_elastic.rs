@@ -30,13 +30,14 @@ use crate::yield_criterion::YieldCriterion;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Points of one octant of the body at which the lower bound looks for the most demanding
-/// element: x = (a u_x, b u_y, c u_z) for u on a grid of the unit ball's octant (radii
-/// 0, 1/20, …, 1; latitudes and longitudes every 90°/24 and 90°/12, the axes included). The
-/// field is even under each reflection xᵢ → −xᵢ up to the signs of the shears, which do not
-/// change the principal stresses, so one octant is the whole body.
-pub fn octant_points(axes: [f64; 3]) -> Vec<Vector3<f64>> {
+/// element, each with its radius fraction t (the point lies on the surface scaled by t):
+/// x = t (a u_x, b u_y, c u_z) for t in 0, 1/20, …, 1 and unit u every 90°/24 in latitude
+/// and 90°/12 in longitude, the axes included. The field is even under each reflection
+/// xᵢ → −xᵢ up to the signs of the shears, which do not change the principal stresses, so
+/// one octant is the whole body.
+pub fn octant_points(axes: [f64; 3]) -> Vec<(Vector3<f64>, f64)> {
     let (radii, lats, lons) = (20, 24, 12);
-    let mut points = vec![Vector3::zeros()];
+    let mut points = vec![(Vector3::zeros(), 0.0)];
     for i in 1..=radii {
         let r = i as f64 / radii as f64;
         for j in 0..=lats {
@@ -45,11 +46,30 @@ pub fn octant_points(axes: [f64; 3]) -> Vec<Vector3<f64>> {
             for k in 0..=lon_count {
                 let lon = std::f64::consts::FRAC_PI_2 * k as f64 / lons as f64;
                 let u = [lat.cos() * lon.cos(), lat.cos() * lon.sin(), lat.sin()];
-                points.push(Vector3::from([0, 1, 2].map(|m| r * axes[m] * u[m])));
+                points.push((Vector3::from([0, 1, 2].map(|m| r * axes[m] * u[m])), r));
             }
         }
     }
     points
+}
+
+/// The largest cohesion `criterion` demands (friction angle `friction_angle`, radians) over
+/// the points of [`octant_points`] with radius fraction in [`inner`, `outer`], and where.
+pub fn highest_demand(
+    field: &EllipsoidElasticField,
+    inner: f64,
+    outer: f64,
+    criterion: &dyn YieldCriterion,
+    friction_angle: f64,
+) -> Option<(f64, Vector3<f64>)> {
+    octant_points(field.axes)
+        .into_iter()
+        .filter(|(_, t)| *t >= inner - 1e-12 && *t <= outer + 1e-12)
+        .map(|(x, _)| {
+            let p = PrincipalStresses::of(&field.stress(&x));
+            (criterion.cohesion_at_yield(&p, friction_angle), x)
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
 /// The elastic lower-bound spin of the homogeneous ellipsoid with semi-axes `axes`
@@ -71,7 +91,7 @@ pub fn lower_bound_spin(
     let one = EllipsoidElasticField::new(axes, 1.0, poisson_ratio)?;
     let pairs: Vec<(Matrix3<f64>, Matrix3<f64>)> = points
         .iter()
-        .map(|x| {
+        .map(|(x, _)| {
             let s0 = rest.stress(x);
             (s0, one.stress(x) - s0)
         })
