@@ -8,7 +8,8 @@
 //!   `fem.resolution`: the layout's regions are scaled copies of the surface at its radius
 //!   fractions. Lower bounds are the most demanding node of each region. Upper bounds come
 //!   from the region-averaged stress: in closed form (`average_source = "closed form"`) for
-//!   a region that is the whole body of a shape that has one (ellipsoid, polyhedron),
+//!   a region that is the whole body of a shape that has one (ellipsoid, polyhedron) and for
+//!   every region of an ellipsoid without a `[core_shape]` (its exact field's average),
 //!   otherwise from the finite elements.
 //! - `--vtu FILE` writes the finite-element mesh with its stress and demand fields,
 //!   `--maps DIR` the demand on the meridian and equatorial slices.
@@ -112,11 +113,26 @@ fn fem_json(r: &Resolved, s: &Solved) -> Value {
 }
 
 /// The closed-form averaged stress (along x, y, z) of `region` at `spin`, where it exists:
-/// the region is the whole body and the shape has one.
-fn closed_form_average(shape: &dyn Shape, region: &Region, spin: f64) -> Option<[f64; 3]> {
-    (region.inner_radius == 0.0 && region.outer_radius == 1.0)
-        .then(|| shape.averaged_stress(spin))
-        .flatten()
+/// the region is the whole body of a shape that has one (Holsapple's, the polyhedron's), or
+/// any region of an ellipsoid whose regions are scaled copies of its surface (the exact
+/// field's average, `analytic::ellipsoid_elastic`).
+fn closed_form_average(
+    r: &Resolved,
+    shape: &dyn Shape,
+    region: &Region,
+    spin: f64,
+) -> Option<[f64; 3]> {
+    use talus_core::analytic::ellipsoid_elastic::EllipsoidElasticField;
+    if region.inner_radius == 0.0 && region.outer_radius == 1.0 {
+        if let Some(a) = shape.averaged_stress(spin) {
+            return Some(a);
+        }
+    }
+    if r.file.core_shape.is_some() {
+        return None;
+    }
+    let field = EllipsoidElasticField::new(shape.ellipsoid_axes()?, spin, r.study.poisson_ratio)?;
+    Some(field.region_average(region.inner_radius, region.outer_radius))
 }
 
 fn shape_header(r: &Resolved, shape: &dyn Shape) -> serde_json::Map<String, Value> {
@@ -200,7 +216,7 @@ pub fn bounds(
     let rows: Vec<(ShapeRegionBounds, bool)> = (0..regions.len())
         .map(|i| {
             let mut b = shape_region_bounds(&solved.field, i, spin, crit, phi);
-            let closed = closed_form_average(shape, &regions[i], spin);
+            let closed = closed_form_average(r, shape, &regions[i], spin);
             if let Some(avg) = closed {
                 b.average_principal_stress = PrincipalStresses::from_unsorted(avg).0;
                 b.lowest_cohesion = averaged_demand(avg, crit, phi);
@@ -441,10 +457,13 @@ pub fn critical_spin(
         .map(|(i, g)| {
             let c = cohesion_of(g);
             let mut s = shape_region_spins(&solved.field, i, c, crit, phi);
-            let closed = closed_form_average(shape, g, 0.0).is_some();
+            let closed = closed_form_average(r, shape, g, 0.0).is_some();
             if closed {
                 s.upper_bound_spin = first_crossing(
-                    |w| averaged_demand(shape.averaged_stress(w).expect("checked"), crit, phi),
+                    |w| {
+                        let avg = closed_form_average(r, shape, g, w).expect("checked at rest");
+                        averaged_demand(avg, crit, phi)
+                    },
                     c,
                 );
             }

@@ -323,3 +323,30 @@ fn ellipsoid_field_converges_to_the_exact_triaxial_field() {
         "errors {errors:?}, rate {rate:.2}"
     );
 }
+
+/// The finite elements' averaged stresses of a core and a shell of the ellipsoid
+/// 1 : 0.8 : 0.6 (scaled copies at 0.5) are the exact field's region averages to 1e-3 of the
+/// largest, at 6 levels.
+#[test]
+fn ellipsoid_region_averages_match_the_exact_field() {
+    use talus::core::analytic::ellipsoid_elastic::EllipsoidElasticField;
+    let shape = Ellipsoid {
+        axes: [1.0, 0.8, 0.6],
+    };
+    let axes = talus::core::shape::equal_volume_axes(shape.axes);
+    let exact = EllipsoidElasticField::new(axes, SPIN, NU).unwrap();
+    let field = ShapeField::solve(&shape, None, &core_shell(0.5), NU, 6).unwrap();
+    for (r, (inner, outer)) in [(0.0, 0.5), (0.5, 1.0)].into_iter().enumerate() {
+        let want = exact.region_average(inner, outer);
+        let got = field.average_voigt(r, SPIN);
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for c in 0..3 {
+            assert!(
+                (got[c] - want[c]).abs() < 1e-3 * scale,
+                "region {r} σ̄[{c}]: {} vs {}",
+                got[c],
+                want[c]
+            );
+        }
+    }
+}

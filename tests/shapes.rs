@@ -329,7 +329,7 @@ fn a_core_on_an_ellipsoid_has_bounds_from_finite_elements() {
             r["highest_cohesion_global"].as_f64().unwrap(),
         );
         assert!(
-            lo <= hi && r["average_source"] == "finite elements",
+            lo <= hi && r["average_source"] == "closed form",
             "{key}: {r}"
         );
         assert!(

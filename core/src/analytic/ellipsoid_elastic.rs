@@ -159,12 +159,29 @@ impl EllipsoidElasticField {
 
     /// The volume-averaged stress (σ̄_x, σ̄_y, σ̄_z): ∫ xₖ² dV = V aₖ²/5 over the ellipsoid.
     pub fn averaged_stress(&self) -> [f64; 3] {
+        self.scaled_copy_average(1.0)
+    }
+
+    /// The averaged stress (σ̄_x, σ̄_y, σ̄_z) over the body scaled by `t` about its centre
+    /// (semi-axes t aₖ: ∫ xₖ² dV = V_t t² aₖ²/5); the shear averages vanish by symmetry.
+    pub fn scaled_copy_average(&self, t: f64) -> [f64; 3] {
         [0, 1, 2].map(|i| {
             self.s0[i]
                 + (0..3)
-                    .map(|m| self.s[i][m] * self.axes[m] * self.axes[m] / 5.0)
+                    .map(|m| self.s[i][m] * (t * self.axes[m]).powi(2) / 5.0)
                     .sum::<f64>()
         })
+    }
+
+    /// The averaged stress over the shell between the scaled copies `inner` < `outer`
+    /// (volumes ∝ t³): (outer³ σ̄(outer) − inner³ σ̄(inner)) / (outer³ − inner³).
+    pub fn region_average(&self, inner: f64, outer: f64) -> [f64; 3] {
+        let (a, b) = (
+            self.scaled_copy_average(inner),
+            self.scaled_copy_average(outer),
+        );
+        let (vi, vo) = (inner.powi(3), outer.powi(3));
+        [0, 1, 2].map(|i| (vo * b[i] - vi * a[i]) / (vo - vi))
     }
 }
 
