@@ -123,10 +123,11 @@ fn closed_form_average(
     spin: f64,
 ) -> Option<[f64; 3]> {
     use talus_core::analytic::ellipsoid_elastic::EllipsoidElasticField;
-    if region.inner_radius == 0.0 && region.outer_radius == 1.0 {
-        if let Some(a) = shape.averaged_stress(spin) {
-            return Some(a);
-        }
+    if region.inner_radius == 0.0
+        && region.outer_radius == 1.0
+        && let Some(a) = shape.averaged_stress(spin)
+    {
+        return Some(a);
     }
     if r.file.core_shape.is_some() {
         return None;
