@@ -104,7 +104,7 @@ pub fn lower_bound_spin(
     })
 }
 
-/// The field's coefficients: σᵢᵢ = s0[i] + Σₖ s[i][k] xₖ², σᵢⱼ = t[i][j] xᵢ xⱼ.
+/// The field's coefficients: σᵢᵢ = `s0[i] + Σₖ s[i][k] xₖ²`, σᵢⱼ = `t[i][j] xᵢ xⱼ`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EllipsoidElasticField {
     /// Semi-axes along x, y, z (normalised, a b c = 1).
