@@ -58,27 +58,104 @@ fn radii(spec: &FigureSpec, start: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The figures are the sphere's (its closed-form field at every core radius): a study whose
-/// `[shape]` is not the sphere, or that has a `[core_shape]`, is refused rather than drawn as
-/// if it were one.
-fn refuse_shapes(file: &AnalyticFile) -> Result<(), ConfigError> {
-    let spherical = |s: &dyn talus_core::shape::Shape| {
-        s.ellipsoid_axes()
-            .is_some_and(|a| a.iter().all(|x| (x - 1.0).abs() < 1e-12))
+/// The body the figures sweep: `None` for the sphere (its closed-form field), the semi-axes
+/// (normalised) of an ellipsoid `[shape]` (its exact field,
+/// `analytic::ellipsoid_elastic`, regions scaled copies of the surface). A mesh shape or a
+/// `[core_shape]` is refused: its field would need one finite-element solve per core radius.
+fn figure_axes(file: &AnalyticFile) -> Result<Option<[f64; 3]>, ConfigError> {
+    if let Some(c) = file.core_shape.as_deref() {
+        return Err(ConfigError::new(
+            "core_shape",
+            format!(
+                "{}: `analytic figures` sweeps cores that are scaled copies of the surface; \
+                 for another core shape use `analytic bounds` or `analytic critical-spin` (one \
+                 core radius each, by finite elements)",
+                c.label()
+            ),
+        ));
+    }
+    let Some(shape) = file.shape.as_deref() else {
+        return Ok(None);
     };
-    let (key, label) = match (file.shape.as_deref(), file.core_shape.as_deref()) {
-        (Some(s), _) if !spherical(s) => ("shape", s.label()),
-        (_, Some(c)) if !spherical(c) => ("core_shape", c.label()),
-        _ => return Ok(()),
+    match shape.ellipsoid_axes() {
+        Some(a) if a.iter().all(|x| (x - 1.0).abs() < 1e-12) => Ok(None),
+        Some(a) => Ok(Some(a)),
+        None => Err(ConfigError::new(
+            "shape",
+            format!(
+                "{}: `analytic figures` draws HSS15's Figures 2a, 2b and 4 for the sphere and \
+                 ellipsoids (exact fields); for this shape use `analytic bounds` or `analytic \
+                 critical-spin` (one core radius each, by finite elements)",
+                shape.label()
+            ),
+        )),
+    }
+}
+
+/// At spin `w` and core radius `rb`: the shell's lowest and highest (HSS15's point)
+/// cohesion and the core's lowest and highest, for the sphere (`axes` = `None`) or an
+/// ellipsoid.
+fn region_demands(
+    axes: Option<[f64; 3]>,
+    w: f64,
+    nu: f64,
+    rb: f64,
+    criterion: &dyn YieldCriterion,
+    phi: f64,
+) -> [f64; 4] {
+    use talus_core::analytic::ellipsoid_elastic::EllipsoidElasticField;
+    use talus_core::stress::PrincipalStresses;
+    let Some(a) = axes else {
+        let f = ElasticField::new(w, nu);
+        let (s, g) = (shell(rb, 0.0), core(rb.max(1e-9)));
+        return [
+            averaged_demand(&f, &s, criterion, phi),
+            point_demand(&f, seed_point(&s), criterion, phi),
+            averaged_demand(&f, &g, criterion, phi),
+            point_demand(&f, seed_point(&g), criterion, phi),
+        ];
     };
-    Err(ConfigError::new(
-        key,
-        format!(
-            "{label}: `analytic figures` draws HSS15's Figures 2a, 2b and 4 of the sphere; \
-             for this shape use `analytic bounds` or `analytic critical-spin` (one core radius \
-             each, by finite elements), or `analytic spin-limits` for ellipsoid families"
-        ),
-    ))
+    let Some(f) = EllipsoidElasticField::new(a, w, nu) else {
+        return [f64::NAN; 4];
+    };
+    let average = |inner: f64, outer: f64| {
+        let p = PrincipalStresses::from_unsorted(f.region_average(inner, outer));
+        criterion.cohesion_at_yield(&p, phi)
+    };
+    let point = |x: nalgebra::Vector3<f64>| {
+        criterion.cohesion_at_yield(&PrincipalStresses::of(&f.stress(&x)), phi)
+    };
+    [
+        average(rb, 1.0),
+        point(nalgebra::Vector3::new(rb * a[0], 0.0, 0.0)),
+        average(0.0, rb.max(1e-9)),
+        point(nalgebra::Vector3::zeros()),
+    ]
+}
+
+/// The shell's critical spins at each core radius of `radii`, for the sphere or an
+/// ellipsoid (see [`region_demands`]).
+fn body_spin_curves(
+    axes: Option<[f64; 3]>,
+    criterion: &dyn YieldCriterion,
+    y: f64,
+    phi: f64,
+    nu: f64,
+    radii: &[f64],
+) -> Vec<(f64, RegionCriticalSpins)> {
+    let Some(a) = axes else {
+        return shell_spin_curves(criterion, y, phi, nu, radii);
+    };
+    use talus_core::analytic::ellipsoid_elastic::region_critical_spins as ellipsoid_spins;
+    radii
+        .iter()
+        .filter_map(|&rb| {
+            Some((
+                rb,
+                ellipsoid_spins(a, &shell(rb, y), y, criterion, phi, nu)?,
+            ))
+        })
+        .collect()
 }
 
 /// Generate all figures into `out`.
@@ -87,10 +164,23 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
         Some(p) => AnalyticFile::load(p)?,
         None => AnalyticFile::default(),
     };
-    refuse_shapes(&file).map_err(|e| match config {
+    let axes = figure_axes(&file).map_err(|e| match config {
         Some(p) => e.in_file(p),
         None => e,
     })?;
+    // the body, in the x label (the titles have no room)
+    let x_label = match axes {
+        Some(a) => {
+            let m = a.iter().fold(0.0f64, |m, x| m.max(*x));
+            format!(
+                "core radius R_b / R (ellipsoid {:.2} : {:.2} : {:.2}, exact field)",
+                a[0] / m,
+                a[1] / m,
+                a[2] / m
+            )
+        }
+        None => "core radius R_b / R".to_string(),
+    };
     let phi = file
         .friction_angle_deg
         .unwrap_or(crate::analytic_cmd::DEFAULT_FRICTION_ANGLE_DEG)
@@ -133,19 +223,13 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
     for c in &criteria {
         let (mut sa, mut sb) = (Vec::new(), Vec::new());
         for (k, &w) in spec.spins.iter().enumerate() {
-            let f = ElasticField::new(w, nu);
             let (mut low, mut high, mut core_low) = (Vec::new(), Vec::new(), Vec::new());
             for rb in radii(&spec, 0.0) {
-                let s = shell(rb, 0.0);
-                let lo = averaged_demand(&f, &s, c.as_ref(), phi);
-                let hi = point_demand(&f, seed_point(&s), c.as_ref(), phi);
+                let [lo, hi, clo, chi] = region_demands(axes, w, nu, rb, c.as_ref(), phi);
                 let _ = writeln!(csv_a, "{},{w},{rb},{lo},{hi}", c.label());
                 low.push((rb, lo));
                 high.push((rb, hi));
                 if rb > 0.0 {
-                    let g = core(rb);
-                    let clo = averaged_demand(&f, &g, c.as_ref(), phi);
-                    let chi = point_demand(&f, seed_point(&g), c.as_ref(), phi);
                     let _ = writeln!(csv_b, "{},{w},{rb},{clo},{chi},{hi}", c.label());
                     core_low.push((rb, clo));
                 }
@@ -177,7 +261,7 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
         }
         panels_a.push(Panel {
             title: format!("Shell, {}: lowest (bold), highest (thin)", c.label()),
-            x_label: "core radius R_b / R".into(),
+            x_label: x_label.clone(),
             y_label: "cohesion / (π ρ² G R²)".into(),
             x_range: Some((0.0, 1.0)),
             y_range: Some((0.0, 0.6)),
@@ -185,7 +269,7 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
         });
         panels_b.push(Panel {
             title: format!("{}: core lowest (bold), shell highest (thin)", c.label()),
-            x_label: "core radius R_b / R".into(),
+            x_label: x_label.clone(),
             y_label: "cohesion / (π ρ² G R²)".into(),
             x_range: Some((0.0, 1.0)),
             y_range: Some((0.0, 0.6)),
@@ -202,7 +286,7 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
     );
     let mut panels4 = Vec::new();
     for c in &criteria {
-        let curves = shell_spin_curves(c.as_ref(), y, phi, nu, &radii(&spec, 0.0));
+        let curves = body_spin_curves(axes, c.as_ref(), y, phi, nu, &radii(&spec, 0.0));
         for (rb, s) in &curves {
             let v = |w: Option<f64>| w.unwrap_or(f64::NAN);
             let _ = writeln!(
@@ -214,11 +298,16 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
                 v(s.upper_bound_spin)
             );
         }
-        panels4.push(critical_spin_panel(
-            format!("{}: shell cohesion {y}", c.label()),
-            &curves,
-            Vec::new(),
-        ));
+        let title = format!("{}: shell cohesion {y}", c.label());
+        panels4.push(match axes {
+            // HSS15's peaks and the sphere's lofting and escape spins belong to the sphere
+            None => critical_spin_panel(title, &curves, Vec::new()),
+            Some(_) => Panel {
+                y_range: None,
+                x_label: x_label.clone(),
+                ..bounds_panel(title, &curves, Vec::new())
+            },
+        });
     }
     put("fig4_critical_spin.csv", csv4)?;
 
@@ -278,8 +367,35 @@ pub fn critical_spin_panel(
     )],
     extra: Vec<Series>,
 ) -> Panel {
-    let pick = |f: &dyn Fn(&RegionCriticalSpins) -> Option<f64>| curve_of(curves, f);
     let flat = |w: f64| vec![(0.0, w), (1.0, w)];
+    let mut series = vec![
+        Series {
+            label: "HSS15 SSDEM peaks".into(),
+            points: SEED_SSDEM_PEAKS.to_vec(),
+            stroke: Stroke::Markers,
+            color: 6,
+        },
+        Series {
+            label: "lofting √(4/3)".into(),
+            points: flat(LOFTING_SPIN),
+            stroke: Stroke::Dotted,
+            color: 3,
+        },
+        Series {
+            label: "escape √(8/3)".into(),
+            points: flat(ESCAPE_SPIN),
+            stroke: Stroke::Dashed,
+            color: 3,
+        },
+    ];
+    series.extend(extra);
+    bounds_panel(title, curves, series)
+}
+
+/// A panel of the shell's critical spins against core radius (upper bound, lower bound at
+/// HSS15's point and over the shell), then `extra` series.
+fn bounds_panel(title: String, curves: &[(f64, RegionCriticalSpins)], extra: Vec<Series>) -> Panel {
+    let pick = |f: &dyn Fn(&RegionCriticalSpins) -> Option<f64>| curve_of(curves, f);
     let mut series = vec![
         Series {
             label: "upper bound (averaged)".into(),
@@ -298,24 +414,6 @@ pub fn critical_spin_panel(
             points: pick(&|s| s.lower_bound_spin_global),
             stroke: Stroke::Thin,
             color: 2,
-        },
-        Series {
-            label: "HSS15 SSDEM peaks".into(),
-            points: SEED_SSDEM_PEAKS.to_vec(),
-            stroke: Stroke::Markers,
-            color: 6,
-        },
-        Series {
-            label: "lofting √(4/3)".into(),
-            points: flat(LOFTING_SPIN),
-            stroke: Stroke::Dotted,
-            color: 3,
-        },
-        Series {
-            label: "escape √(8/3)".into(),
-            points: flat(ESCAPE_SPIN),
-            stroke: Stroke::Dashed,
-            color: 3,
         },
     ];
     series.extend(extra);

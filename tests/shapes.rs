@@ -180,10 +180,10 @@ fn bad_shapes_are_clear_errors() {
         let cfg = study(&dir, "bad.toml", text);
         critical_spin_fails_with(&cfg, &needles);
     }
-    let ellipsoid = study(
+    let with_core = study(
         &dir,
         "figures.toml",
-        "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n",
+        "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n[core_shape]\nmodel = \"sphere\"\n",
     );
     let out = dir.join("figures-out");
     assert_fails_with(
@@ -191,11 +191,70 @@ fn bad_shapes_are_clear_errors() {
             "analytic",
             "figures",
             "--config",
-            &ellipsoid,
+            &with_core,
             "--out",
             out.to_str().unwrap(),
         ],
-        &["shape", "sphere", "spin-limits"],
+        &["core_shape", "scaled copies", "critical-spin"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `analytic figures` on an ellipsoid sweeps its exact field: at core radius 0 the shell is
+/// the whole body, so Fig. 4's upper-bound spin is `critical-spin`'s closed-form one (to
+/// 1e-9), and its lower bound over the shell is within 5e-3 of the finite elements' at 6
+/// levels.
+#[test]
+fn figures_of_an_ellipsoid_meet_its_critical_spins() {
+    let dir = std::env::temp_dir().join(format!("talus-fig-ellipsoid-{}", std::process::id()));
+    let shape = "[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.8, 0.6]\n";
+    let fig = study(
+        &dir,
+        "fig.toml",
+        &format!(
+            "criteria = [{{ model = \"mohr-coulomb\" }}]\n[figures]\nspins = [1.0]\n\
+             shell_cohesion = 0.1\nsamples = 3\n{shape}"
+        ),
+    );
+    let out = dir.join("out");
+    let (code, _, err) = talus(&[
+        "analytic",
+        "figures",
+        "--config",
+        &fig,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(out.join("fig4_critical_spin.csv")).unwrap();
+    let row: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (rb, lower_global, upper) = (row[0], row[3], row[4]);
+    let crit = study(
+        &dir,
+        "crit.toml",
+        &format!(
+            "fem = {{ resolution = 6 }}\n{shape}[layout]\nmodel = \"homogeneous\"\n\
+             body = {{ cohesion = 0.1 }}\n"
+        ),
+    );
+    let s = json(&["analytic", "critical-spin", "--config", &crit, "--json"]);
+    let body = &s["shell"]; // a homogeneous body reports under the sphere's key
+    let want_upper = body["upper_bound_spin"].as_f64().unwrap();
+    let fem_lower = body["lower_bound_spin_global"].as_f64().unwrap();
+    assert!(
+        rb == 0.0 && (upper - want_upper).abs() < 1e-9,
+        "{upper} vs {want_upper}"
+    );
+    assert!(
+        (lower_global - fem_lower).abs() < 5e-3,
+        "exact {lower_global} vs fem {fem_lower}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -29,17 +29,22 @@ use crate::stress::PrincipalStresses;
 use crate::yield_criterion::YieldCriterion;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-/// Points of one octant of the body at which the lower bound looks for the most demanding
-/// element, each with its radius fraction t (the point lies on the surface scaled by t):
-/// x = t (a u_x, b u_y, c u_z) for t in 0, 1/20, …, 1 and unit u every 90°/24 in latitude
-/// and 90°/12 in longitude, the axes included. The field is even under each reflection
-/// xᵢ → −xᵢ up to the signs of the shears, which do not change the principal stresses, so
-/// one octant is the whole body.
-pub fn octant_points(axes: [f64; 3]) -> Vec<(Vector3<f64>, f64)> {
+/// Points of one octant of the body between the scaled copies at radius fractions `inner`
+/// and `outer`, at which the lower bound looks for the most demanding element, each with its
+/// radius fraction t (the point lies on the surface scaled by t):
+/// x = t (a u_x, b u_y, c u_z) for 21 values of t spread evenly over [`inner`, `outer`]
+/// (both boundaries included) and unit u every 90°/24 in latitude and 90°/12 in longitude,
+/// the axes included. The field is even under each reflection xᵢ → −xᵢ up to the signs of
+/// the shears, which do not change the principal stresses, so one octant is the whole body.
+pub fn octant_points(axes: [f64; 3], inner: f64, outer: f64) -> Vec<(Vector3<f64>, f64)> {
     let (radii, lats, lons) = (20, 24, 12);
-    let mut points = vec![(Vector3::zeros(), 0.0)];
-    for i in 1..=radii {
-        let r = i as f64 / radii as f64;
+    let mut points = Vec::new();
+    for i in 0..=radii {
+        let r = inner + (outer - inner) * i as f64 / radii as f64;
+        if r == 0.0 {
+            points.push((Vector3::zeros(), 0.0));
+            continue;
+        }
         for j in 0..=lats {
             let lat = std::f64::consts::FRAC_PI_2 * j as f64 / lats as f64;
             let lon_count = if j == lats { 0 } else { lons };
@@ -54,7 +59,8 @@ pub fn octant_points(axes: [f64; 3]) -> Vec<(Vector3<f64>, f64)> {
 }
 
 /// The largest cohesion `criterion` demands (friction angle `friction_angle`, radians) over
-/// the points of [`octant_points`] with radius fraction in [`inner`, `outer`], and where.
+/// the region's [`octant_points`] between the radius fractions `inner` and `outer`, and
+/// where.
 pub fn highest_demand(
     field: &EllipsoidElasticField,
     inner: f64,
@@ -62,9 +68,8 @@ pub fn highest_demand(
     criterion: &dyn YieldCriterion,
     friction_angle: f64,
 ) -> Option<(f64, Vector3<f64>)> {
-    octant_points(field.axes)
+    octant_points(field.axes, inner, outer)
         .into_iter()
-        .filter(|(_, t)| *t >= inner - 1e-12 && *t <= outer + 1e-12)
         .map(|(x, _)| {
             let p = PrincipalStresses::of(&field.stress(&x));
             (criterion.cohesion_at_yield(&p, friction_angle), x)
@@ -84,14 +89,30 @@ pub fn lower_bound_spin(
     friction_angle: f64,
     poisson_ratio: f64,
 ) -> Option<f64> {
-    use rayon::prelude::*;
-    let points = octant_points(axes);
-    // σ(Ω) = σ(0) + Ω² (σ(1) − σ(0)): two solves serve every spin
     let rest = EllipsoidElasticField::new(axes, 0.0, poisson_ratio)?;
     let one = EllipsoidElasticField::new(axes, 1.0, poisson_ratio)?;
+    let points: Vec<Vector3<f64>> = octant_points(axes, 0.0, 1.0)
+        .into_iter()
+        .map(|(x, _)| x)
+        .collect();
+    first_yield_spin(&rest, &one, &points, cohesion, criterion, friction_angle)
+}
+
+/// The first spin at which some point of `points` yields at cohesion `cohesion`, the field
+/// at spin Ω being σ(Ω) = σ(0) + Ω² (σ(1) − σ(0)) from `rest` and `one` (the loads are
+/// linear in Ω²).
+fn first_yield_spin(
+    rest: &EllipsoidElasticField,
+    one: &EllipsoidElasticField,
+    points: &[Vector3<f64>],
+    cohesion: f64,
+    criterion: &dyn YieldCriterion,
+    friction_angle: f64,
+) -> Option<f64> {
+    use rayon::prelude::*;
     let pairs: Vec<(Matrix3<f64>, Matrix3<f64>)> = points
         .iter()
-        .map(|(x, _)| {
+        .map(|x| {
             let s0 = rest.stress(x);
             (s0, one.stress(x) - s0)
         })
@@ -101,6 +122,62 @@ pub fn lower_bound_spin(
             let p = PrincipalStresses::of(&(s0 + ds * (w * w)));
             criterion.yield_function(&p, friction_angle, cohesion) >= 0.0
         })
+    })
+}
+
+/// The critical spins of the region of the ellipsoid `axes` between the scaled copies at
+/// `region`'s radius fractions, with cohesion `cohesion`, as the sphere's
+/// ([`crate::analytic::critical_spin::region_critical_spins`]): the lower bound at HSS15's
+/// point (the region's inner equatorial point on +x, or the centre of a solid region), over
+/// the region's points of [`octant_points`], and the upper bound from the exact region
+/// average. `None` if the field cannot be solved.
+pub fn region_critical_spins(
+    axes: [f64; 3],
+    region: &crate::layout::Region,
+    cohesion: f64,
+    criterion: &dyn YieldCriterion,
+    friction_angle: f64,
+    poisson_ratio: f64,
+) -> Option<crate::analytic::critical_spin::RegionCriticalSpins> {
+    use crate::analytic::critical_spin::{RegionCriticalSpins, first_crossing};
+    let rest = EllipsoidElasticField::new(axes, 0.0, poisson_ratio)?;
+    let one = EllipsoidElasticField::new(axes, 1.0, poisson_ratio)?;
+    let at = |w: f64, x: &Vector3<f64>| {
+        let (s0, s1) = (rest.stress(x), one.stress(x));
+        PrincipalStresses::of(&(s0 + (s1 - s0) * (w * w)))
+    };
+    let seed = Vector3::new(region.inner_radius * axes[0], 0.0, 0.0);
+    let (inner, outer) = (region.inner_radius, region.outer_radius);
+    let points: Vec<Vector3<f64>> = octant_points(axes, inner, outer)
+        .into_iter()
+        .map(|(x, _)| x)
+        .collect();
+    let average = |w: f64| {
+        let (a0, a1) = (
+            rest.region_average(inner, outer),
+            one.region_average(inner, outer),
+        );
+        PrincipalStresses::from_unsorted([0, 1, 2].map(|i| a0[i] + (a1[i] - a0[i]) * w * w))
+    };
+    Some(RegionCriticalSpins {
+        region: region.name.clone(),
+        cohesion,
+        lower_bound_spin: first_crossing(
+            |w| criterion.cohesion_at_yield(&at(w, &seed), friction_angle),
+            cohesion,
+        ),
+        lower_bound_spin_global: first_yield_spin(
+            &rest,
+            &one,
+            &points,
+            cohesion,
+            criterion,
+            friction_angle,
+        ),
+        upper_bound_spin: first_crossing(
+            |w| criterion.cohesion_at_yield(&average(w), friction_angle),
+            cohesion,
+        ),
     })
 }
 
