@@ -225,9 +225,30 @@ where
         }
         .map_err(|e| e.to_string())?;
         if !s.label.is_empty() {
-            let w = if s.stroke == Stroke::Bold { 3 } else { 1 };
+            let stroke = s.stroke;
             anno.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(w))
+                // one element type for every stroke: unused parts are transparent, and the
+                // composed parts are placed relative to the anchor
+                let parts = legend_segments(stroke);
+                let path = |k: usize| {
+                    let (a, b, w) = parts[k];
+                    let style = if w == 0 {
+                        TRANSPARENT.stroke_width(0)
+                    } else {
+                        c.stroke_width(w)
+                    };
+                    PathElement::new(vec![(a, 0), (b, 0)], style)
+                };
+                let marker = if stroke == Stroke::Markers {
+                    c.filled()
+                } else {
+                    TRANSPARENT.filled()
+                };
+                EmptyElement::at((x, y))
+                    + path(0)
+                    + path(1)
+                    + path(2)
+                    + Circle::new((9, 0), 4, marker)
             });
         }
     }
@@ -240,6 +261,19 @@ where
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// The legend's sample of a series drawn as `stroke`, 18 pixels wide: the same line, dashes
+/// or dots as the series, as three segments (start, end, width in pixels; width 0 unused);
+/// markers add a circle instead.
+fn legend_segments(stroke: Stroke) -> [(i32, i32, u32); 3] {
+    match stroke {
+        Stroke::Bold => [(0, 18, 3), (0, 0, 0), (0, 0, 0)],
+        Stroke::Dashed => [(0, 7, 2), (11, 18, 2), (0, 0, 0)],
+        Stroke::Dotted => [(0, 2, 2), (6, 8, 2), (12, 14, 2)],
+        Stroke::Markers => [(0, 0, 0), (0, 0, 0), (0, 0, 0)],
+        Stroke::Thin | Stroke::Segments => [(0, 18, 1), (0, 0, 0), (0, 0, 0)],
+    }
 }
 
 fn draw_all<DB: DrawingBackend>(
