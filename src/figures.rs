@@ -78,7 +78,7 @@ fn figure_axes(file: &AnalyticFile) -> Result<Option<[f64; 3]>, ConfigError> {
         return Ok(None);
     };
     match shape.ellipsoid_axes() {
-        Some(a) if a.iter().all(|x| (x - 1.0).abs() < 1e-12) => Ok(None),
+        Some(_) if crate::shape_cmd::is_sphere(shape) => Ok(None),
         Some(a) => Ok(Some(a)),
         None => Err(ConfigError::new(
             "shape",

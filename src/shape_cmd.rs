@@ -33,7 +33,7 @@ use talus_core::shape::{Shape, averaged_demand};
 use talus_core::stress::PrincipalStresses;
 
 /// Whether the shape is the sphere (equal axes), whose elastic field is known.
-fn is_sphere(shape: &dyn Shape) -> bool {
+pub(crate) fn is_sphere(shape: &dyn Shape) -> bool {
     shape
         .ellipsoid_axes()
         .is_some_and(|a| a.iter().all(|x| (x - 1.0).abs() < 1e-12))

@@ -152,11 +152,12 @@ pub fn region_critical_spins(
         .into_iter()
         .map(|(x, _)| x)
         .collect();
+    // the region's averages at rest and at unit spin, once; the scan combines them
+    let (a0, a1) = (
+        rest.region_average(inner, outer),
+        one.region_average(inner, outer),
+    );
     let average = |w: f64| {
-        let (a0, a1) = (
-            rest.region_average(inner, outer),
-            one.region_average(inner, outer),
-        );
         PrincipalStresses::from_unsorted([0, 1, 2].map(|i| a0[i] + (a1[i] - a0[i]) * w * w))
     };
     Some(RegionCriticalSpins {
