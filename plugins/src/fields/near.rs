@@ -6,7 +6,8 @@
 //! 1e-7 of the body's size whatever the absolute coordinates are (a relative error of about
 //! 1e-5 on the closest pairs even at 10⁶ grains). A leaf's partners are gathered into one
 //! buffer, and each sink grain sums m_j d_j / (r² + ε²)^{3/2} and m_j / (r² + ε²)^{1/2} over
-//! it in sixteen f32 lanes, four sinks per load of sources; the lanes are reduced in f64 in a
+//! it in f32 lanes (sixteen with AVX-512, eight with AVX2 + FMA, chosen at run time; a portable
+//! loop otherwise), a block of sinks per load of sources; the lanes are reduced in f64 in a
 //! fixed order. The force error this adds (about 1e-6 relative, measured in the tests of
 //! `fmm`) is far below the expansions' 1e-3, and the result depends only on the buffer's
 //! order, never on the number of threads.
@@ -80,7 +81,7 @@ pub(super) fn add_near_sums(
         let start = first + b * BLOCK;
         let padded: [[f32; 3]; BLOCK] =
             std::array::from_fn(|k| grains.at(if k < sums.len() { start + k } else { start }));
-        let got = block_sums(buf, &padded, eps2);
+        let got = block_sums(buf, &padded, sums.len(), eps2);
         for (o, g) in sums.iter_mut().zip(got) {
             for (a, b) in o.iter_mut().zip(g) {
                 *a += b;
@@ -90,12 +91,28 @@ pub(super) fn add_near_sums(
 }
 
 /// The sums of [`add_near_sums`] for one block of sinks: the AVX-512 kernel where the CPU has
-/// it, the portable one otherwise.
-fn block_sums(buf: &NearBuffer, sinks: &[[f32; 3]; BLOCK], eps2: f32) -> [[f64; 4]; BLOCK] {
+/// it, else the AVX2 + FMA one, else the portable one (chosen at run time, so a binary built
+/// for any x86-64 takes the fast path of the CPU it runs on).
+///
+/// Only the first `count` sinks need their sums (the rest pad the block); the AVX2 kernel
+/// skips the padding, the others compute it and it is discarded.
+fn block_sums(
+    buf: &NearBuffer,
+    sinks: &[[f32; 3]; BLOCK],
+    count: usize,
+    eps2: f32,
+) -> [[f64; 4]; BLOCK] {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F (checked just above).
-        return unsafe { avx512::block_sums(buf, sinks, eps2) };
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { avx512::block_sums(buf, sinks, eps2) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { avx2::block_sums(buf, sinks, count, eps2) };
+        }
     }
     block_sums_portable(buf, sinks, eps2)
 }
@@ -210,6 +227,123 @@ mod avx512 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BLOCK, NearBuffer};
+    use std::arch::x86_64::*;
+
+    /// Eight f32 lanes per AVX2 register.
+    const WIDTH: usize = 8;
+
+    /// Sinks per pass over the sources.
+    const GROUP: usize = 2;
+
+    /// See [`super::block_sums`]: as the AVX-512 kernel, in eight lanes. 1/r from the hardware
+    /// estimate (`vrsqrtps`, relative error below 1.5·2⁻¹²) refined by one Newton step, which
+    /// leaves a relative error of about 1e-7; the sinks go two at a time over the sources, so
+    /// that the accumulators, the sources and the temporaries fit the sixteen registers; the
+    /// tail by masked loads; the lanes reduced in f64 in lane order.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn block_sums(
+        buf: &NearBuffer,
+        sinks: &[[f32; 3]; BLOCK],
+        count: usize,
+        eps2: f32,
+    ) -> [[f64; 4]; BLOCK] {
+        let mut out = [[0.0; 4]; BLOCK];
+        let used = count.clamp(1, BLOCK);
+        for (group, sums) in sinks[..used].chunks(GROUP).zip(out.chunks_mut(GROUP)) {
+            let got = group_sums::<GROUP>(
+                buf,
+                std::array::from_fn(|k| group[k.min(group.len() - 1)]),
+                eps2,
+            );
+            for (o, g) in sums.iter_mut().zip(got) {
+                *o = g;
+            }
+        }
+        out
+    }
+
+    /// The four sums of two sinks over every source of `buf`.
+    #[target_feature(enable = "avx2,fma")]
+    fn group_sums<const S: usize>(
+        buf: &NearBuffer,
+        sinks: [[f32; 3]; S],
+        eps2: f32,
+    ) -> [[f64; 4]; S] {
+        let n = buf.len();
+        assert!(buf.y.len() == n && buf.z.len() == n && buf.m.len() == n);
+        let soft = _mm256_set1_ps(eps2);
+        let tiny = _mm256_set1_ps(f32::MIN_POSITIVE);
+        let (half, three_halves) = (_mm256_set1_ps(0.5), _mm256_set1_ps(1.5));
+        let zero = _mm256_setzero_ps();
+        let at = sinks.map(|s| s.map(|v| _mm256_set1_ps(v)));
+        let mut acc = [[zero; 4]; S];
+        let mut add = |px: __m256, py: __m256, pz: __m256, pm: __m256| {
+            for (sink, a) in at.iter().zip(acc.iter_mut()) {
+                let dx = _mm256_sub_ps(px, sink[0]);
+                let dy = _mm256_sub_ps(py, sink[1]);
+                let dz = _mm256_sub_ps(pz, sink[2]);
+                let d2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+                let r2 = _mm256_max_ps(_mm256_add_ps(d2, soft), tiny);
+                let y = _mm256_rsqrt_ps(r2);
+                let t =
+                    _mm256_fnmadd_ps(_mm256_mul_ps(half, r2), _mm256_mul_ps(y, y), three_halves);
+                // a source at the sink itself contributes nothing (the masked tail has zero
+                // mass and zero offset, so it adds nothing either)
+                let apart = _mm256_cmp_ps::<_CMP_GT_OQ>(d2, zero);
+                let inv = _mm256_and_ps(apart, _mm256_mul_ps(y, t));
+                let um = _mm256_mul_ps(inv, pm);
+                let w = _mm256_mul_ps(_mm256_mul_ps(inv, inv), um);
+                a[0] = _mm256_fmadd_ps(dx, w, a[0]);
+                a[1] = _mm256_fmadd_ps(dy, w, a[1]);
+                a[2] = _mm256_fmadd_ps(dz, w, a[2]);
+                a[3] = _mm256_add_ps(a[3], um);
+            }
+        };
+        let whole = n - n % WIDTH;
+        for c in (0..whole).step_by(WIDTH) {
+            // SAFETY: c + WIDTH <= n, the length of all four slices.
+            unsafe {
+                add(
+                    _mm256_loadu_ps(buf.x.as_ptr().add(c)),
+                    _mm256_loadu_ps(buf.y.as_ptr().add(c)),
+                    _mm256_loadu_ps(buf.z.as_ptr().add(c)),
+                    _mm256_loadu_ps(buf.m.as_ptr().add(c)),
+                )
+            };
+        }
+        if whole < n {
+            let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let lanes = _mm256_cmpgt_epi32(_mm256_set1_epi32((n - whole) as i32), iota);
+            // SAFETY: the mask covers only indices whole..n of slices of length n (masked-off
+            // lanes are neither read nor faulted).
+            unsafe {
+                add(
+                    _mm256_maskload_ps(buf.x.as_ptr().add(whole), lanes),
+                    _mm256_maskload_ps(buf.y.as_ptr().add(whole), lanes),
+                    _mm256_maskload_ps(buf.z.as_ptr().add(whole), lanes),
+                    _mm256_maskload_ps(buf.m.as_ptr().add(whole), lanes),
+                )
+            };
+        }
+        acc.map(|sums| sums.map(|v| reduce(v)))
+    }
+
+    /// The eight lanes summed in f64, in lane order.
+    #[target_feature(enable = "avx2,fma")]
+    fn reduce(v: __m256) -> f64 {
+        let mut lanes = [0.0f32; WIDTH];
+        // SAFETY: `lanes` holds eight f32.
+        unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), v) };
+        lanes.iter().map(|&x| x as f64).sum()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -245,7 +379,27 @@ mod tests {
         out
     }
 
-    /// Both kernels match the f64 sums to f32 precision for every tail length and block fill,
+    /// The first sink's sums by every vector kernel this CPU can run.
+    fn vector_kernels(b: &NearBuffer, sink: [f32; 3], eps2: f32) -> Vec<[f64; 4]> {
+        let mut got = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            let block = [sink; BLOCK];
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: checked just above.
+                got.push(unsafe { avx512::block_sums(b, &block, eps2) }[0]);
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: checked just above.
+                got.push(unsafe { avx2::block_sums(b, &block, 1, eps2) }[0]);
+            }
+        }
+        got
+    }
+
+    /// Every kernel matches the f64 sums to f32 precision for every tail length and block fill,
     /// skip the sink itself, and agree with each other.
     #[test]
     fn near_kernels_match_double_precision_sums() {
@@ -278,6 +432,9 @@ mod tests {
                                 want[a]
                             );
                             assert!((g[a] - slow[a]).abs() <= 1e-5 * scale);
+                            for fast in vector_kernels(&b, grains.at(k), eps2 as f32) {
+                                assert!((fast[a] - want[a]).abs() <= 1e-5 * scale);
+                            }
                         }
                     }
                 }
