@@ -273,6 +273,17 @@ fn bad_lab_configs_name_the_key_and_what_is_allowed() {
             ),
             vec!["test[0].b", "\"tension\" fixes b"],
         ),
+        (
+            LAB.replace("seed = 1\n", "seed = 1\ntarget_porosity = 1.5\n"),
+            vec!["sample.target_porosity", "(0, 1)"],
+        ),
+        (
+            LAB.replace(
+                "seed = 1\n",
+                "seed = 1\ntarget_porosity = 0.4\npreparation_friction = 0.0\n",
+            ),
+            vec!["sample.preparation_friction", "target_porosity"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&cfg, &text).unwrap();
@@ -348,4 +359,47 @@ fn rolling_resistance_raises_the_friction_angle() {
         "phi {rolling} with rolling against {plain}"
     );
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The small cell's sample with its preparation keys replaced by `sample_keys`.
+fn lab_with_sample(sample_keys: &str) -> talus::core::lab::config::LabConfig {
+    let text = LAB.replace("seed = 1\n", &format!("seed = 1\n{sample_keys}\n"));
+    let table: toml::Table = text.parse().unwrap();
+    talus::core::lab::config::LabConfig::from_table(table, std::path::Path::new("."))
+        .expect("a valid lab config")
+}
+
+/// A `target_porosity` between the dense (frictionless) and the loose (friction 1) packings
+/// at the same pressure is reached within its tolerance by lowering the preparation friction,
+/// which ends strictly between the two; a target below the densest packing is an error that
+/// names the key and the porosity the preparation does reach.
+#[test]
+fn target_porosity_is_reached_by_lowering_the_preparation_friction() {
+    use talus::core::lab::config::POROSITY_TOLERANCE;
+    use talus::core::lab::run::prepare_cell;
+    let p = 1.0;
+    let porosity_at = |keys: &str| {
+        let (_, state, prep) = prepare_cell(&lab_with_sample(keys), 0, p).unwrap();
+        (state.porosity, prep.friction)
+    };
+    let (dense, _) = porosity_at("preparation_friction = 0.0");
+    let (loose, _) = porosity_at("preparation_friction = 1.0");
+    assert!(loose > dense + 0.03, "loose {loose} dense {dense}");
+    let target = 0.5 * (dense + loose);
+    let (reached, friction) = porosity_at(&format!("target_porosity = {target}"));
+    assert!(
+        (reached - target).abs() <= POROSITY_TOLERANCE,
+        "reached {reached} for target {target} (dense {dense}, loose {loose})"
+    );
+    assert!(friction > 0.0 && friction < 1.0, "friction {friction}");
+    let err = prepare_cell(
+        &lab_with_sample(&format!("target_porosity = {}", dense - 0.05)),
+        0,
+        p,
+    )
+    .unwrap_err();
+    assert!(
+        err.contains("sample.target_porosity") && err.contains("densest"),
+        "{err}"
+    );
 }

@@ -10,6 +10,7 @@
 //! grains = 2000
 //! seed = 1
 //! preparation_friction = 0.0
+//! target_porosity = 0.37                  # optional: loosen, then densify to this porosity
 //! [[test]]
 //! kind = "triaxial-compression"  # | "triaxial-extension" | "true-triaxial" (with b) | "tension"
 //! confining = [0.05, 0.2, 0.6]
@@ -79,9 +80,22 @@ pub struct SampleSpec {
     pub density: f64,
     /// Random seed of the gas.
     pub seed: u64,
-    /// Sliding and rolling friction during the isotropic compression (0: dense).
+    /// Sliding and rolling friction during the isotropic compression (0: dense). With a
+    /// `target_porosity`, the friction the compression starts from (default
+    /// [`LOOSE_PREPARATION_FRICTION`]), lowered step by step until the cell is that dense.
     pub preparation_friction: f64,
+    /// Porosity the preparation brings each cell to at its confining pressure (by lowering
+    /// the preparation friction from its start value), if any; within
+    /// [`POROSITY_TOLERANCE`].
+    pub target_porosity: Option<f64>,
 }
+
+/// The preparation friction a `target_porosity` starts from unless `preparation_friction`
+/// is given: a loose packing, densified from there.
+pub const LOOSE_PREPARATION_FRICTION: f64 = 1.0;
+
+/// How close (absolute porosity) a prepared cell comes to `target_porosity`.
+pub const POROSITY_TOLERANCE: f64 = 0.005;
 
 /// Where the material came from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -188,6 +202,13 @@ impl LabConfig {
         PairTable::from_config(t, &self.materials).expect("validated at load")
     }
 
+    /// The preparation law of `variant` with its sliding and rolling friction set to
+    /// `friction` (every material and interface table), for a `target_porosity` schedule.
+    pub fn preparation_table_at(&self, variant: usize, friction: f64) -> PairTable {
+        let t = engine_with_friction(&self.laws[variant].preparation, friction);
+        PairTable::from_config(&t, &self.materials).expect("validated at load")
+    }
+
     /// Read a file, apply overrides, validate.
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, ConfigError> {
         let mut t = read_toml_file(path)?;
@@ -264,13 +285,14 @@ struct Law {
     source: MaterialSource,
 }
 
-const SAMPLE_KEYS: [&str; 6] = [
+const SAMPLE_KEYS: [&str; 7] = [
     "grains",
     "radius",
     "radius_ratio",
     "density",
     "seed",
     "preparation_friction",
+    "target_porosity",
 ];
 
 fn sample_of(
@@ -294,11 +316,35 @@ fn sample_of(
             format!("got {ratio}; must lie in (0, 1]"),
         ));
     }
-    let friction = number(t, "preparation_friction", "sample", Some(0.0))?;
+    let target = match t.get("target_porosity") {
+        None => None,
+        Some(_) => {
+            let n = number(t, "target_porosity", "sample", None)?;
+            if !(n > 0.0 && n < 1.0) {
+                return Err(ConfigError::new(
+                    "sample.target_porosity",
+                    format!("got {n}; a porosity in (0, 1)"),
+                ));
+            }
+            Some(n)
+        }
+    };
+    let start = if target.is_some() {
+        LOOSE_PREPARATION_FRICTION
+    } else {
+        0.0
+    };
+    let friction = number(t, "preparation_friction", "sample", Some(start))?;
     if friction < 0.0 {
         return Err(ConfigError::new(
             "sample.preparation_friction",
             "must be >= 0",
+        ));
+    }
+    if target.is_some() && friction == 0.0 {
+        return Err(ConfigError::new(
+            "sample.preparation_friction",
+            "is 0 with a target_porosity: the preparation densifies by lowering this friction, so it must start above 0 (default 1.0)",
         ));
     }
     Ok(SampleSpec {
@@ -314,6 +360,7 @@ fn sample_of(
         )?,
         seed: number(t, "seed", "sample", Some(1.0))? as u64,
         preparation_friction: friction,
+        target_porosity: target,
     })
 }
 
@@ -350,6 +397,33 @@ fn with_friction(slots: &toml::Table, friction: f64) -> toml::Table {
             && s.contains_key("friction")
         {
             s.insert("friction".into(), toml::Value::Float(friction));
+        }
+    }
+    out
+}
+
+/// An engine table (`contact`, `materials.NAME.contact`, `interfaces.A-B`) with the friction
+/// of every tangential and rolling slot in it set to `friction`.
+fn engine_with_friction(engine: &toml::Table, friction: f64) -> toml::Table {
+    let mut out = engine.clone();
+    let set = |v: &mut toml::Value| {
+        if let Some(t) = v.as_table_mut() {
+            *t = with_friction(t, friction);
+        }
+    };
+    if let Some(c) = out.get_mut("contact") {
+        set(c);
+    }
+    for group in ["materials", "interfaces"] {
+        let Some(tables) = out.get_mut(group).and_then(|v| v.as_table_mut()) else {
+            continue;
+        };
+        for (_, v) in tables.iter_mut() {
+            if group == "interfaces" {
+                set(v);
+            } else if let Some(c) = v.get_mut("contact") {
+                set(c);
+            }
         }
     }
     out

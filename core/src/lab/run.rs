@@ -2,7 +2,7 @@
 //! sheared along a stress path by the servo, with the curves, peaks and critical states.
 
 use super::cell::{AxisControl, Cell, CellState, Servo, periodic_box};
-use super::config::{LabConfig, TestSpec};
+use super::config::{LabConfig, POROSITY_TOLERANCE, TestSpec};
 use crate::dem::config::PairTable;
 use crate::dem::particles::{Particles, Vec3};
 use crate::dem::simulation::Simulation;
@@ -75,6 +75,10 @@ pub struct TestResult {
     pub porosity: f64,
     /// Coordination after the isotropic compression.
     pub coordination: f64,
+    /// The preparation friction the cell was last compressed with (lowered from
+    /// `sample.preparation_friction` to reach a `target_porosity`).
+    #[serde(default)]
+    pub preparation_friction: f64,
     /// I = ε̇ d sqrt(ρ/p) of the axial drive.
     pub inertial_number: f64,
     /// Largest servo error of the held stresses from 1 % strain to the peak, over the stress
@@ -226,39 +230,55 @@ fn at_rest(state: &CellState, target: f64) -> bool {
     (0..3).all(|a| (state.stress[(a, a)] - target).abs() <= PREP_TOLERANCE * target.abs())
 }
 
-/// Compress the gas isotropically to pressure p with the preparation law, then switch to the
-/// test law and settle again. Returns the steps taken.
+/// What the preparation of one cell did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preparation {
+    /// Steps taken.
+    pub steps: u64,
+    /// The preparation friction the cell was last settled with (its start value unless a
+    /// `target_porosity` lowered it).
+    pub friction: f64,
+}
+
+/// Compress the gas isotropically to pressure p with the preparation law, densify it to the
+/// `target_porosity` if there is one, then switch to the test law and settle again.
 fn prepare(
     cell: &mut Cell,
     cfg: &LabConfig,
     variant: usize,
     g: &Grains,
     p: f64,
-) -> Result<u64, String> {
+) -> Result<Preparation, String> {
     let rate = 1e-2 * (p / cfg.sample.density).sqrt() / g.mean_diameter;
     let mut servo = Servo::new(0.05, 0.0, rate);
-    let control = [AxisControl::Stress(-p); 3];
     let duration = SEGMENT as f64 * cell.sim.dt;
     // the gas must shrink to about 0.6 solid fraction: ln(3)/3 per axis at the full rate
     let budget = (20.0 * (3f64.ln() / 3.0) / (rate * duration)) as u64 * SEGMENT + 200_000;
-    let mut steps = 0u64;
-    let mut switched = false;
-    let mut calm = 0;
+    let mut settle = |cell: &mut Cell| settle_at(cell, &mut servo, p, budget);
+    let mut steps = settle(cell)?;
+    let mut friction = cfg.sample.preparation_friction;
+    if let Some(target) = cfg.sample.target_porosity {
+        let (more, lowered) = densify(cell, cfg, variant, target, p, &mut settle)?;
+        steps += more;
+        friction = lowered;
+    }
+    cell.sim.table = cfg.pair_table(variant, false);
+    steps += settle(cell)?;
+    cell.sim.boundary.strain_rate = None;
+    Ok(Preparation { steps, friction })
+}
+
+/// Drive the cell by the servo until every axis has held pressure p for ten segments in a
+/// row. Returns the steps taken; more than `budget` is an error.
+fn settle_at(cell: &mut Cell, servo: &mut Servo, p: f64, budget: u64) -> Result<u64, String> {
+    let control = [AxisControl::Stress(-p); 3];
+    let duration = SEGMENT as f64 * cell.sim.dt;
+    let (mut steps, mut calm) = (0u64, 0);
     while steps < budget {
         let state = cell.measure();
-        if at_rest(&state, -p) {
-            calm += 1;
-        } else {
-            calm = 0;
-        }
+        calm = if at_rest(&state, -p) { calm + 1 } else { 0 };
         if calm >= 10 {
-            if switched {
-                cell.sim.boundary.strain_rate = None;
-                return Ok(steps);
-            }
-            cell.sim.table = cfg.pair_table(variant, false);
-            switched = true;
-            calm = 0;
+            return Ok(steps);
         }
         let rates = servo.rates(&control, &state, duration);
         cell.deform(rates, SEGMENT)
@@ -269,6 +289,76 @@ fn prepare(
         "preparation at p = {p}: the cell did not settle at the pressure within {budget} steps (stress {:?})",
         [0, 1, 2].map(|a| cell.measure().stress[(a, a)])
     ))
+}
+
+/// Lower the preparation friction from its start value in steps of a tenth of it, settling
+/// at pressure p after each, until the porosity lies within [`POROSITY_TOLERANCE`] of
+/// `target` (as YADE's periodic triaxial scripts reach a porosity by lowering the compaction
+/// friction). A step that packs the cell past the target is undone and halved. Returns the
+/// steps taken and the friction reached; a target the schedule cannot reach is an error
+/// naming `sample.target_porosity` and what the preparation did reach.
+fn densify(
+    cell: &mut Cell,
+    cfg: &LabConfig,
+    variant: usize,
+    target: f64,
+    p: f64,
+    settle: &mut dyn FnMut(&mut Cell) -> Result<u64, String>,
+) -> Result<(u64, f64), String> {
+    let start = cfg.sample.preparation_friction;
+    let loosest = cell.measure().porosity;
+    if loosest < target - POROSITY_TOLERANCE {
+        return Err(format!(
+            "sample.target_porosity = {target}: at p = {p} the preparation at its starting friction {start} already packs the cell to porosity {loosest:.4}; start looser (raise sample.preparation_friction) or lower target_porosity"
+        ));
+    }
+    let (mut friction, mut step, mut steps) = (start, 0.1 * start, 0u64);
+    while cell.measure().porosity > target + POROSITY_TOLERANCE {
+        if friction == 0.0 {
+            let densest = cell.measure().porosity;
+            return Err(format!(
+                "sample.target_porosity = {target}: at p = {p} the densest packing the preparation reaches (friction 0) has porosity {densest:.4}; allowed: targets of at least {:.4} at this pressure",
+                densest - POROSITY_TOLERANCE
+            ));
+        }
+        let saved = (cell.sim.export_state(), cell.len, cell.sim.boundary.clone());
+        let next = (friction - step).max(0.0);
+        cell.sim.table = cfg.preparation_table_at(variant, next);
+        steps += settle(cell)?;
+        if cell.measure().porosity < target - POROSITY_TOLERANCE && step > 1e-3 * start {
+            let (state, len, boundary) = saved;
+            cell.sim.table = cfg.preparation_table_at(variant, friction);
+            cell.sim.import_state(state);
+            cell.len = len;
+            cell.sim.boundary = boundary;
+            step *= 0.5;
+            continue;
+        }
+        friction = next;
+    }
+    let reached = cell.measure().porosity;
+    if reached < target - POROSITY_TOLERANCE {
+        return Err(format!(
+            "sample.target_porosity = {target}: at p = {p} lowering the preparation friction by {step:.2e} still packs the cell past it (porosity {reached:.4}); widen the target or change the seed"
+        ));
+    }
+    Ok((steps, friction))
+}
+
+/// A cell of the config's sample prepared at confining pressure `p` with law `variant`, as a
+/// test starts from (the gas compressed, densified to a `target_porosity` if one is given,
+/// then settled with the test law), with its measured state and what the preparation did.
+pub fn prepare_cell(
+    cfg: &LabConfig,
+    variant: usize,
+    p: f64,
+) -> Result<(Cell, CellState, Preparation), String> {
+    let g = grains_of(cfg, p);
+    check_step(cfg, variant, &g, p)?;
+    let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
+    let preparation = prepare(&mut cell, cfg, variant, &g, p)?;
+    let state = cell.measure();
+    Ok((cell, state, preparation))
 }
 
 /// Compressive principal magnitudes s1 ≥ s2 ≥ s3 of a tension-positive stress.
@@ -298,7 +388,7 @@ pub fn run_test(
     let g = grains_of(cfg, p_max);
     check_step(cfg, variant, &g, p_max)?;
     let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
-    let prep_steps = prepare(&mut cell, cfg, variant, &g, p)?;
+    let preparation = prepare(&mut cell, cfg, variant, &g, p)?;
     let start = cell.measure();
     let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
     let mut servo = Servo::new(SERVO_GAIN, SERVO_INTEGRAL_GAIN, 10.0 * rate);
@@ -356,9 +446,10 @@ pub fn run_test(
         &start,
         rate * g.mean_diameter * (cfg.sample.density / p).sqrt(),
         &errors,
-        prep_steps + total * SEGMENT,
+        preparation.steps + total * SEGMENT,
     )?;
     result.tensile_strength = cfg.laws[variant].tensile_strength;
+    result.preparation_friction = preparation.friction;
     Ok(result)
 }
 
@@ -433,6 +524,7 @@ fn judge_curve(
         critical_servo_error: tail_error,
         porosity: start.porosity,
         coordination: start.coordination,
+        preparation_friction: 0.0,
         inertial_number,
         servo_error,
         servo_error_rms,
