@@ -284,6 +284,11 @@ fn bad_lab_configs_name_the_key_and_what_is_allowed() {
             ),
             vec!["sample.preparation_friction", "target_porosity"],
         ),
+        (
+            // the aggregate's porosity needs a material with a built aggregate
+            LAB.replace("seed = 1\n", "seed = 1\ntarget_porosity = \"aggregate\"\n"),
+            vec!["sample.target_porosity", "aggregate.json"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&cfg, &text).unwrap();

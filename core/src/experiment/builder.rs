@@ -158,6 +158,11 @@ pub struct BuildReport {
     pub grains: usize,
     /// Porosity from the DEEVE.
     pub porosity: f64,
+    /// Porosity of the ball of half the mean DEEVE radius about the centre of mass
+    /// ([`crate::experiment::measure::interior_porosity`]): the packing's own, for the lab's
+    /// `target_porosity = "aggregate"` (absent in aggregates built before it was reported).
+    #[serde(default)]
+    pub interior_porosity: Option<f64>,
     /// Mean contacts per grain.
     pub coordination: f64,
     /// Mean DEEVE radius (abc)^{1/3}.
@@ -315,6 +320,11 @@ pub fn build_aggregate(
     let report = BuildReport {
         grains: p.len(),
         porosity: state.porosity,
+        interior_porosity: Some(crate::experiment::measure::interior_porosity(
+            &p,
+            Vec3::zeros(),
+            0.5 * state.radius(),
+        )),
         coordination,
         radius: state.radius(),
         deeve_axes: state.deeve_axes,

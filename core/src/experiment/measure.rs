@@ -124,6 +124,34 @@ impl BodyState {
     }
 }
 
+/// Volume (length³) of the intersection of a ball of radius `big` and a grain of radius
+/// `small` whose centres are `d` apart: the grain whole when inside, nothing when apart, the
+/// lens π (R + r − d)² (d² + 2dr − 3r² + 2dR + 6rR − 3R²) / (12 d) between.
+pub fn ball_grain_overlap_volume(big: f64, small: f64, d: f64) -> f64 {
+    let (r_big, r) = (big.max(small), big.min(small));
+    if d >= r_big + r {
+        return 0.0;
+    }
+    if d <= r_big - r {
+        return 4.0 / 3.0 * PI * r.powi(3);
+    }
+    PI * (r_big + r - d).powi(2)
+        * (d * d + 2.0 * d * r - 3.0 * r * r + 2.0 * d * r_big + 6.0 * r * r_big
+            - 3.0 * r_big * r_big)
+        / (12.0 * d)
+}
+
+/// Porosity of the ball of radius `radius` about `centre`: one minus the grain volume inside
+/// it (grains cut by its surface counted by their part inside, overlaps between grains
+/// counted twice, as everywhere in talus) over its volume. Away from the surface this is the
+/// packing's own porosity, free of the surface roughness that the DEEVE porosity includes.
+pub fn interior_porosity(p: &Particles, centre: Vec3, radius: f64) -> f64 {
+    let inside: f64 = (0..p.len())
+        .map(|i| ball_grain_overlap_volume(radius, p.radius[i], (p.position[i] - centre).norm()))
+        .sum();
+    1.0 - inside / (4.0 / 3.0 * PI * radius.powi(3))
+}
+
 /// Mean number of contacts per grain among `members` (contacts with both grains members).
 pub fn coordination_number(contacts: &[Contact], members: &[bool]) -> f64 {
     let n = members.iter().filter(|&&m| m).count().max(1);
@@ -174,6 +202,30 @@ pub fn love_weber_stress(
 
 #[cfg(test)]
 mod tests {
+    /// The lens volume is continuous where a grain enters and leaves the ball, and equals a
+    /// numerical quadrature of the grain's slices inside the ball in between.
+    #[test]
+    fn lens_volume_matches_its_limits_and_a_quadrature() {
+        let (big, r) = (1.0f64, 0.3f64);
+        let whole = 4.0 / 3.0 * PI * r.powi(3);
+        assert!((ball_grain_overlap_volume(big, r, big - r + 1e-12) - whole).abs() < 1e-9);
+        assert!(ball_grain_overlap_volume(big, r, big + r - 1e-12).abs() < 1e-9);
+        for d in [0.8, 0.95, 1.1, 1.25] {
+            // slices of the grain along the axis, each a disc cut by the ball: an annulus
+            // area π (min(ρ_g², ρ_b²)) where both exist
+            let n = 200_000;
+            let mut vol = 0.0;
+            for k in 0..n {
+                let x = d - r + (k as f64 + 0.5) * 2.0 * r / n as f64;
+                let grain2 = r * r - (x - d).powi(2);
+                let ball2 = big * big - x * x;
+                vol += PI * grain2.min(ball2).max(0.0) * 2.0 * r / n as f64;
+            }
+            let got = ball_grain_overlap_volume(big, r, d);
+            assert!((got - vol).abs() < 1e-6, "d {d}: {got} vs {vol}");
+        }
+    }
+
     use super::*;
 
     #[test]
@@ -200,6 +252,9 @@ mod tests {
             "{}",
             s.porosity
         );
+        // the interior ball sees the same packing fraction, free of the surface
+        let inner = interior_porosity(&p, Vec3::zeros(), 0.5);
+        assert!((inner - (1.0 - PI / 6.0)).abs() < 0.01, "{inner}");
         // a rigid rotation is measured exactly
         let w = Vec3::new(0.0, 0.0, 0.7);
         for i in 0..p.len() {

@@ -91,6 +91,11 @@ pub fn prepare_aggregate(
             let build = BuildReport {
                 grains: p.len(),
                 porosity: s.porosity,
+                interior_porosity: Some(super::measure::interior_porosity(
+                    &p,
+                    s.centre,
+                    0.5 * s.radius(),
+                )),
                 coordination: super::measure::coordination_number(&sim.contacts(), &members),
                 radius: s.radius(),
                 deeve_axes: s.deeve_axes,

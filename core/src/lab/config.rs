@@ -10,7 +10,7 @@
 //! grains = 2000
 //! seed = 1
 //! preparation_friction = 0.0
-//! target_porosity = 0.37                  # optional: loosen, then densify to this porosity
+//! target_porosity = 0.37                  # optional; or "aggregate" (the built aggregate's)
 //! [[test]]
 //! kind = "triaxial-compression"  # | "triaxial-extension" | "true-triaxial" (with b) | "tension"
 //! confining = [0.05, 0.2, 0.6]
@@ -295,11 +295,15 @@ const SAMPLE_KEYS: [&str; 7] = [
     "target_porosity",
 ];
 
+/// The `[sample]` table; `radius`, `ratio`, `density` are the material's where it sets
+/// them, `aggregate_porosity` the built aggregate's interior porosity where it is known
+/// (`target_porosity = "aggregate"`).
 fn sample_of(
     t: &toml::Table,
     radius: Option<f64>,
     ratio: Option<f64>,
     density: Option<f64>,
+    aggregate_porosity: Option<f64>,
 ) -> Result<SampleSpec, ConfigError> {
     reject_unknown_keys(t, "sample", &SAMPLE_KEYS)?;
     let grains = number(t, "grains", "sample", Some(2000.0))?;
@@ -318,6 +322,12 @@ fn sample_of(
     }
     let target = match t.get("target_porosity") {
         None => None,
+        Some(toml::Value::String(word)) if word == "aggregate" => Some(aggregate_porosity.ok_or_else(|| {
+            ConfigError::new(
+                "sample.target_porosity",
+                "\"aggregate\" needs `material` to name a run's output directory whose aggregate.json reports build.interior_porosity; or give a number in (0, 1)",
+            )
+        })?),
         Some(_) => {
             let n = number(t, "target_porosity", "sample", None)?;
             if !(n > 0.0 && n < 1.0) {
@@ -502,7 +512,7 @@ fn own_law(
     if t.contains_key("region") {
         return Err(ConfigError::new("region", "only with `material`"));
     }
-    let sample = sample_of(sample_t, None, None, None)?;
+    let sample = sample_of(sample_t, None, None, None, None)?;
     let contact = t.get("contact").and_then(|v| v.as_table()).ok_or_else(|| {
         ConfigError::new(
             "contact",
@@ -674,6 +684,25 @@ fn material_packing(
     Ok((porosity, coordination, source))
 }
 
+/// The built aggregate's interior porosity: `build.interior_porosity` of its aggregate.json,
+/// or, for an aggregate written before that was reported, measured the same way on the
+/// `packing.csv` beside it (the ball of half the mean DEEVE radius about the centre of mass).
+fn aggregate_interior_porosity(aggregate: Option<&Path>) -> Option<f64> {
+    let aggregate = aggregate?;
+    let text = std::fs::read_to_string(aggregate).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    if let Some(n) = v["build"]["interior_porosity"].as_f64() {
+        return Some(n);
+    }
+    let packing = crate::dem::io::read_csv(&aggregate.with_file_name("packing.csv")).ok()?;
+    let body = crate::experiment::measure::body_state(&packing, &vec![true; packing.len()]);
+    Some(crate::experiment::measure::interior_porosity(
+        &packing,
+        body.centre,
+        0.5 * body.radius(),
+    ))
+}
+
 /// The material of a region of an experiment: its contact law completed as a run would
 /// complete it, its grain sizes and density.
 fn material_law(
@@ -724,6 +753,7 @@ fn material_law(
         Some(d.mean_radius),
         Some(exp.aggregate.radius_ratio),
         Some(d.grain_density),
+        aggregate_interior_porosity(aggregate.as_deref()),
     )?;
     let strengths: Vec<f64> = match sweep {
         Some(list) => list.to_vec(),
