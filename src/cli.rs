@@ -64,6 +64,12 @@ pub enum Command {
         /// The experiment's output directory.
         dir: PathBuf,
     },
+    /// Redraw an experiment directory's figures from its results with the current plotting
+    /// code (only the PNG/SVG figures are rewritten).
+    Replot {
+        /// The experiment's output directory.
+        dir: PathBuf,
+    },
     /// Validate an experiment config without running it, and print what it implies.
     Check {
         /// The experiment config (TOML).
@@ -293,6 +299,7 @@ pub fn main() -> ExitCode {
             return finish(experiment_cmd::run(config, out.as_deref(), set));
         }
         Command::Resume { dir } => return finish(experiment_cmd::resume(dir)),
+        Command::Replot { dir } => return finish(experiment_cmd::replot(dir)),
         Command::Lab {
             config,
             out,

@@ -80,6 +80,55 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
     run_in(cfg, dir)
 }
 
+/// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
+/// `peaks_vs_bounds`, PNG and SVG) from its `config.toml`, `run_K/result.json` and
+/// `run_K/series.csv` with the current plotting code, so that figures written by an older
+/// binary match today's. Only the figures are rewritten; a case without a result is left out
+/// and named.
+pub fn replot(dir: &Path) -> Result<String, CmdError> {
+    if !dir.join("config.toml").exists() {
+        return Err(CmdError::Config(ConfigError::new(
+            "DIR",
+            format!(
+                "{} has no config.toml; is it an experiment directory written by `talus run`?",
+                dir.display()
+            ),
+        )));
+    }
+    let cfg = ExperimentConfig::load_stored(dir)?;
+    let (mut runs, mut missing) = (Vec::new(), Vec::new());
+    for k in 0..cfg.cases.len() {
+        let path = run_dir(dir, k).join("result.json");
+        match std::fs::read_to_string(&path) {
+            Ok(text) => runs.push(
+                serde_json::from_str::<RunResult>(&text)
+                    .map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))?,
+            ),
+            Err(_) => missing.push(k.to_string()),
+        }
+    }
+    if runs.is_empty() {
+        return Err(CmdError::Run(format!(
+            "{}: no run_K/result.json to plot (the runs have not finished)",
+            dir.display()
+        )));
+    }
+    plots(&cfg, dir, &runs, Slices::WhereKept).map_err(CmdError::Run)?;
+    let mut text = format!(
+        "redrew {} and {} ({} runs)\n",
+        dir.join("spin_vs_time.png").display(),
+        dir.join("peaks_vs_bounds.png").display(),
+        runs.len()
+    );
+    if !missing.is_empty() {
+        text += &format!(
+            "left out (no result.json): run {}\n",
+            missing.join(", run ")
+        );
+    }
+    Ok(text)
+}
+
 /// Keep the run's calibration beside its config (`calibration.json`), so that a resumed run
 /// uses exactly the calibration it started with; a calibration that changed since is refused.
 fn keep_calibration(cfg: &ExperimentConfig, out: &Path) -> Result<(), CmdError> {
@@ -248,7 +297,7 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
             .as_bytes(),
     )
     .map_err(|e| e.to_string())
-    .and_then(|()| plots(&cfg, out, &ok));
+    .and_then(|()| plots(&cfg, out, &ok, Slices::Required));
     if let Err(e) = written {
         // the cases' own errors are reported beside the output's
         errors.push(e);
@@ -325,8 +374,36 @@ fn run_label(r: &RunResult) -> String {
     }
 }
 
-fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), String> {
-    // spin against time (HSS15 Fig. 3)
+/// Whether a run's displacement slices need its `displacement.csv` (a finished run writes
+/// it; a results directory kept lean may have dropped it, and `replot` then keeps the slices
+/// it has).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Slices {
+    Required,
+    WhereKept,
+}
+
+/// Every figure of an experiment directory: Fig. 3, Fig. 4 and each run's slices.
+fn plots(
+    cfg: &ExperimentConfig,
+    out: &Path,
+    runs: &[RunResult],
+    slices: Slices,
+) -> Result<(), String> {
+    spin_figure(out, runs)?;
+    peaks_figure(cfg, out, runs)?;
+    for r in runs {
+        let dir = run_dir(out, r.case);
+        if slices == Slices::WhereKept && !dir.join("displacement.csv").exists() {
+            continue;
+        }
+        slice_figure(&dir, r)?;
+    }
+    Ok(())
+}
+
+/// Spin against time (HSS15 Fig. 3), from each run's `series.csv`.
+fn spin_figure(out: &Path, runs: &[RunResult]) -> Result<(), String> {
     let series: Vec<Series> = runs
         .iter()
         .map(|r| Series {
@@ -346,8 +423,11 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
             y_range: None,
             series,
         }],
-    )?;
-    // peaks over the analytic bounds (HSS15 Fig. 4), one panel per criterion
+    )
+}
+
+/// Peaks over the analytic bounds (HSS15 Fig. 4), one panel per criterion.
+fn peaks_figure(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), String> {
     let phi = cfg.friction_angle_deg.to_radians();
     let y = runs.first().map(|r| r.shell_cohesion).unwrap_or(0.1);
     let radii: Vec<f64> = (0..=98).map(|k| k as f64 / 100.0).collect();
@@ -381,62 +461,60 @@ fn plots(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Result<(), S
             )
         })
         .collect();
-    write_figure(&out.join("peaks_vs_bounds"), &panels)?;
-    // displacement slices (HSS15 Fig. 5-7)
-    for r in runs {
-        let dir = run_dir(out, r.case);
-        let text =
-            std::fs::read_to_string(dir.join("displacement.csv")).map_err(|e| e.to_string())?;
-        let rows: Vec<Vec<f64>> = text
-            .lines()
-            .skip(1)
-            .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
-            .collect();
-        let slab = 0.1;
-        let mut panels = Vec::new();
-        for (axis, (a, b), name) in [
-            (0usize, (1usize, 2usize), "x"),
-            (1, (0, 2), "y"),
-            (2, (0, 1), "z"),
-        ] {
-            let (mut seg_core, mut seg_shell) = (Vec::new(), Vec::new());
-            for row in rows
-                .iter()
-                .filter(|row| row.len() >= 8 && row[axis].abs() < slab)
-            {
-                let s = [(row[a], row[b]), (row[a] + row[3 + a], row[b] + row[3 + b])];
-                if row[6] == 0.0 && r.core_cohesion.is_some() {
-                    seg_core.extend(s)
-                } else {
-                    seg_shell.extend(s)
-                }
+    write_figure(&out.join("peaks_vs_bounds"), &panels)
+}
+
+/// A run's displacement slices (HSS15 Fig. 5-7), from its `displacement.csv`.
+fn slice_figure(dir: &Path, r: &RunResult) -> Result<(), String> {
+    let text = std::fs::read_to_string(dir.join("displacement.csv")).map_err(|e| e.to_string())?;
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
+        .collect();
+    let slab = 0.1;
+    let mut panels = Vec::new();
+    for (axis, (a, b), name) in [
+        (0usize, (1usize, 2usize), "x"),
+        (1, (0, 2), "y"),
+        (2, (0, 1), "z"),
+    ] {
+        let (mut seg_core, mut seg_shell) = (Vec::new(), Vec::new());
+        for row in rows
+            .iter()
+            .filter(|row| row.len() >= 8 && row[axis].abs() < slab)
+        {
+            let s = [(row[a], row[b]), (row[a] + row[3 + a], row[b] + row[3 + b])];
+            if row[6] == 0.0 && r.core_cohesion.is_some() {
+                seg_core.extend(s)
+            } else {
+                seg_shell.extend(s)
             }
-            let labels = ["yz", "xz", "xy"];
-            panels.push(Panel {
-                title: format!("slice |{name}| < {slab}, view from +{name}"),
-                x_label: labels[axis][0..1].into(),
-                y_label: labels[axis][1..2].into(),
-                x_range: Some((-1.6, 1.6)),
-                y_range: Some((-1.6, 1.6)),
-                series: vec![
-                    Series {
-                        label: "shell".into(),
-                        points: seg_shell,
-                        stroke: Stroke::Segments,
-                        color: 1,
-                    },
-                    Series {
-                        label: "core".into(),
-                        points: seg_core,
-                        stroke: Stroke::Segments,
-                        color: 0,
-                    },
-                ],
-            });
         }
-        write_figure(&dir.join("displacement_slices"), &panels)?;
+        let labels = ["yz", "xz", "xy"];
+        panels.push(Panel {
+            title: format!("slice |{name}| < {slab}, view from +{name}"),
+            x_label: labels[axis][0..1].into(),
+            y_label: labels[axis][1..2].into(),
+            x_range: Some((-1.6, 1.6)),
+            y_range: Some((-1.6, 1.6)),
+            series: vec![
+                Series {
+                    label: "shell".into(),
+                    points: seg_shell,
+                    stroke: Stroke::Segments,
+                    color: 1,
+                },
+                Series {
+                    label: "core".into(),
+                    points: seg_core,
+                    stroke: Stroke::Segments,
+                    color: 0,
+                },
+            ],
+        });
     }
-    Ok(())
+    write_figure(&dir.join("displacement_slices"), &panels)
 }
 
 /// The shell's bounds with the lab-measured φ and c of the first run (dashed), for the first

@@ -145,14 +145,15 @@ fn draw_bold_rim<DB: DrawingBackend>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     pts: &[(f64, f64)],
     c: RGBColor,
+    scale: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
     let (xr, yr) = (chart.x_range(), chart.y_range());
     let (px, py) = chart.plotting_area().get_pixel_range();
-    let per_x = (xr.end - xr.start) / (px.end - px.start).max(1) as f64;
-    let per_y = (yr.end - yr.start) / (py.end - py.start).max(1) as f64;
+    let per_x = scale as f64 * (xr.end - xr.start) / (px.end - px.start).max(1) as f64;
+    let per_y = scale as f64 * (yr.end - yr.start) / (py.end - py.start).max(1) as f64;
     let rim = [
         (1.0, 0.0),
         (-1.0, 0.0),
@@ -166,32 +167,41 @@ where
     for (dx, dy) in rim {
         let shifted = pts.iter().map(|&(x, y)| (x + dx * per_x, y + dy * per_y));
         chart
-            .draw_series(LineSeries::new(shifted, c.stroke_width(1)))
+            .draw_series(LineSeries::new(shifted, c.stroke_width(scale)))
             .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
 
+/// Draw one panel with every length (fonts, margins, strokes, markers) multiplied by `scale`,
+/// the supersampling factor of the bitmap (1 for SVG).
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
+    scale: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
+    let px = |n: u32| n * scale;
     let ((x0, x1), (y0, y1)) = data_range(panel);
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
+        .caption(&panel.title, ("sans-serif", px(20)))
+        .margin(px(12))
+        .x_label_area_size(px(40))
+        .y_label_area_size(px(55))
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .light_line_style(RGBColor(235, 235, 235))
+        .label_style(("sans-serif", px(12)))
+        .axis_desc_style(("sans-serif", px(12)))
+        .bold_line_style(RGBColor(205, 205, 205).stroke_width(px(1)))
+        .light_line_style(RGBColor(235, 235, 235).stroke_width(px(1)))
+        .axis_style(BLACK.stroke_width(px(1)))
+        .set_all_tick_mark_size(px(5))
         .draw()
         .map_err(|e| e.to_string())?;
     for s in &panel.series {
@@ -204,23 +214,29 @@ where
             .collect();
         let anno = match s.stroke {
             Stroke::Bold => {
-                draw_bold_rim(&mut chart, &pts, c)?;
-                chart.draw_series(LineSeries::new(pts, c.stroke_width(1)))
+                draw_bold_rim(&mut chart, &pts, c, scale)?;
+                chart.draw_series(LineSeries::new(pts, c.stroke_width(px(1))))
             }
-            Stroke::Thin => chart.draw_series(LineSeries::new(pts, c.stroke_width(1))),
-            Stroke::Dashed => {
-                chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))
-            }
-            Stroke::Dotted => {
-                chart.draw_series(DashedLineSeries::new(pts, 2, 4, c.stroke_width(2)))
-            }
+            Stroke::Thin => chart.draw_series(LineSeries::new(pts, c.stroke_width(px(1)))),
+            Stroke::Dashed => chart.draw_series(DashedLineSeries::new(
+                pts,
+                px(8),
+                px(5),
+                c.stroke_width(px(2)),
+            )),
+            Stroke::Dotted => chart.draw_series(DashedLineSeries::new(
+                pts,
+                px(2),
+                px(4),
+                c.stroke_width(px(2)),
+            )),
             Stroke::Markers => {
-                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, px(4), c.filled())))
             }
             Stroke::Segments => chart.draw_series(
                 s.points
                     .chunks_exact(2)
-                    .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(1))),
+                    .map(|w| PathElement::new(vec![w[0], w[1]], c.stroke_width(px(1)))),
             ),
         }
         .map_err(|e| e.to_string())?;
@@ -230,14 +246,15 @@ where
                 // one element type for every stroke: unused parts are transparent, and the
                 // composed parts are placed relative to the anchor
                 let parts = legend_segments(stroke);
+                let k_px = scale as i32;
                 let path = |k: usize| {
                     let (a, b, w) = parts[k];
                     let style = if w == 0 {
                         TRANSPARENT.stroke_width(0)
                     } else {
-                        c.stroke_width(w)
+                        c.stroke_width(w * scale)
                     };
-                    PathElement::new(vec![(a, 0), (b, 0)], style)
+                    PathElement::new(vec![(a * k_px, 0), (b * k_px, 0)], style)
                 };
                 let marker = if stroke == Stroke::Markers {
                     c.filled()
@@ -248,15 +265,17 @@ where
                     + path(0)
                     + path(1)
                     + path(2)
-                    + Circle::new((9, 0), 4, marker)
+                    + Circle::new((9 * k_px, 0), px(4), marker)
             });
         }
     }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
+        .border_style(BLACK.stroke_width(px(1)))
+        .label_font(("sans-serif", px(12)))
+        .legend_area_size(px(30))
+        .margin(px(5))
         .position(emptiest_corner(panel, (x0, x1), (y0, y1)))
         .draw()
         .map_err(|e| e.to_string())?;
@@ -279,6 +298,7 @@ fn legend_segments(stroke: Stroke) -> [(i32, i32, u32); 3] {
 fn draw_all<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     panels: &[Panel],
+    scale: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -286,12 +306,53 @@ where
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     for (a, p) in areas.iter().zip(panels) {
-        draw_panel(a, p)?;
+        draw_panel(a, p, scale)?;
     }
     root.present().map_err(|e| e.to_string())
 }
 
-/// Write `stem.svg` and `stem.png` with the panels side by side (each 560×440 px), each
+/// Supersampling factor of the PNGs: drawn at this many times their size, then averaged
+/// down, so that lines are anti-aliased (a bitmap line drawn at the final size steps by
+/// whole pixels, and a wide, slowly rising curve then shows bumps its data do not have).
+const SUPERSAMPLE: u32 = 3;
+
+/// Draw the panels at [`SUPERSAMPLE`] times `size` and average each block of pixels into an
+/// RGB image of `size`.
+fn supersampled(panels: &[Panel], size: (u32, u32)) -> Result<Vec<u8>, String> {
+    let k = SUPERSAMPLE;
+    let (w, h) = (size.0 * k, size.1 * k);
+    let mut big = vec![0u8; (w * h * 3) as usize];
+    draw_all(
+        BitMapBackend::with_buffer(&mut big, (w, h)).into_drawing_area(),
+        panels,
+        k,
+    )?;
+    Ok(box_average(&big, w as usize, size, k as usize))
+}
+
+/// Average `k`×`k` blocks of an RGB image `w` pixels wide into one of `size`.
+fn box_average(big: &[u8], w: usize, size: (u32, u32), k: usize) -> Vec<u8> {
+    let (sw, sh) = (size.0 as usize, size.1 as usize);
+    let mut out = vec![0u8; sw * sh * 3];
+    for y in 0..sh {
+        for x in 0..sw {
+            for ch in 0..3 {
+                let mut sum = 0u32;
+                for dy in 0..k {
+                    let row = (y * k + dy) * w;
+                    for dx in 0..k {
+                        sum += big[(row + x * k + dx) * 3 + ch] as u32;
+                    }
+                }
+                out[(y * sw + x) * 3 + ch] = ((sum + (k * k / 2) as u32) / (k * k) as u32) as u8;
+            }
+        }
+    }
+    out
+}
+
+/// Write `stem.svg` and `stem.png` (supersampled, [`SUPERSAMPLE`]) with the panels side by
+/// side (each 560×440 px), each
 /// atomically: drawn to a temporary sibling (same extension, which picks the encoder), then
 /// renamed; a failed drawing leaves neither a partial figure nor the temporary.
 pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
@@ -299,11 +360,16 @@ pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
     let size = (560 * panels.len().max(1) as u32, 440);
     let svg = stem.with_extension("svg");
     atomically(&svg, |tmp| {
-        draw_all(SVGBackend::new(tmp, size).into_drawing_area(), panels)
+        draw_all(SVGBackend::new(tmp, size).into_drawing_area(), panels, 1)
     })?;
+    let pixels = supersampled(panels, size)?;
     let png = stem.with_extension("png");
     atomically(&png, |tmp| {
-        draw_all(BitMapBackend::new(tmp, size).into_drawing_area(), panels)
+        let mut backend = BitMapBackend::new(tmp, size);
+        backend
+            .blit_bitmap((0, 0), size, &pixels)
+            .map_err(|e| e.to_string())?;
+        backend.present().map_err(|e| e.to_string())
     })
 }
 
@@ -327,4 +393,27 @@ pub(crate) fn atomically(
         let _ = std::fs::remove_file(&tmp);
         format!("{}: {e}", path.display())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each block of the supersampled image becomes its rounded mean, channel by channel.
+    #[test]
+    fn box_average_takes_each_blocks_mean() {
+        // 4×2 pixels, blocks of 2: left block all 0 and 255 alternating in red, right block
+        // constant
+        let mut big = vec![0u8; 4 * 2 * 3];
+        for (k, px) in big.chunks_mut(3).enumerate() {
+            let (x, y) = (k % 4, k / 4);
+            if x < 2 {
+                px[0] = if (x + y) % 2 == 0 { 255 } else { 0 };
+            } else {
+                px.copy_from_slice(&[10, 20, 30]);
+            }
+        }
+        let small = box_average(&big, 4, (2, 1), 2);
+        assert_eq!(small, vec![128, 0, 0, 10, 20, 30]);
+    }
 }

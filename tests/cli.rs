@@ -619,3 +619,42 @@ fn hostile_command_lines_give_clear_errors() {
         "{v}"
     );
 }
+
+/// `replot` redraws an experiment directory's figures from its results alone (here a copy
+/// of `results/convergence-3000` without its figures): both figures come back as PNG and
+/// SVG at the panels' size, the run's displacement slices are kept where its
+/// `displacement.csv` was dropped, and a directory that is no experiment is a clear error.
+#[test]
+fn replot_redraws_an_experiment_directory_from_its_results() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/convergence-3000");
+    let dir = std::env::temp_dir().join(format!("talus-replot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("run_0")).unwrap();
+    for f in [
+        "config.toml",
+        "aggregate.json",
+        "summary.json",
+        "run_0/result.json",
+        "run_0/series.csv",
+    ] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let (code, text, err) = talus(&["replot", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}\n{err}");
+    // PNG width and height: IHDR bytes 16..24; one 560×440 panel per criterion
+    let size = |p: &std::path::Path| {
+        let b = std::fs::read(p).unwrap_or_else(|_| panic!("{} missing", p.display()));
+        assert_eq!(&b[1..4], b"PNG");
+        let word = |k: usize| u32::from_be_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+        (word(16), word(20))
+    };
+    assert_eq!(size(&dir.join("spin_vs_time.png")), (560, 440));
+    assert_eq!(size(&dir.join("peaks_vs_bounds.png")), (1120, 440));
+    assert!(dir.join("peaks_vs_bounds.svg").exists());
+    assert!(!dir.join("run_0/displacement_slices.png").exists());
+    assert_fails_with(
+        &["replot", dir.join("run_0").to_str().unwrap()],
+        &["DIR", "config.toml"],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -203,11 +203,14 @@ pub struct RunResult {
     /// Analytic bounds under the first criterion.
     pub analytic: AnalyticSpins,
     /// Every region of the layout, innermost first.
+    #[serde(default)]
     pub regions: Vec<RegionSummary>,
     /// Analytic critical spins, per criterion label, per region name.
+    #[serde(default)]
     pub bounds: BTreeMap<String, BTreeMap<String, RegionSpins>>,
     /// Cohesion demanded by each region's Love-Weber stress at the peak, per criterion label,
     /// per region name (normalised; negative: no cohesion needed).
+    #[serde(default)]
     pub demand_at_peak: BTreeMap<String, BTreeMap<String, f64>>,
     /// Largest core-grain displacement at the end / body radius (rigid rotation removed).
     pub core_displacement_max: Option<f64>,
