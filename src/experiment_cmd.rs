@@ -83,9 +83,12 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
 /// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
 /// `peaks_vs_bounds`, PNG and SVG) from its `config.toml`, `run_K/result.json` and
 /// `run_K/series.csv` with the current plotting code, so that figures written by an older
-/// binary match today's. Only the figures are rewritten; a case without a result is left out
+/// binary match today's; or a lab calibration's `calibration` figure from its summary. Only the figures are rewritten; a case without a result is left out
 /// and named.
 pub fn replot(dir: &Path) -> Result<String, CmdError> {
+    if let Some(text) = replot_lab_calibration(dir)? {
+        return Ok(text);
+    }
     if !dir.join("config.toml").exists() {
         return Err(CmdError::Config(ConfigError::new(
             "DIR",
@@ -127,6 +130,26 @@ pub fn replot(dir: &Path) -> Result<String, CmdError> {
         );
     }
     Ok(text)
+}
+
+/// A `talus lab` calibration directory (its `summary.json` has `calibration.points`): its
+/// `calibration` figure redrawn from that summary alone. `None` for any other directory.
+fn replot_lab_calibration(dir: &Path) -> Result<Option<String>, CmdError> {
+    let path = dir.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let top: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))?;
+    if !top["calibration"]["points"].is_array() {
+        return Ok(None);
+    }
+    let stem = dir.join("calibration");
+    crate::lab_plots::calibration_plot(&stem, &top).map_err(CmdError::Run)?;
+    Ok(Some(format!(
+        "redrew {} (a lab calibration)\n",
+        stem.with_extension("png").display()
+    )))
 }
 
 /// Keep the run's calibration beside its config (`calibration.json`), so that a resumed run

@@ -623,7 +623,8 @@ fn hostile_command_lines_give_clear_errors() {
 /// `replot` redraws an experiment directory's figures from its results alone (here a copy
 /// of `results/convergence-3000` without its figures): both figures come back as PNG and
 /// SVG at the panels' size, the run's displacement slices are kept where its
-/// `displacement.csv` was dropped, and a directory that is no experiment is a clear error.
+/// `displacement.csv` was dropped, a directory that is no experiment is a clear error, and a
+/// lab calibration's figure is redrawn from its `summary.json`.
 #[test]
 fn replot_redraws_an_experiment_directory_from_its_results() {
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/convergence-3000");
@@ -656,5 +657,14 @@ fn replot_redraws_an_experiment_directory_from_its_results() {
         &["replot", dir.join("run_0").to_str().unwrap()],
         &["DIR", "config.toml"],
     );
+    // a lab calibration is redrawn from its summary alone
+    let lab = dir.join("lab");
+    std::fs::create_dir_all(&lab).unwrap();
+    let cal = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("results/calibration-quick/total/summary.json");
+    std::fs::copy(cal, lab.join("summary.json")).unwrap();
+    let (code, text, err) = talus(&["replot", lab.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}\n{err}");
+    assert_eq!(size(&lab.join("calibration.png")), (1120, 440));
     std::fs::remove_dir_all(&dir).unwrap();
 }
