@@ -309,7 +309,7 @@ fn densify(
     let loosest = cell.measure().porosity;
     if loosest < target - POROSITY_TOLERANCE {
         return Err(format!(
-            "sample.target_porosity = {target}: at p = {p} the preparation at its starting friction {start} already packs the cell to porosity {loosest:.4}; start looser (raise sample.preparation_friction) or lower target_porosity"
+            "sample.target_porosity = {target:.4}: at p = {p} the preparation at its starting friction {start} already packs the cell to porosity {loosest:.4}; start looser (raise sample.preparation_friction) or lower target_porosity"
         ));
     }
     let (mut friction, mut step, mut steps) = (start, 0.1 * start, 0u64);
@@ -317,7 +317,7 @@ fn densify(
         if friction == 0.0 {
             let densest = cell.measure().porosity;
             return Err(format!(
-                "sample.target_porosity = {target}: at p = {p} the densest packing the preparation reaches (friction 0) has porosity {densest:.4}; allowed: targets of at least {:.4} at this pressure",
+                "sample.target_porosity = {target:.4}: at p = {p} the densest packing the preparation reaches (friction 0) has porosity {densest:.4}; allowed: targets of at least {:.4} at this pressure",
                 densest - POROSITY_TOLERANCE
             ));
         }
@@ -339,7 +339,7 @@ fn densify(
     let reached = cell.measure().porosity;
     if reached < target - POROSITY_TOLERANCE {
         return Err(format!(
-            "sample.target_porosity = {target}: at p = {p} lowering the preparation friction by {step:.2e} still packs the cell past it (porosity {reached:.4}); widen the target or change the seed"
+            "sample.target_porosity = {target:.4}: at p = {p} lowering the preparation friction by {step:.2e} still packs the cell past it (porosity {reached:.4}); widen the target or change the seed"
         ));
     }
     Ok((steps, friction))
