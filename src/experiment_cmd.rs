@@ -61,34 +61,9 @@ pub fn check(config: &Path, sets: &[String]) -> Result<String, CmdError> {
     ))
 }
 
-/// `talus resume DIR`.
-pub fn resume(dir: &Path) -> Result<String, CmdError> {
-    let cfg_path = dir.join("config.toml");
-    if !cfg_path.exists() {
-        return Err(CmdError::Config(ConfigError::new(
-            "DIR",
-            format!(
-                "{} has no config.toml; is it an experiment directory written by `talus run`?",
-                dir.display()
-            ),
-        )));
-    }
-    let cfg = ExperimentConfig::load_stored(dir)?;
-    preflight(&cfg).map_err(|e| e.in_file(dir.join("config.toml")))?;
-    let _lock =
-        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))?;
-    run_in(cfg, dir)
-}
-
-/// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
-/// `peaks_vs_bounds`, PNG and SVG) from its `config.toml`, `run_K/result.json` and
-/// `run_K/series.csv` with the current plotting code, so that figures written by an older
-/// binary match today's; or a lab calibration's `calibration` figure from its summary. Only the figures are rewritten; a case without a result is left out
-/// and named.
-pub fn replot(dir: &Path) -> Result<String, CmdError> {
-    if let Some(text) = replot_lab_calibration(dir)? {
-        return Ok(text);
-    }
+/// The config of an experiment output directory (`DIR/config.toml`, with its calibration);
+/// a directory without one is an error naming `DIR`.
+fn stored_experiment(dir: &Path) -> Result<ExperimentConfig, CmdError> {
     if !dir.join("config.toml").exists() {
         return Err(CmdError::Config(ConfigError::new(
             "DIR",
@@ -98,7 +73,28 @@ pub fn replot(dir: &Path) -> Result<String, CmdError> {
             ),
         )));
     }
-    let cfg = ExperimentConfig::load_stored(dir)?;
+    Ok(ExperimentConfig::load_stored(dir)?)
+}
+
+/// `talus resume DIR`.
+pub fn resume(dir: &Path) -> Result<String, CmdError> {
+    let cfg = stored_experiment(dir)?;
+    preflight(&cfg).map_err(|e| e.in_file(dir.join("config.toml")))?;
+    let _lock =
+        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))?;
+    run_in(cfg, dir)
+}
+
+/// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
+/// `peaks_vs_bounds`, PNG and SVG) from its `config.toml`, `run_K/result.json` and
+/// `run_K/series.csv` with the current plotting code, so that figures written by an older
+/// binary match today's; or a lab calibration's `calibration` figure from its summary. Only
+/// the figures are rewritten; a case without a result is left out and named.
+pub fn replot(dir: &Path) -> Result<String, CmdError> {
+    if let Some(text) = replot_lab_calibration(dir)? {
+        return Ok(text);
+    }
+    let cfg = stored_experiment(dir)?;
     let (mut runs, mut missing) = (Vec::new(), Vec::new());
     for k in 0..cfg.cases.len() {
         let path = run_dir(dir, k).join("result.json");
