@@ -254,25 +254,44 @@ fn prepare(
     let duration = SEGMENT as f64 * cell.sim.dt;
     // the gas must shrink to about 0.6 solid fraction: ln(3)/3 per axis at the full rate
     let budget = (20.0 * (3f64.ln() / 3.0) / (rate * duration)) as u64 * SEGMENT + 200_000;
-    let mut settle = |cell: &mut Cell| settle_at(cell, &mut servo, p, budget);
-    let mut steps = settle(cell)?;
+    let mut steps = settle_at(cell, &mut servo, p, budget)?;
     let mut friction = cfg.sample.preparation_friction;
     if let Some(target) = cfg.sample.target_porosity {
+        let mut settle = |cell: &mut Cell| settle_at(cell, &mut servo, p, budget);
         let (more, lowered) = densify(cell, cfg, variant, target, p, &mut settle)?;
         steps += more;
         friction = lowered;
     }
+    // the test law takes over from the state the preparation settled in, which drives one
+    // servo segment before the settling counts again (the order of the steps before
+    // target_porosity existed, so that earlier lab results are reproduced)
+    let settled = cell.measure();
     cell.sim.table = cfg.pair_table(variant, false);
-    steps += settle(cell)?;
+    steps += servo_segment(cell, &mut servo, p, &settled)?;
+    steps += settle_at(cell, &mut servo, p, budget)?;
     cell.sim.boundary.strain_rate = None;
     Ok(Preparation { steps, friction })
+}
+
+/// One servo update towards pressure p on every axis from the measured `state`, and the
+/// segment it drives; the steps.
+fn servo_segment(
+    cell: &mut Cell,
+    servo: &mut Servo,
+    p: f64,
+    state: &CellState,
+) -> Result<u64, String> {
+    let control = [AxisControl::Stress(-p); 3];
+    let duration = SEGMENT as f64 * cell.sim.dt;
+    let rates = servo.rates(&control, state, duration);
+    cell.deform(rates, SEGMENT)
+        .map_err(|e| format!("preparation at p = {p}: {e}"))?;
+    Ok(SEGMENT)
 }
 
 /// Drive the cell by the servo until every axis has held pressure p for ten segments in a
 /// row. Returns the steps taken; more than `budget` is an error.
 fn settle_at(cell: &mut Cell, servo: &mut Servo, p: f64, budget: u64) -> Result<u64, String> {
-    let control = [AxisControl::Stress(-p); 3];
-    let duration = SEGMENT as f64 * cell.sim.dt;
     let (mut steps, mut calm) = (0u64, 0);
     while steps < budget {
         let state = cell.measure();
@@ -280,10 +299,7 @@ fn settle_at(cell: &mut Cell, servo: &mut Servo, p: f64, budget: u64) -> Result<
         if calm >= 10 {
             return Ok(steps);
         }
-        let rates = servo.rates(&control, &state, duration);
-        cell.deform(rates, SEGMENT)
-            .map_err(|e| format!("preparation at p = {p}: {e}"))?;
-        steps += SEGMENT;
+        steps += servo_segment(cell, servo, p, &state)?;
     }
     Err(format!(
         "preparation at p = {p}: the cell did not settle at the pressure within {budget} steps (stress {:?})",
