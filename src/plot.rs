@@ -351,7 +351,7 @@ fn box_average(big: &[u8], w: usize, size: (u32, u32), k: usize) -> Vec<u8> {
     out
 }
 
-/// Write `stem.svg` and `stem.png` (supersampled, [`SUPERSAMPLE`]) with the panels side by
+/// Write `stem.svg` and `stem.png` (supersampled 3×) with the panels side by
 /// side (each 560×440 px), each
 /// atomically: drawn to a temporary sibling (same extension, which picks the encoder), then
 /// renamed; a failed drawing leaves neither a partial figure nor the temporary.
