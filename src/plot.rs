@@ -351,10 +351,10 @@ fn box_average(big: &[u8], w: usize, size: (u32, u32), k: usize) -> Vec<u8> {
     out
 }
 
-/// Write `stem.svg` and `stem.png` (supersampled 3×) with the panels side by
-/// side (each 560×440 px), each
-/// atomically: drawn to a temporary sibling (same extension, which picks the encoder), then
-/// renamed; a failed drawing leaves neither a partial figure nor the temporary.
+/// Write `stem.svg` and `stem.png` (supersampled 3×) with the panels side by side (each
+/// 560×440 px), each atomically: drawn to a temporary sibling (same extension, which picks
+/// the encoder), then renamed; a failed drawing leaves neither a partial figure nor the
+/// temporary.
 pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
     register_font();
     let size = (560 * panels.len().max(1) as u32, 440);

@@ -323,7 +323,7 @@ pub fn build_aggregate(
         interior_porosity: Some(crate::experiment::measure::interior_porosity(
             &p,
             Vec3::zeros(),
-            0.5 * state.radius(),
+            state.radius(),
         )),
         coordination,
         radius: state.radius(),

@@ -141,11 +141,16 @@ pub fn ball_grain_overlap_volume(big: f64, small: f64, d: f64) -> f64 {
         / (12.0 * d)
 }
 
-/// Porosity of the ball of radius `radius` about `centre`: one minus the grain volume inside
-/// it (grains cut by its surface counted by their part inside, overlaps between grains
-/// counted twice, as everywhere in talus) over its volume. Away from the surface this is the
-/// packing's own porosity, free of the surface roughness that the DEEVE porosity includes.
-pub fn interior_porosity(p: &Particles, centre: Vec3, radius: f64) -> f64 {
+/// The interior ball's radius over the body's mean radius.
+pub const INTERIOR_BALL_FRACTION: f64 = 0.5;
+
+/// Porosity of the ball of radius [`INTERIOR_BALL_FRACTION`] × `body_radius` about `centre`:
+/// one minus the grain volume inside it (grains cut by its surface counted by their part
+/// inside, overlaps between grains counted twice, as everywhere in talus) over its volume.
+/// Away from the surface this is the packing's own porosity, free of the surface roughness
+/// that the DEEVE porosity includes.
+pub fn interior_porosity(p: &Particles, centre: Vec3, body_radius: f64) -> f64 {
+    let radius = INTERIOR_BALL_FRACTION * body_radius;
     let inside: f64 = (0..p.len())
         .map(|i| ball_grain_overlap_volume(radius, p.radius[i], (p.position[i] - centre).norm()))
         .sum();
@@ -202,6 +207,8 @@ pub fn love_weber_stress(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     /// The lens volume is continuous where a grain enters and leaves the ball, and equals a
     /// numerical quadrature of the grain's slices inside the ball in between.
     #[test]
@@ -225,8 +232,6 @@ mod tests {
             assert!((got - vol).abs() < 1e-6, "d {d}: {got} vs {vol}");
         }
     }
-
-    use super::*;
 
     #[test]
     fn deeve_of_a_uniform_ball_of_grains_is_its_radius() {
@@ -253,7 +258,7 @@ mod tests {
             s.porosity
         );
         // the interior ball sees the same packing fraction, free of the surface
-        let inner = interior_porosity(&p, Vec3::zeros(), 0.5);
+        let inner = interior_porosity(&p, Vec3::zeros(), 1.0);
         assert!((inner - (1.0 - PI / 6.0)).abs() < 0.01, "{inner}");
         // a rigid rotation is measured exactly
         let w = Vec3::new(0.0, 0.0, 0.7);

@@ -94,7 +94,7 @@ pub fn prepare_aggregate(
                 interior_porosity: Some(super::measure::interior_porosity(
                     &p,
                     s.centre,
-                    0.5 * s.radius(),
+                    s.radius(),
                 )),
                 coordination: super::measure::coordination_number(&sim.contacts(), &members),
                 radius: s.radius(),

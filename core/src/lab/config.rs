@@ -649,57 +649,67 @@ fn material_region(
     })
 }
 
+/// The built aggregate's packing as the lab uses it.
+struct MaterialPacking {
+    /// Porosity σ_yy is mapped with.
+    porosity: f64,
+    /// Coordination σ_yy is mapped with.
+    coordination: f64,
+    /// A sentence saying where the two came from.
+    source: &'static str,
+    /// The built aggregate's interior porosity, where the material is an output directory.
+    interior_porosity: Option<f64>,
+}
+
 /// The porosity and coordination σ_yy is mapped with, as the run maps it: the built
 /// aggregate's where the material is an output directory, else the experiment's guesses;
-/// with a sentence saying which.
+/// with a sentence saying which, and the aggregate's interior porosity where it is known
+/// (`build.interior_porosity`, or measured on the `packing.csv` beside an aggregate.json
+/// written before that key).
 fn material_packing(
     exp: &ExperimentConfig,
     aggregate: Option<&Path>,
-) -> Result<(f64, f64, &'static str), ConfigError> {
-    let (porosity, coordination, source) = match aggregate
-        .and_then(|p| std::fs::read_to_string(p).ok())
-    {
-        Some(text) => {
+) -> Result<MaterialPacking, ConfigError> {
+    let text = aggregate.and_then(|p| Some((p, std::fs::read_to_string(p).ok()?)));
+    let packing = match text {
+        Some((path, text)) => {
             let v: serde_json::Value = serde_json::from_str(&text)
                 .map_err(|e| ConfigError::new("material", format!("aggregate.json: {e}")))?;
             let b = &v["build"];
-            (
-                b["porosity"].as_f64().unwrap_or(f64::NAN),
-                b["coordination"].as_f64().unwrap_or(f64::NAN),
-                "the run's mapping with the built aggregate's porosity and coordination",
-            )
+            MaterialPacking {
+                porosity: b["porosity"].as_f64().unwrap_or(f64::NAN),
+                coordination: b["coordination"].as_f64().unwrap_or(f64::NAN),
+                source: "the run's mapping with the built aggregate's porosity and coordination",
+                interior_porosity: b["interior_porosity"]
+                    .as_f64()
+                    .or_else(|| packing_interior_porosity(path)),
+            }
         }
-        None => (
-            exp.aggregate.porosity_guess,
-            exp.aggregate.coordination_guess,
-            "the run's mapping with the experiment's porosity_guess and coordination_guess (name the output directory for the built aggregate's)",
-        ),
+        None => MaterialPacking {
+            porosity: exp.aggregate.porosity_guess,
+            coordination: exp.aggregate.coordination_guess,
+            source: "the run's mapping with the experiment's porosity_guess and coordination_guess (name the output directory for the built aggregate's)",
+            interior_porosity: None,
+        },
     };
-    if !(porosity.is_finite() && coordination.is_finite()) {
+    if !(packing.porosity.is_finite() && packing.coordination.is_finite()) {
         return Err(ConfigError::new(
             "material",
             "aggregate.json lacks build.porosity or build.coordination",
         ));
     }
-    Ok((porosity, coordination, source))
+    Ok(packing)
 }
 
-/// The built aggregate's interior porosity: `build.interior_porosity` of its aggregate.json,
-/// or, for an aggregate written before that was reported, measured the same way on the
-/// `packing.csv` beside it (the ball of half the mean DEEVE radius about the centre of mass).
-fn aggregate_interior_porosity(aggregate: Option<&Path>) -> Option<f64> {
-    let aggregate = aggregate?;
-    let text = std::fs::read_to_string(aggregate).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    if let Some(n) = v["build"]["interior_porosity"].as_f64() {
-        return Some(n);
-    }
+/// The interior porosity measured on the `packing.csv` beside `aggregate` (as the build
+/// measures it), if that file can be read.
+fn packing_interior_porosity(aggregate: &Path) -> Option<f64> {
     let packing = crate::dem::io::read_csv(&aggregate.with_file_name("packing.csv")).ok()?;
     let body = crate::experiment::measure::body_state(&packing, &vec![true; packing.len()]);
     Some(crate::experiment::measure::interior_porosity(
         &packing,
         body.centre,
-        0.5 * body.radius(),
+        body.radius(),
     ))
 }
 
@@ -731,7 +741,8 @@ fn material_law(
     let (exp, aggregate, found) = load_material(path, base)?;
     let d = crate::experiment::builder::derive(&exp.aggregate, &exp.contact, &exp.time);
     let region = material_region(t, &exp)?;
-    let (porosity, coordination, source) = material_packing(&exp, aggregate.as_deref())?;
+    let packing = material_packing(&exp, aggregate.as_deref())?;
+    let (porosity, coordination, source) = (packing.porosity, packing.coordination, packing.source);
     // the region's own σ_yy, as its run maps it; a sweep replaces it and needs none
     let sigma = match sweep {
         None => Some(material_tensile_strength(
@@ -753,7 +764,7 @@ fn material_law(
         Some(d.mean_radius),
         Some(exp.aggregate.radius_ratio),
         Some(d.grain_density),
-        aggregate_interior_porosity(aggregate.as_deref()),
+        packing.interior_porosity,
     )?;
     let strengths: Vec<f64> = match sweep {
         Some(list) => list.to_vec(),

@@ -257,8 +257,7 @@ fn prepare(
     let mut steps = settle_at(cell, &mut servo, p, budget)?;
     let mut friction = cfg.sample.preparation_friction;
     if let Some(target) = cfg.sample.target_porosity {
-        let mut settle = |cell: &mut Cell| settle_at(cell, &mut servo, p, budget);
-        let (more, lowered) = densify(cell, cfg, variant, target, p, &mut settle)?;
+        let (more, lowered) = densify(cell, cfg, variant, target, p, (&mut servo, budget))?;
         steps += more;
         friction = lowered;
     }
@@ -312,36 +311,37 @@ fn settle_at(cell: &mut Cell, servo: &mut Servo, p: f64, budget: u64) -> Result<
 /// `target` (as YADE's periodic triaxial scripts reach a porosity by lowering the compaction
 /// friction). A step that packs the cell past the target is undone and halved. Returns the
 /// steps taken and the friction reached; a target the schedule cannot reach is an error
-/// naming `sample.target_porosity` and what the preparation did reach.
+/// naming `sample.target_porosity` and what the preparation did reach. Each settling is
+/// [`settle_at`] with the preparation's servo and step budget.
 fn densify(
     cell: &mut Cell,
     cfg: &LabConfig,
     variant: usize,
     target: f64,
     p: f64,
-    settle: &mut dyn FnMut(&mut Cell) -> Result<u64, String>,
+    (servo, budget): (&mut Servo, u64),
 ) -> Result<(u64, f64), String> {
     let start = cfg.sample.preparation_friction;
-    let loosest = cell.measure().porosity;
-    if loosest < target - POROSITY_TOLERANCE {
+    let mut porosity = cell.measure().porosity;
+    if porosity < target - POROSITY_TOLERANCE {
         return Err(format!(
-            "sample.target_porosity = {target:.4}: at p = {p} the preparation at its starting friction {start} already packs the cell to porosity {loosest:.4}; start looser (raise sample.preparation_friction) or lower target_porosity"
+            "sample.target_porosity = {target:.4}: at p = {p} the preparation at its starting friction {start} already packs the cell to porosity {porosity:.4}; start looser (raise sample.preparation_friction) or lower target_porosity"
         ));
     }
     let (mut friction, mut step, mut steps) = (start, 0.1 * start, 0u64);
-    while cell.measure().porosity > target + POROSITY_TOLERANCE {
+    while porosity > target + POROSITY_TOLERANCE {
         if friction == 0.0 {
-            let densest = cell.measure().porosity;
             return Err(format!(
-                "sample.target_porosity = {target:.4}: at p = {p} the densest packing the preparation reaches (friction 0) has porosity {densest:.4}; allowed: targets of at least {:.4} at this pressure",
-                densest - POROSITY_TOLERANCE
+                "sample.target_porosity = {target:.4}: at p = {p} the densest packing the preparation reaches (friction 0) has porosity {porosity:.4}; allowed: targets of at least {:.4} at this pressure",
+                porosity - POROSITY_TOLERANCE
             ));
         }
         let saved = (cell.sim.export_state(), cell.len, cell.sim.boundary.clone());
         let next = (friction - step).max(0.0);
         cell.sim.table = cfg.preparation_table_at(variant, next);
-        steps += settle(cell)?;
-        if cell.measure().porosity < target - POROSITY_TOLERANCE && step > 1e-3 * start {
+        steps += settle_at(cell, servo, p, budget)?;
+        let packed = cell.measure().porosity;
+        if packed < target - POROSITY_TOLERANCE && step > 1e-3 * start {
             let (state, len, boundary) = saved;
             cell.sim.table = cfg.preparation_table_at(variant, friction);
             cell.sim.import_state(state);
@@ -350,12 +350,11 @@ fn densify(
             step *= 0.5;
             continue;
         }
-        friction = next;
+        (friction, porosity) = (next, packed);
     }
-    let reached = cell.measure().porosity;
-    if reached < target - POROSITY_TOLERANCE {
+    if porosity < target - POROSITY_TOLERANCE {
         return Err(format!(
-            "sample.target_porosity = {target:.4}: at p = {p} lowering the preparation friction by {step:.2e} still packs the cell past it (porosity {reached:.4}); widen the target or change the seed"
+            "sample.target_porosity = {target:.4}: at p = {p} lowering the preparation friction by {step:.2e} still packs the cell past it (porosity {porosity:.4}); widen the target or change the seed"
         ));
     }
     Ok((steps, friction))
@@ -369,12 +368,28 @@ pub fn prepare_cell(
     variant: usize,
     p: f64,
 ) -> Result<(Cell, CellState, Preparation), String> {
-    let g = grains_of(cfg, p);
-    check_step(cfg, variant, &g, p)?;
-    let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
-    let preparation = prepare(&mut cell, cfg, variant, &g, p)?;
+    let (cell, _, preparation) = prepared(cfg, variant, p)?;
     let state = cell.measure();
     Ok((cell, state, preparation))
+}
+
+/// The grains and time step of the whole campaign (set by its largest confining pressure),
+/// checked against the variant's laws, and a cell of them prepared at pressure `p`.
+fn prepared(
+    cfg: &LabConfig,
+    variant: usize,
+    p: f64,
+) -> Result<(Cell, Grains, Preparation), String> {
+    let p_max = cfg
+        .tests
+        .iter()
+        .flat_map(|t| t.confining.iter().copied())
+        .fold(p, f64::max);
+    let g = grains_of(cfg, p_max);
+    check_step(cfg, variant, &g, p_max)?;
+    let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
+    let preparation = prepare(&mut cell, cfg, variant, &g, p)?;
+    Ok((cell, g, preparation))
 }
 
 /// Compressive principal magnitudes s1 ≥ s2 ≥ s3 of a tension-positive stress.
@@ -396,15 +411,7 @@ pub fn run_test(
     p: f64,
     progress: &dyn Fn(f64),
 ) -> Result<TestResult, String> {
-    let p_max = cfg
-        .tests
-        .iter()
-        .flat_map(|t| t.confining.iter().copied())
-        .fold(0.0, f64::max);
-    let g = grains_of(cfg, p_max);
-    check_step(cfg, variant, &g, p_max)?;
-    let mut cell = new_cell(cfg, &g, cfg.pair_table(variant, true));
-    let preparation = prepare(&mut cell, cfg, variant, &g, p)?;
+    let (mut cell, g, preparation) = prepared(cfg, variant, p)?;
     let start = cell.measure();
     let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
     let mut servo = Servo::new(SERVO_GAIN, SERVO_INTEGRAL_GAIN, 10.0 * rate);
