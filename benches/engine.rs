@@ -7,7 +7,6 @@ use talus::bed::{bed_simulation, lattice_bed};
 use talus::core::dem::contact::{ContactHistory, ContactWork};
 use talus::core::dem::field::Field;
 use talus::core::dem::particles::Vec3;
-use talus::core::dem::team::Team;
 use talus::plugins::fields::direct::Direct;
 use talus::plugins::fields::fmm::Fmm;
 use talus::plugins::fields::tree::Tree;
@@ -59,9 +58,10 @@ fn neighbor_build(c: &mut Criterion) {
     c.bench_function("neighbor_build_3000", |bench| {
         bench.iter(|| list.build(black_box(p), b, t, &history))
     });
-    let team = Team::new(2);
+    // (a team of two is started for every build here, as `build_threaded` does; inside a
+    // simulation the team lives as long as the simulation)
     c.bench_function("neighbor_build_3000_team_of_2", |bench| {
-        bench.iter(|| list.build_on(black_box(p), b, t, &history, Some(&team)))
+        bench.iter(|| list.build_threaded(black_box(p), b, t, &history, 2))
     });
 }
 

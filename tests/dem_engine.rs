@@ -840,9 +840,8 @@ fn pair_list_order_cross_lists_and_carried_springs() {
         let mut single = alone.clone();
         let expected = single.build(&jiggled, bd, &table, &springs);
         for size in [2, 3] {
-            let team = talus::core::dem::team::Team::new(size);
             let mut shared = alone.clone();
-            let got = shared.build_on(&jiggled, bd, &table, &springs, Some(&team));
+            let got = shared.build_threaded(&jiggled, bd, &table, &springs, size);
             assert_eq!(shared, single, "list built by a team of {size}");
             assert_eq!(got, expected, "springs carried by a team of {size}");
         }

@@ -17,8 +17,30 @@
 //! work within a fraction of a block of each other. Who does a block, and when, never changes
 //! what it computes: the results are the same for any team size.
 
-use super::neighbor::{block_grains, block_of};
+use super::contact::LANES;
+use super::contact_pass::ChunkState;
+use super::neighbor::{NeighborList, block_grains, block_of};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// Contacts per work chunk of the contact pass (one [`ContactChunk`](super::contact::ContactChunk)).
+pub(crate) const CHUNK: usize = LANES;
+
+/// Cost model of a block, in units of a candidate pair out of contact: a touching pair costs
+/// this many more (it runs the contact law), measured on dense beds.
+const TOUCHING_PAIR_EXTRA_COST: usize = 3;
+/// Cost of a grain's gather (the sums, the kicks and the drift), in the same units.
+const GRAIN_GATHER_COST: usize = 2;
+
+/// A work chunk of the contact pass: the pairs `start..end` of the list, all of one law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Chunk {
+    /// First pair (index into the list's pairs).
+    pub(crate) start: usize,
+    /// One past the last pair.
+    pub(crate) end: usize,
+    /// The pairs' contact law (index into the pair table's laws).
+    pub(crate) law: u16,
+}
 
 /// Parts a block's gather is claimed in (see the module notes).
 pub(crate) const GATHER_PARTS: usize = 4;
@@ -91,8 +113,10 @@ pub(crate) enum GatherClaim {
 /// The block layout of the current pair list and the plan of the current evaluation.
 #[derive(Default)]
 pub(crate) struct BlockSchedule {
+    /// The work chunks of the current pair list, in list order.
+    chunks: Vec<Chunk>,
     /// CSR: the chunks of grain block b are `chunks[block_chunks[b]..block_chunks[b + 1]]`.
-    pub(crate) block_chunks: Vec<usize>,
+    block_chunks: Vec<usize>,
     /// CSR per block c: the earlier blocks whose pairs reach grains of c.
     dep_start: Vec<u32>,
     deps: Vec<u32>,
@@ -119,10 +143,44 @@ impl BlockSchedule {
         self.block_chunks.len().saturating_sub(1)
     }
 
-    /// Lay out the blocks of a new pair list: `block_chunks` (CSR of the chunks per block,
-    /// set by the caller) and the chunks' pair ranges `chunks` over `pairs`, to find which
-    /// blocks each block's pairs reach.
-    pub(crate) fn lay_out(&mut self, chunks: &[(usize, usize, u16)], pairs: &[(u32, u32)]) {
+    /// The work chunks, in list order.
+    pub(crate) fn chunks(&self) -> &[Chunk] {
+        &self.chunks
+    }
+
+    /// The indices (into [`BlockSchedule::chunks`]) of block `b`'s chunks.
+    pub(crate) fn chunks_of(&self, b: usize) -> std::ops::Range<usize> {
+        self.block_chunks[b]..self.block_chunks[b + 1]
+    }
+
+    /// Pairs covered by the chunks (the list length they were laid out for).
+    pub(crate) fn pairs_laid_out(&self) -> usize {
+        self.chunks.last().map_or(0, |c| c.end)
+    }
+
+    /// Lay out the work of a new pair list: each block's groups of one law cut into chunks of
+    /// at most [`CHUNK`] pairs, in list order, and which blocks each block's pairs reach.
+    pub(crate) fn lay_out_list(&mut self, list: &NeighborList) {
+        self.chunks.clear();
+        self.block_chunks.clear();
+        self.block_chunks.push(0);
+        let bg = &list.block_groups;
+        for b in 0..bg.len().saturating_sub(1) {
+            for &(start, end, law) in &list.groups[bg[b] as usize..bg[b + 1] as usize] {
+                self.chunks
+                    .extend((start..end).step_by(CHUNK).map(|s| Chunk {
+                        start: s,
+                        end: (s + CHUNK).min(end),
+                        law,
+                    }));
+            }
+            self.block_chunks.push(self.chunks.len());
+        }
+        self.lay_out(&list.pairs);
+    }
+
+    /// Find which blocks each block's pairs (over `pairs`) reach, from the chunks laid out.
+    fn lay_out(&mut self, pairs: &[(u32, u32)]) {
         let blocks = self.blocks();
         // (reached block, reaching block), one per distinct couple
         let mut reached: Vec<(u32, u32)> = Vec::new();
@@ -131,9 +189,9 @@ impl BlockSchedule {
         for b in 0..blocks {
             mine.clear();
             let (first, last) = (self.block_chunks[b], self.block_chunks[b + 1]);
-            for &(s, e, _) in &chunks[first..last] {
+            for c in &self.chunks[first..last] {
                 mine.extend(
-                    pairs[s..e]
+                    pairs[c.start..c.end]
                         .iter()
                         .map(|&(_, j)| block_of(j) as u32)
                         .filter(|&c| c as usize != b),
@@ -160,20 +218,38 @@ impl BlockSchedule {
         }
     }
 
-    /// Plan an evaluation for `members` team members: split the blocks into contiguous runs of
-    /// about equal `cost(block, its chunks)` and order each run.
-    pub(crate) fn plan(
-        &mut self,
-        members: usize,
-        cost: impl Fn(usize, std::ops::Range<usize>) -> usize,
-    ) {
+    /// Plan an evaluation of `n` grains for `members` team members: split the blocks into
+    /// contiguous runs of about equal estimated cost and order each run. A block's cost is
+    /// judged by the pairs its chunks had touching at the last evaluation (`states`, one per
+    /// chunk), its candidate pairs and its grains (the constants above). The split decides only
+    /// who computes what, never the result.
+    pub(crate) fn plan(&mut self, members: usize, n: usize, states: &[ChunkState]) {
+        let cost = |b: usize| {
+            let pairs: usize = self
+                .chunks_of(b)
+                .map(|c| {
+                    let chunk = &self.chunks[c];
+                    TOUCHING_PAIR_EXTRA_COST * states[c].touching as usize
+                        + (chunk.end - chunk.start)
+                })
+                .sum();
+            pairs + GRAIN_GATHER_COST * block_grains(b, n).len()
+        };
+        // (one member takes every block: no costs needed)
+        let costs: Vec<usize> = if members > 1 {
+            (0..self.blocks()).map(cost).collect()
+        } else {
+            Vec::new()
+        };
+        self.plan_by(members, &costs);
+    }
+
+    /// [`BlockSchedule::plan`] with the given cost of each block (unread for one member).
+    fn plan_by(&mut self, members: usize, costs: &[usize]) {
         let blocks = self.blocks();
         self.split.clear();
         self.split.push(0);
         if members > 1 {
-            let costs: Vec<usize> = (0..blocks)
-                .map(|b| cost(b, self.block_chunks[b]..self.block_chunks[b + 1]))
-                .collect();
             let total: usize = costs.iter().sum();
             let mut acc = 0;
             for (b, c) in costs.iter().enumerate() {
@@ -291,12 +367,15 @@ mod tests {
             (2 * g, 2 * g + 1),
             (3 * g, 3 * g + 2),
         ];
-        let chunks = vec![(0, 2, 0), (2, 5, 0), (5, 6, 0), (6, 7, 0)];
+        let chunks = [(0, 2), (2, 5), (5, 6), (6, 7)]
+            .map(|(start, end)| Chunk { start, end, law: 0 })
+            .to_vec();
         let mut s = BlockSchedule {
+            chunks,
             block_chunks: vec![0, 1, 2, 3, 4],
             ..Default::default()
         };
-        s.lay_out(&chunks, &pairs);
+        s.lay_out(&pairs);
         s
     }
 
@@ -420,7 +499,7 @@ mod tests {
     fn runs_cover_every_block_once_and_exported_blocks_come_first() {
         let mut s = example();
         for members in 1..=5 {
-            s.plan(members, |b, _| [5, 1, 1, 5][b]);
+            s.plan_by(members, &[5, 1, 1, 5]);
             let split = s.split().to_vec();
             assert_eq!(split.len(), members + 1);
             let mut seen: Vec<usize> = (0..4).map(|k| s.block_at(k)).collect();
@@ -435,18 +514,62 @@ mod tests {
         }
         // two members of equal cost: runs {0, 1} and {2, 3}; in the first, block 1 (reaching 3)
         // and block 0 (reaching 2) are both exported: from the back
-        s.plan(2, |b, _| [5, 1, 1, 5][b]);
+        s.plan_by(2, &[5, 1, 1, 5]);
         assert_eq!(s.split(), &[0, 2, 4]);
         assert_eq!(
             (0..4).map(|k| s.block_at(k)).collect::<Vec<_>>(),
             [1, 0, 3, 2]
         );
         // runs {0, 1, 2} and {3}: only block 1 reaches the second run, so it goes first
-        s.plan(2, |b, _| [1, 1, 1, 5][b]);
+        s.plan_by(2, &[1, 1, 1, 5]);
         assert_eq!(s.split(), &[0, 3, 4]);
         assert_eq!(
             (0..4).map(|k| s.block_at(k)).collect::<Vec<_>>(),
             [1, 2, 0, 3]
         );
+    }
+
+    #[test]
+    fn chunks_hold_one_law_and_at_most_chunk_pairs_each() {
+        // block 0: 70 pairs of law 0 then 3 of law 1; block 1: 2 pairs of law 0
+        let g = GRAIN_BLOCK as u32;
+        let mut pairs: Vec<(u32, u32)> = (0..73).map(|k| (k / 8, 100 + k)).collect();
+        pairs.extend([(g, g + 1), (g, g + 2)]);
+        let mut list = NeighborList::default();
+        list.pairs = pairs;
+        list.groups = vec![(0, 70, 0), (70, 73, 1), (73, 75, 0)];
+        list.block_groups = vec![0, 2, 3];
+        let mut s = BlockSchedule::default();
+        s.lay_out_list(&list);
+        let chunks = s.chunks();
+        assert_eq!(s.blocks(), 2);
+        assert_eq!(s.pairs_laid_out(), 75);
+        assert!(
+            chunks
+                .iter()
+                .all(|c| c.end - c.start <= CHUNK && c.end > c.start)
+        );
+        assert!(chunks.windows(2).all(|w| w[0].end == w[1].start));
+        for (first, last, law) in [(0, 70, 0), (70, 73, 1), (73, 75, 0)] {
+            let inside = chunks.iter().filter(|c| c.start >= first && c.end <= last);
+            assert!(inside.clone().all(|c| c.law == law));
+            assert_eq!(inside.map(|c| c.end - c.start).sum::<usize>(), last - first);
+        }
+        assert_eq!(s.chunks_of(1), chunks.len() - 1..chunks.len());
+    }
+
+    #[test]
+    fn the_cost_model_moves_the_split_towards_the_touching_pairs() {
+        // four full blocks of one chunk each, same candidate count: with the touching pairs
+        // all in block 0, the first member's run is block 0 alone
+        let mut s = example();
+        let n = 4 * GRAIN_BLOCK;
+        let even = vec![ChunkState::unknown(1); 4];
+        s.plan(2, n, &even);
+        assert_eq!(s.split(), &[0, 2, 4]);
+        let mut busy = even.clone();
+        busy[0].touching = 1000;
+        s.plan(2, n, &busy);
+        assert_eq!(s.split(), &[0, 1, 4]);
     }
 }

@@ -580,7 +580,7 @@ pub(crate) struct PairOutputs<'a, 's> {
     /// The pairs' slots in the cross lists ([`super::neighbor::NeighborList::cross_slot`]).
     pub(crate) cross_slot: &'a [u32],
     /// Per cross slot: (force on i, torque on j) of the pair, zero out of contact.
-    pub(crate) cross_out: Disjoint<[Vec3; 2]>,
+    pub(crate) cross_out: Disjoint<'a, [Vec3; 2]>,
     /// The running force and torque sums of the pairs' grain block.
     pub(crate) sums: &'a mut BlockSums<'s>,
 }

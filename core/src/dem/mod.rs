@@ -21,6 +21,7 @@
 
 mod block_schedule;
 pub mod boundary;
+mod cell_grid;
 pub mod config;
 pub mod contact;
 pub mod contact_pass;
@@ -35,4 +36,4 @@ pub mod pull;
 pub mod simulation;
 pub mod stage_times;
 pub mod step_limit;
-pub mod team;
+pub(crate) mod team;

@@ -4,7 +4,7 @@
 use super::block_schedule::{BlockSchedule, GatherClaim, gather_part};
 use super::boundary::{Boundary, WallNow};
 use super::config::PairTable;
-use super::contact::{ContactHistory, ContactLaw, ContactWork, LANES};
+use super::contact::{ContactHistory, ContactLaw, ContactWork};
 use super::contact_pass::{
     BlockSums, ChunkScratch, ChunkState, ChunkTally, PairOutputs, PairRecords, Worst,
 };
@@ -18,9 +18,6 @@ use super::team::{Disjoint, Member, Team, WorkRuns};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
-
-/// Contacts per work chunk (one [`ContactChunk`](super::contact::ContactChunk)).
-const CHUNK: usize = LANES;
 
 /// Smallest system that is split over a thread team; smaller ones run on the calling thread.
 const TEAM_MIN_GRAINS: usize = 256;
@@ -256,12 +253,10 @@ pub struct Simulation {
     team: Option<Team>,
     /// per team member: scratch of the contact pass
     scratch: Vec<Mutex<ChunkScratch>>,
-    /// (start, end, law) of each work chunk of the contact pass, for the current pair list
-    chunks: Vec<(usize, usize, u16)>,
-    /// per chunk: which pairs touched at the last evaluation
+    /// per work chunk of the schedule: which pairs touched at the last evaluation
     chunk_state: Vec<ChunkState>,
-    /// whether `chunks` and `chunk_state` describe the current pair list and records (false
-    /// after an import or a list set from outside)
+    /// whether the schedule's chunks and `chunk_state` describe the current pair list and
+    /// records (false after an import or a list set from outside)
     chunk_state_known: bool,
     /// the chunks of each grain block, which blocks wait for which, and who does what
     schedule: BlockSchedule,
@@ -355,7 +350,6 @@ impl Simulation {
             forces_current: false,
             team: None,
             scratch: Vec::new(),
-            chunks: Vec::new(),
             chunk_state: Vec::new(),
             chunk_state_known: false,
             schedule: BlockSchedule::default(),
@@ -688,54 +682,28 @@ impl Simulation {
         due
     }
 
-    /// Phase 3, the work chunks of the contact pass (CHUNK pairs of one law each), laid out
-    /// again only when the pair list changed (`rebuild`) or its records are unknown.
+    /// Phase 3, the work chunks of the contact pass, laid out again by the schedule only when
+    /// the pair list changed (`rebuild`) or its records are unknown.
     fn lay_out_chunks(&mut self, rebuild: bool) {
-        let laid_out = self.chunks.last().map_or(0, |c| c.1);
+        let laid_out = self.schedule.pairs_laid_out();
         if rebuild || !self.chunk_state_known || laid_out != self.neighbors.pairs.len() {
-            self.chunks.clear();
-            let block_chunks = &mut self.schedule.block_chunks;
-            block_chunks.clear();
-            block_chunks.push(0);
-            let bg = &self.neighbors.block_groups;
-            for b in 0..bg.len().saturating_sub(1) {
-                for &(start, end, law) in &self.neighbors.groups[bg[b] as usize..bg[b + 1] as usize]
-                {
-                    self.chunks.extend(
-                        (start..end)
-                            .step_by(CHUNK)
-                            .map(|s| (s, (s + CHUNK).min(end), law)),
-                    );
-                }
-                block_chunks.push(self.chunks.len());
-            }
-            self.schedule.lay_out(&self.chunks, &self.neighbors.pairs);
+            self.schedule.lay_out_list(&self.neighbors);
             self.chunk_state.clear();
             self.chunk_state.extend(
-                self.chunks
+                self.schedule
+                    .chunks()
                     .iter()
-                    .map(|&(s, e, _)| ChunkState::unknown(e - s)),
+                    .map(|c| ChunkState::unknown(c.end - c.start)),
             );
             self.chunk_state_known = true;
         }
     }
 
-    /// Phase 4, who computes what: the grain blocks split into contiguous runs of about equal
-    /// cost for the team's members, judged by the touching pairs each chunk had last time
-    /// (the split decides only who computes what, never the result).
+    /// Phase 4, who computes what: the schedule's plan for the team's members.
     fn plan_blocks(&mut self) {
-        let n = self.particles.len();
         let members = self.team.as_ref().map_or(1, Team::size);
-        let (chunks, states) = (&self.chunks, &self.chunk_state);
-        // a candidate pair costs about a third of a touching one, a grain's gather about two
-        // candidates
-        self.schedule.plan(members, |b, block_chunks| {
-            let grains = block_grains(b, n).len();
-            let pairs: usize = block_chunks
-                .map(|c| 3 * states[c].touching as usize + (chunks[c].1 - chunks[c].0))
-                .sum();
-            pairs + 2 * grains
-        });
+        self.schedule
+            .plan(members, self.particles.len(), &self.chunk_state);
     }
 
     /// Evaluate every force and torque; with `kick`, also give velocities and spins the closing
@@ -751,221 +719,61 @@ impl Simulation {
         drift_next: bool,
     ) -> Result<bool, EngineError> {
         self.ensure_team();
-        let n = self.particles.len();
         let rebuild = self.upkeep_list(rebuild);
         let due = self.evaluate_fields();
         self.lay_out_chunks(rebuild);
         self.plan_blocks();
+        self.size_outputs();
         let members = self.team.as_ref().map_or(1, Team::size);
-        self.force.resize(n, Vec3::zeros());
-        self.torque.resize(n, Vec3::zeros());
-        let dt = self.dt;
-        let (time, table, field_acc) = (self.time, &self.table, &self.field_acc);
-        let (b, nb, chunks, scratch) =
-            (&self.boundary, &self.neighbors, &self.chunks, &self.scratch);
-        let schedule = &self.schedule;
-        let block_chunks = &schedule.block_chunks;
-        let runs = WorkRuns::new(schedule.split());
-        let states = Disjoint::new(&mut self.chunk_state);
         self.evaluations += 1;
-        let epoch = self.evaluations;
-        for next in &mut self.next_state {
-            next.resize(n, Vec3::zeros());
-        }
-        let [xn, vn, wn] = &mut self.next_state;
-        let (xs, vs, ws) = (Disjoint::new(xn), Disjoint::new(vn), Disjoint::new(wn));
-        let p = &self.particles;
-        let (a, m, mat) = (&p.radius, &p.mass, &p.material);
-        let (x_now, v_now, w_now) = (&p.position, &p.velocity, &p.spin);
-        let (hs, nfs, ts_on) = (
-            Disjoint::new(&mut self.history),
-            Disjoint::new(&mut self.normal_force),
-            Disjoint::new(&mut self.touching),
-        );
-        // the per-pair records are kept on the last evaluation of a call (the one the caller
-        // can look at), not on those the same call fuses with the next step's drift
-        let record = !drift_next;
-        let pair_out = Disjoint::new(&mut self.pair_out);
-        let cross_out = Disjoint::new(&mut self.cross_out);
-        let (fs_all, ts_all) = (
-            Disjoint::new(&mut self.force),
-            Disjoint::new(&mut self.torque),
-        );
-        // (set by the drift; only sized here for an evaluation without kicks, which reads none)
-        for k in &mut self.kick_factors {
-            k.resize(3 * n, 0.0);
-        }
-        let kick_factors = &self.kick_factors;
-        let drift_check = DriftCheck::of(&self.neighbors, n);
-        let moved = AtomicBool::new(drift_check.stale);
-        let walls: Vec<WallNow> = b.walls.iter().map(|w| w.at(time)).collect();
-        let walls = &walls;
-        let axes = Axes::of(b);
-        let contact_tally = Mutex::new(ChunkTally::default());
-        let grain_tally = Mutex::new(GrainTally::default());
-        let (contact_ns, gather_ns) = (AtomicU64::new(0), AtomicU64::new(0));
+        let pass = Pass {
+            n: self.particles.len(),
+            dt: self.dt,
+            epoch: self.evaluations,
+            kick,
+            drift_next,
+            particles: &self.particles,
+            boundary: &self.boundary,
+            table: &self.table,
+            neighbors: &self.neighbors,
+            schedule: &self.schedule,
+            runs: WorkRuns::new(self.schedule.split()),
+            scratch: &self.scratch,
+            chunk_states: Disjoint::new(&mut self.chunk_state),
+            history: Disjoint::new(&mut self.history),
+            touching: Disjoint::new(&mut self.touching),
+            normal_force: Disjoint::new(&mut self.normal_force),
+            pair_out: Disjoint::new(&mut self.pair_out),
+            cross_out: Disjoint::new(&mut self.cross_out),
+            force: Disjoint::new(&mut self.force),
+            torque: Disjoint::new(&mut self.torque),
+            next: self.next_state.each_mut().map(|v| Disjoint::new(v)),
+            walls: self
+                .boundary
+                .walls
+                .iter()
+                .map(|w| w.at(self.time))
+                .collect(),
+            axes: Axes::of(&self.boundary),
+            due: &due,
+            field_acc: &self.field_acc,
+            kick_factors: &self.kick_factors,
+            drift_check: DriftCheck::of(&self.neighbors, self.particles.len()),
+        };
+        let totals = Totals::new(pass.drift_check.stale);
         on_team(&self.team, |member| {
             let started = Instant::now();
-            // 1. contacts: each member works through a contiguous run of grain blocks of about
-            //    equal cost (those others wait for first), then helps with what is left of the
-            //    others; a block's pairs (those whose i lies in it) are evaluated in list order
-            //    by the member that claimed it, which also sums their forces on the block's
-            //    grains on the spot; each pair's force and history are written by that one
-            //    member
-            {
-                // the current state is only read during the step (the gather writes the next)
-                let view = GrainView::of(p);
-                let mut s = scratch[member.index]
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner());
-                let mut mine = ChunkTally::default();
-                while let Some(k) = runs.claim(member.index) {
-                    let block = schedule.block_at(k);
-                    let grains = block_grains(block, n);
-                    // SAFETY: each block is claimed once, and blocks are disjoint
-                    let mut sums = unsafe {
-                        BlockSums {
-                            first: grains.start as u32,
-                            force: fs_all.part(grains.clone()),
-                            torque: ts_all.part(grains),
-                        }
-                    };
-                    sums.force.fill(Vec3::zeros());
-                    sums.torque.fill(Vec3::zeros());
-                    let mine_chunks = block_chunks[block]..block_chunks[block + 1];
-                    // SAFETY: a chunk belongs to one block
-                    let block_states = unsafe { states.part(mine_chunks.clone()) };
-                    for (&(start, end, law), state) in chunks[mine_chunks].iter().zip(block_states)
-                    {
-                        // SAFETY: as for the block's chunk states
-                        let out = unsafe {
-                            PairOutputs {
-                                history: hs.part(start..end),
-                                records: record.then(|| PairRecords {
-                                    active: ts_on.part(start..end),
-                                    normal_force: nfs.part(start..end),
-                                    forces: pair_out.part(start..end),
-                                }),
-                                cross_slot: &nb.cross_slot[start..end],
-                                cross_out,
-                                sums: &mut sums,
-                            }
-                        };
-                        let law = &table.laws[law as usize];
-                        let pairs = &nb.pairs[start..end];
-                        mine = mine.merge(s.evaluate(law, pairs, out, state, &view, b, dt, start));
-                    }
-                    schedule.finish(block, epoch, member.index);
-                }
-                let mut total = contact_tally.lock().unwrap_or_else(|e| e.into_inner());
-                *total = total.merge(mine);
-            }
+            let contacts = pass.contacts(member.index);
             let contacts_done = started.elapsed();
-            contact_ns.fetch_add(contacts_done.as_nanos() as u64, Ordering::Relaxed);
-            // 2. per grain: the block's own sum, then the forces of the pairs from earlier
-            //    blocks in list order (a fixed order: identical results for any team size),
-            //    then walls, then fields; the finiteness watchdog; and the closing half kick
-            //    into the next state. A block goes once the contact pass is done for it and for
-            //    every block whose pairs reach it (no barrier), preferably to the member that
-            //    did its contact pass, in parts (the module notes of `block_schedule`)
-            let mut mine = GrainTally::default();
-            let mut far = false;
-            loop {
-                let part = match schedule.claim_gather(member.index, epoch) {
-                    GatherClaim::Part(b, k) => gather_part(b, k, n),
-                    GatherClaim::Wait => {
-                        member.wait_until(|| schedule.gather_may_proceed(epoch));
-                        continue;
-                    }
-                    GatherClaim::Done => break,
-                };
-                // SAFETY: each part is claimed once, and parts are disjoint; the contact
-                // pass is done with this block's sums
-                let (x, v, w, f, t) = unsafe {
-                    (
-                        xs.part(part.clone()),
-                        vs.part(part.clone()),
-                        ws.part(part.clone()),
-                        fs_all.part(part.clone()),
-                        ts_all.part(part.clone()),
-                    )
-                };
-                for (k, g) in part.clone().enumerate() {
-                    let (mut fg, mut tg) = (f[k], t[k]);
-                    // this grain is j of these pairs, in list order; their blocks are done
-                    for q in nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize {
-                        // SAFETY: nobody writes a done block's cross slots
-                        let [fq, tq] = unsafe { cross_out.read(q) };
-                        fg -= fq;
-                        tg += tq;
-                    }
-                    let mut worst = 0.0f64;
-                    for wall in walls {
-                        let (ov, nrm) = wall.contact(&x_now[g], a[g]);
-                        if ov <= 0.0 {
-                            continue;
-                        }
-                        let law = &table.laws[table.law_of(mat[g], mat[g]) as usize];
-                        let grain = (v_now[g], a[g], m[g]);
-                        fg -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
-                        worst = worst.max(ov / a[g]);
-                    }
-                    for &(q, same, scale) in &due {
-                        fg += same.unwrap_or_else(|| field_acc[q][g]) * (m[g] * scale);
-                    }
-                    f[k] = fg;
-                    t[k] = tg;
-                    // grains come in increasing order within a block; ties between blocks and
-                    // members go to the lower index (Worst::merge)
-                    if worst > 0.0 {
-                        mine.wall = mine.wall.merge(Worst {
-                            ratio: worst,
-                            index: g,
-                        });
-                    }
-                }
-                // the kicks, the drift and the list check of the block's grains, as lane loops
-                // over their components
-                let comps = 3 * part.start..3 * part.end;
-                let r = part.clone();
-                let found = lanes_update::update(
-                    Now::of(&x_now[r.clone()], &v_now[r.clone()], &w_now[r]),
-                    Next::of(x, v, w),
-                    &Drive {
-                        f: flat(f),
-                        t: flat(t),
-                        kv: &kick_factors[0][comps.clone()],
-                        kw: &kick_factors[1][comps],
-                        dt,
-                    },
-                    (kick, drift_next),
-                    &axes,
-                    drift_check.of_run(part.clone()),
-                );
-                far |= found.far;
-                if let Some(k) = found.non_finite {
-                    mine.non_finite = mine.non_finite.min(part.start + k);
-                }
-            }
-            let mut total = grain_tally.lock().unwrap_or_else(|e| e.into_inner());
-            *total = total.merge(mine);
-            if far {
-                moved.store(true, Ordering::Relaxed);
-            }
-            let rest = started.elapsed().saturating_sub(contacts_done);
-            gather_ns.fetch_add(rest.as_nanos() as u64, Ordering::Relaxed);
+            let (grains, far) = pass.gather(member);
+            totals.add(contacts, grains, far, contacts_done, started.elapsed());
         });
-        self.timers.contacts += contact_ns.into_inner() as f64 * 1e-9 / members as f64;
-        self.timers.gather += gather_ns.into_inner() as f64 * 1e-9 / members as f64;
+        let (tally, grains, moved) = totals.into_parts(&mut self.timers, members);
         self.timers.evaluations += 1;
         let p = &mut self.particles;
         std::mem::swap(&mut p.position, &mut self.next_state[0]);
         std::mem::swap(&mut p.velocity, &mut self.next_state[1]);
         std::mem::swap(&mut p.spin, &mut self.next_state[2]);
-        let tally = contact_tally
-            .into_inner()
-            .unwrap_or_else(|e| e.into_inner());
-        let grains = grain_tally.into_inner().unwrap_or_else(|e| e.into_inner());
         if grains.non_finite != usize::MAX {
             return Err(EngineError::NonFinite {
                 i: grains.non_finite,
@@ -976,7 +784,22 @@ impl Simulation {
         }
         self.forces_current = true;
         self.check(tally, grains.wall)?;
-        Ok(moved.into_inner())
+        Ok(moved)
+    }
+
+    /// Phase 5, the outputs of the pass sized to the grains (the pair records are sized with
+    /// the list, `clear_pair_records`).
+    fn size_outputs(&mut self) {
+        let n = self.particles.len();
+        self.force.resize(n, Vec3::zeros());
+        self.torque.resize(n, Vec3::zeros());
+        for next in &mut self.next_state {
+            next.resize(n, Vec3::zeros());
+        }
+        // (set by the drift; only sized here for an evaluation without kicks, which reads none)
+        for k in &mut self.kick_factors {
+            k.resize(3 * n, 0.0);
+        }
     }
 
     fn check(&mut self, tally: ChunkTally, wall: Worst) -> Result<(), EngineError> {
@@ -1062,6 +885,287 @@ fn wall_push(
     w.stiffness = k;
     w.damping = law.damping.as_ref().map_or(0.0, |d| d.force(&w));
     (fe + w.damping).max(0.0)
+}
+
+/// What the members of one evaluation share: what they read, and the outputs each writes
+/// through its own [`Disjoint`] parts. The contact pass and the gather are its two phases; a
+/// member goes from one to the other without a barrier (the schedule says when a block's
+/// gather may start).
+struct Pass<'a> {
+    n: usize,
+    dt: f64,
+    /// this evaluation's number, stamped on the blocks done in the schedule
+    epoch: u64,
+    /// give the closing half kick of the step
+    kick: bool,
+    /// give the next step's opening kick and drift too (the pair records are then not kept:
+    /// they are kept on the last evaluation of a call, the one the caller can look at)
+    drift_next: bool,
+    /// the current state, only read during the pass (the gather writes `next`)
+    particles: &'a Particles,
+    boundary: &'a Boundary,
+    table: &'a PairTable,
+    neighbors: &'a NeighborList,
+    schedule: &'a BlockSchedule,
+    runs: WorkRuns,
+    scratch: &'a [Mutex<ChunkScratch>],
+    chunk_states: Disjoint<'a, ChunkState>,
+    history: Disjoint<'a, ContactHistory>,
+    touching: Disjoint<'a, bool>,
+    normal_force: Disjoint<'a, f64>,
+    pair_out: Disjoint<'a, [Vec3; 3]>,
+    cross_out: Disjoint<'a, [Vec3; 2]>,
+    force: Disjoint<'a, Vec3>,
+    torque: Disjoint<'a, Vec3>,
+    /// the next positions, velocities and spins
+    next: [Disjoint<'a, Vec3>; 3],
+    walls: Vec<WallNow>,
+    axes: Axes,
+    /// the fields due at this step (`evaluate_fields`)
+    due: &'a [(usize, Option<Vec3>, f64)],
+    field_acc: &'a [Vec<Vec3>],
+    kick_factors: &'a [Vec<f64>; 2],
+    drift_check: DriftCheck<'a>,
+}
+
+impl Pass<'_> {
+    /// The contact pass of one member: it works through a contiguous run of grain blocks of
+    /// about equal cost (those others wait for first), then helps with what is left of the
+    /// others; a block's pairs (those whose i lies in it) are evaluated in list order by the
+    /// member that claimed it, which also sums their forces on the block's grains on the spot;
+    /// each pair's force and history are written by that one member.
+    fn contacts(&self, member: usize) -> ChunkTally {
+        let view = GrainView::of(self.particles);
+        let mut s = self.scratch[member]
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let mut tally = ChunkTally::default();
+        while let Some(k) = self.runs.claim(member) {
+            let block = self.schedule.block_at(k);
+            let grains = block_grains(block, self.n);
+            // SAFETY: each block is claimed once, and blocks are disjoint
+            let mut sums = unsafe {
+                BlockSums {
+                    first: grains.start as u32,
+                    force: self.force.part(grains.clone()),
+                    torque: self.torque.part(grains),
+                }
+            };
+            sums.force.fill(Vec3::zeros());
+            sums.torque.fill(Vec3::zeros());
+            let own = self.schedule.chunks_of(block);
+            // SAFETY: a chunk belongs to one block
+            let states = unsafe { self.chunk_states.part(own.clone()) };
+            for (chunk, state) in self.schedule.chunks()[own].iter().zip(states) {
+                let pairs = chunk.start..chunk.end;
+                let law = &self.table.laws[chunk.law as usize];
+                let out = self.pair_outputs(pairs.clone(), &mut sums);
+                let list = &self.neighbors.pairs[pairs.clone()];
+                let done = s.evaluate(
+                    law,
+                    list,
+                    out,
+                    state,
+                    &view,
+                    self.boundary,
+                    self.dt,
+                    pairs.start,
+                );
+                tally = tally.merge(done);
+            }
+            self.schedule.finish(block, self.epoch, member);
+        }
+        tally
+    }
+
+    /// Where the pairs `r` of a claimed block write.
+    fn pair_outputs<'s, 'b>(
+        &'s self,
+        r: std::ops::Range<usize>,
+        sums: &'s mut BlockSums<'b>,
+    ) -> PairOutputs<'s, 'b> {
+        // SAFETY: the pairs belong to a block claimed once (the caller's), so nobody else
+        // touches their slots in this pass
+        unsafe {
+            PairOutputs {
+                history: self.history.part(r.clone()),
+                records: (!self.drift_next).then(|| PairRecords {
+                    active: self.touching.part(r.clone()),
+                    normal_force: self.normal_force.part(r.clone()),
+                    forces: self.pair_out.part(r.clone()),
+                }),
+                cross_slot: &self.neighbors.cross_slot[r],
+                cross_out: self.cross_out,
+                sums,
+            }
+        }
+    }
+
+    /// The gather of one member: per grain, the block's own sum, then the forces of the pairs
+    /// from earlier blocks in list order (a fixed order: identical results for any team
+    /// size), then walls, then fields; the finiteness watchdog; and the closing half kick into
+    /// the next state. A block goes once the contact pass is done for it and for every block
+    /// whose pairs reach it, preferably to the member that did its contact pass, in parts (the
+    /// module notes of `block_schedule`). Returns the member's tally and whether a grain
+    /// drifted far enough to stale the list.
+    fn gather(&self, member: Member<'_>) -> (GrainTally, bool) {
+        let mut tally = GrainTally::default();
+        let mut far = false;
+        loop {
+            let part = match self.schedule.claim_gather(member.index, self.epoch) {
+                GatherClaim::Part(b, k) => gather_part(b, k, self.n),
+                GatherClaim::Wait => {
+                    member.wait_until(|| self.schedule.gather_may_proceed(self.epoch));
+                    continue;
+                }
+                GatherClaim::Done => break,
+            };
+            // SAFETY: each part is claimed once, and parts are disjoint; the contact pass is
+            // done with this block's sums
+            let (f, t) = unsafe {
+                (
+                    self.force.part(part.clone()),
+                    self.torque.part(part.clone()),
+                )
+            };
+            for (k, g) in part.clone().enumerate() {
+                let worst = self.total_force(g, &mut f[k], &mut t[k]);
+                // grains come in increasing order within a block; ties between blocks and
+                // members go to the lower index (Worst::merge)
+                if worst > 0.0 {
+                    tally.wall = tally.wall.merge(Worst {
+                        ratio: worst,
+                        index: g,
+                    });
+                }
+            }
+            let found = self.integrate(part.clone(), f, t);
+            far |= found.far;
+            if let Some(k) = found.non_finite {
+                tally.non_finite = tally.non_finite.min(part.start + k);
+            }
+        }
+        (tally, far)
+    }
+
+    /// Complete grain `g`'s force `f` and torque `t` (its block's own sums) with the pairs of
+    /// earlier blocks, the walls and the fields due; returns the deepest wall overlap as a
+    /// fraction of its radius (0 if none).
+    fn total_force(&self, g: usize, f: &mut Vec3, t: &mut Vec3) -> f64 {
+        let nb = self.neighbors;
+        let p = self.particles;
+        // this grain is j of these pairs, in list order; their blocks are done
+        for q in nb.cross_start[g] as usize..nb.cross_start[g + 1] as usize {
+            // SAFETY: nobody writes a done block's cross slots
+            let [fq, tq] = unsafe { self.cross_out.read(q) };
+            *f -= fq;
+            *t += tq;
+        }
+        let mut worst = 0.0f64;
+        let (a, m) = (p.radius[g], p.mass[g]);
+        for wall in &self.walls {
+            let (ov, nrm) = wall.contact(&p.position[g], a);
+            if ov <= 0.0 {
+                continue;
+            }
+            let law = &self.table.laws[self.table.law_of(p.material[g], p.material[g]) as usize];
+            let grain = (p.velocity[g], a, m);
+            *f -= nrm * wall_push(law, grain, ov, &nrm, wall.surface_speed());
+            worst = worst.max(ov / a);
+        }
+        for &(q, same, scale) in self.due {
+            *f += same.unwrap_or_else(|| self.field_acc[q][g]) * (m * scale);
+        }
+        worst
+    }
+
+    /// The kicks, the drift and the list check of the grains `part` (forces `f`, torques `t`),
+    /// as lane loops over their components.
+    fn integrate(
+        &self,
+        part: std::ops::Range<usize>,
+        f: &[Vec3],
+        t: &[Vec3],
+    ) -> lanes_update::Found {
+        let p = self.particles;
+        let comps = 3 * part.start..3 * part.end;
+        let r = part.clone();
+        // SAFETY: the part is this member's (claimed once)
+        let [x, v, w] = self.next.map(|d| unsafe { d.part(part.clone()) });
+        lanes_update::update(
+            Now::of(&p.position[r.clone()], &p.velocity[r.clone()], &p.spin[r]),
+            Next::of(x, v, w),
+            &Drive {
+                f: flat(f),
+                t: flat(t),
+                kv: &self.kick_factors[0][comps.clone()],
+                kw: &self.kick_factors[1][comps],
+                dt: self.dt,
+            },
+            (self.kick, self.drift_next),
+            &self.axes,
+            self.drift_check.of_run(part),
+        )
+    }
+}
+
+/// The members' results of a pass, merged as they finish (every merge is order-independent).
+struct Totals {
+    contacts: Mutex<ChunkTally>,
+    grains: Mutex<GrainTally>,
+    moved: AtomicBool,
+    contact_ns: AtomicU64,
+    gather_ns: AtomicU64,
+}
+
+impl Totals {
+    fn new(stale: bool) -> Self {
+        Self {
+            contacts: Mutex::new(ChunkTally::default()),
+            grains: Mutex::new(GrainTally::default()),
+            moved: AtomicBool::new(stale),
+            contact_ns: AtomicU64::new(0),
+            gather_ns: AtomicU64::new(0),
+        }
+    }
+
+    /// Merge one member's results; `contacts_done` and `all_done` are its times since its
+    /// start of the pass.
+    fn add(
+        &self,
+        contacts: ChunkTally,
+        grains: GrainTally,
+        far: bool,
+        contacts_done: std::time::Duration,
+        all_done: std::time::Duration,
+    ) {
+        let mut c = self.contacts.lock().unwrap_or_else(|e| e.into_inner());
+        *c = c.merge(contacts);
+        let mut g = self.grains.lock().unwrap_or_else(|e| e.into_inner());
+        *g = g.merge(grains);
+        if far {
+            self.moved.store(true, Ordering::Relaxed);
+        }
+        let gather = all_done.saturating_sub(contacts_done);
+        self.contact_ns
+            .fetch_add(contacts_done.as_nanos() as u64, Ordering::Relaxed);
+        self.gather_ns
+            .fetch_add(gather.as_nanos() as u64, Ordering::Relaxed);
+    }
+
+    /// The merged tallies and whether the list went stale; the stage times (per member on
+    /// average) go to `timers`.
+    fn into_parts(self, timers: &mut StageTimes, members: usize) -> (ChunkTally, GrainTally, bool) {
+        timers.contacts += self.contact_ns.into_inner() as f64 * 1e-9 / members as f64;
+        timers.gather += self.gather_ns.into_inner() as f64 * 1e-9 / members as f64;
+        (
+            self.contacts
+                .into_inner()
+                .unwrap_or_else(|e| e.into_inner()),
+            self.grains.into_inner().unwrap_or_else(|e| e.into_inner()),
+            self.moved.into_inner(),
+        )
+    }
 }
 
 /// Per-grain watchdog results of a set of grains: the worst wall overlap (index: the grain)

@@ -6,11 +6,41 @@
 //! A DEM step is a few short parallel phases (a drift, the contacts, the force gather) of a
 //! few hundred microseconds in all. Waking pool threads for every phase costs a noticeable share
 //! of that; a team whose members are already spinning when the leader publishes the next job
-//! starts in well under a microsecond, and a [`Member::barrier`] separates phases inside one job.
+//! starts in well under a microsecond. Inside a job, members wait for each other's work with
+//! [`Member::wait_until`] on a condition the job defines (no barrier).
 //!
 //! Every member runs the same job with its own index; the job decides how to split the work.
 //! Results stay independent of the team size when each output is written by exactly one member
-//! and reductions are order-independent (as in the engine).
+//! and reductions are order-independent (as in the engine). Members share output slices through
+//! [`Disjoint`] and hand out work items through [`WorkRuns`].
+//!
+//! # Publishing a job
+//! The leader writes the job pointer into `Shared::job`, resets `done`, then bumps `epoch`
+//! (release). A helper that loads the new epoch (acquire) therefore sees the pointer. The
+//! leader does not return, and does not touch the cell, before `done` counts every helper
+//! (each helper's `done` increment is a release, the leader's load an acquire), so the job
+//! outlives every call of it and everything the helpers wrote is visible to the leader after
+//! [`Team::run`].
+//!
+//! # Why a sleeping helper is never left asleep
+//! A helper goes to sleep in three steps, all under `lock`: increment `sleepers`, load
+//! `epoch`, and wait on `wake` while the epoch is the one it has seen (the wait releases the
+//! lock atomically). The leader, after bumping `epoch`, loads `sleepers` and, if it is not
+//! zero, takes `lock` and notifies all. All four operations on `epoch` and `sleepers` are
+//! sequentially consistent, so they fall in one total order that respects each thread's
+//! program order. Either the leader's load of `sleepers` comes after the helper's increment:
+//! then the leader notifies, and because it needs `lock` to do so, the notification cannot fall
+//! between the helper's epoch check and its wait (the helper holds the lock throughout);
+//! or the load comes before the increment: then the epoch bump, earlier still, precedes the
+//! helper's epoch load, which sees the new epoch, and the helper does not wait at all. A
+//! spurious wake-up only repeats the check. The shutdown in `Drop` bumps the epoch and notifies
+//! under the lock unconditionally.
+
+mod disjoint;
+mod work_runs;
+
+pub(crate) use disjoint::Disjoint;
+pub(crate) use work_runs::WorkRuns;
 
 use std::cell::UnsafeCell;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
@@ -36,7 +66,7 @@ struct Shared {
     job: UnsafeCell<Option<*const Job>>,
     /// Helpers finished with the current job.
     done: AtomicUsize,
-    /// Set when a member's job panicked; barriers give up instead of waiting forever.
+    /// Set when a member's job panicked; waits give up instead of waiting forever.
     poisoned: AtomicBool,
     quit: AtomicBool,
     /// Set by [`Team::rest`]: idle helpers sleep at once instead of polling (cleared by the
@@ -45,8 +75,6 @@ struct Shared {
     sleepers: AtomicUsize,
     lock: Mutex<()>,
     wake: Condvar,
-    barrier_count: AtomicUsize,
-    barrier_generation: AtomicUsize,
     size: usize,
 }
 
@@ -105,22 +133,6 @@ impl Member<'_> {
         }
     }
 
-    /// Wait until every member of the team has reached this barrier. Writes made before it
-    /// are visible to every member after it.
-    pub fn barrier(&self) {
-        let Some(s) = self.shared else { return };
-        let generation = s.barrier_generation.load(Ordering::Acquire);
-        if s.barrier_count.fetch_add(1, Ordering::AcqRel) + 1 == s.size {
-            s.barrier_count.store(0, Ordering::Relaxed);
-            s.barrier_generation.fetch_add(1, Ordering::Release);
-        } else {
-            spin_until(
-                || s.barrier_generation.load(Ordering::Acquire) != generation,
-                s,
-            );
-        }
-    }
-
     /// Spin (then yield) until `ready()` holds, e.g. until other members have finished the
     /// work this member needs; a member that panicked is reported instead of waited for. A
     /// member working alone must find `ready()` true already.
@@ -154,8 +166,6 @@ impl Team {
             sleepers: AtomicUsize::new(0),
             lock: Mutex::new(()),
             wake: Condvar::new(),
-            barrier_count: AtomicUsize::new(0),
-            barrier_generation: AtomicUsize::new(0),
             size,
         });
         let helpers = (1..size)
@@ -299,172 +309,42 @@ impl Drop for Team {
     }
 }
 
-/// A slice shared by the members of a team for one job, each member writing only its own
-/// indices. It does not borrow: the caller keeps the underlying storage alive and unmoved for
-/// the job, and promises that no two live parts overlap and that nobody reads what another
-/// member is writing in the same phase.
-#[derive(Clone, Copy)]
-pub struct Disjoint<T> {
-    ptr: *mut T,
-    len: usize,
-}
-
-// SAFETY: members only touch disjoint parts (or only read), as the callers promise.
-unsafe impl<T: Send> Sync for Disjoint<T> {}
-// SAFETY: as for `Sync`: the pointer is shared for one job, within which parts are disjoint.
-unsafe impl<T: Send> Send for Disjoint<T> {}
-
-impl<T> Disjoint<T> {
-    /// Share `v` for one job.
-    pub fn new(v: &mut [T]) -> Self {
-        Self {
-            ptr: v.as_mut_ptr(),
-            len: v.len(),
-        }
-    }
-
-    /// The elements `r`, for writing.
-    ///
-    /// # Safety
-    /// No other live reference (from any member) overlaps `r` while the result lives, and the
-    /// storage outlives it.
-    #[allow(clippy::mut_from_ref)]
-    pub unsafe fn part(&self, r: std::ops::Range<usize>) -> &mut [T] {
-        assert!(r.start <= r.end && r.end <= self.len, "part out of range");
-        // SAFETY: in bounds; exclusivity is the caller's promise
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
-    }
-
-    /// Copy element `k` out without forming a reference to the rest.
-    ///
-    /// # Safety
-    /// Nobody writes element `k` at the same time.
-    pub unsafe fn read(&self, k: usize) -> T
-    where
-        T: Copy,
-    {
-        assert!(k < self.len, "read out of range");
-        // SAFETY: in bounds; no concurrent writer, the caller's promise
-        unsafe { self.ptr.add(k).read() }
-    }
-
-    /// Store `v` as element `k` without forming a reference to the rest.
-    ///
-    /// # Safety
-    /// Nobody reads or writes element `k` at the same time.
-    pub unsafe fn write(&self, k: usize, v: T) {
-        assert!(k < self.len, "write out of range");
-        // SAFETY: in bounds; exclusive access to element k, the caller's promise
-        unsafe { self.ptr.add(k).write(v) }
-    }
-
-    /// All elements, for reading.
-    ///
-    /// # Safety
-    /// Nobody writes any element while the result lives, and the storage outlives it.
-    pub unsafe fn all(&self) -> &[T] {
-        // SAFETY: the caller's promise
-        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
-    }
-}
-
-/// Work items `0..n` split into one contiguous run per member. A member takes items from
-/// the front of its own run; once that is empty it takes them from the back of the run with
-/// the most left. Most items stay with their owner (locality), and nobody idles while work
-/// remains (balance). Who does an item never changes what the item computes.
-pub struct WorkRuns {
-    /// per member: next item (low 32 bits) and end (high 32 bits) of its run, each on its own
-    /// cache lines (members claim from their own run all the time)
-    runs: Vec<Padded>,
-}
-
-/// An atomic alone on a 128-byte block (two cache lines, against adjacent-line prefetch).
-#[repr(align(128))]
-struct Padded(AtomicU64);
-
-impl WorkRuns {
-    /// Runs with the given bounds: member k owns `bounds[k]..bounds[k + 1]`.
-    pub fn new(bounds: &[usize]) -> Self {
-        let runs = bounds
-            .windows(2)
-            .map(|w| {
-                assert!(w[0] <= w[1] && w[1] <= u32::MAX as usize, "bad run bounds");
-                Padded(AtomicU64::new(w[0] as u64 | (w[1] as u64) << 32))
-            })
-            .collect();
-        Self { runs }
-    }
-
-    /// The next item for `member`, or `None` when every run is empty: from the front of its
-    /// own run, else from the back of the run with the most left.
-    pub fn claim(&self, member: usize) -> Option<usize> {
-        let take = |r: &AtomicU64, front: bool| -> Option<usize> {
-            let mut cur = r.load(Ordering::Acquire);
-            loop {
-                let (lo, hi) = (cur & 0xffff_ffff, cur >> 32);
-                if lo >= hi {
-                    return None;
-                }
-                let (next, item) = if front {
-                    ((lo + 1) | hi << 32, lo)
-                } else {
-                    (lo | (hi - 1) << 32, hi - 1)
-                };
-                match r.compare_exchange_weak(cur, next, Ordering::AcqRel, Ordering::Acquire) {
-                    Ok(_) => return Some(item as usize),
-                    Err(now) => cur = now,
-                }
-            }
-        };
-        if let Some(k) = take(&self.runs[member].0, true) {
-            return Some(k);
-        }
-        loop {
-            let left = |r: &AtomicU64| {
-                let v = r.load(Ordering::Acquire);
-                (v >> 32).saturating_sub(v & 0xffff_ffff)
-            };
-            let (victim, most) = self
-                .runs
-                .iter()
-                .enumerate()
-                .map(|(k, r)| (k, left(&r.0)))
-                .max_by_key(|&(k, l)| (l, std::cmp::Reverse(k)))?;
-            if most == 0 {
-                return None;
-            }
-            if let Some(k) = take(&self.runs[victim].0, false) {
-                return Some(k);
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn every_member_runs_and_barriers_order_phases() {
+    fn every_member_runs_each_job_once_and_its_writes_reach_the_leader() {
         let team = Team::new(3);
-        let first = [
+        let last = [
             AtomicUsize::new(0),
             AtomicUsize::new(0),
             AtomicUsize::new(0),
         ];
-        let seen = AtomicUsize::new(0);
         for round in 1..=200 {
             team.run(|m| {
-                first[m.index].store(round, Ordering::Relaxed);
-                m.barrier();
-                // after the barrier every member's phase-1 write is visible
-                if first.iter().all(|a| a.load(Ordering::Relaxed) == round) {
-                    seen.fetch_add(1, Ordering::Relaxed);
-                }
-                m.barrier();
+                assert_eq!(m.size, 3);
+                let before = last[m.index].swap(round, Ordering::Relaxed);
+                assert_eq!(before, round - 1, "member {} ran twice or skipped", m.index);
             });
+            // `run` returned: every member's write is visible here
+            assert!(last.iter().all(|a| a.load(Ordering::Relaxed) == round));
         }
-        assert_eq!(seen.load(Ordering::Relaxed), 600);
+    }
+
+    #[test]
+    fn members_wait_for_each_other_inside_a_job() {
+        let team = Team::new(3);
+        for _ in 0..50 {
+            let arrived = AtomicUsize::new(0);
+            let seen_all = AtomicUsize::new(0);
+            team.run(|m| {
+                arrived.fetch_add(1, Ordering::AcqRel);
+                m.wait_until(|| arrived.load(Ordering::Acquire) == 3);
+                seen_all.fetch_add(1, Ordering::Relaxed);
+            });
+            assert_eq!(seen_all.load(Ordering::Relaxed), 3);
+        }
     }
 
     #[test]
@@ -477,33 +357,12 @@ mod tests {
             if round % 2 == 0 {
                 std::thread::sleep(std::time::Duration::from_millis(2));
             }
-            team.run(|m| {
+            team.run(|_| {
                 ran.fetch_add(1, Ordering::Relaxed);
-                m.barrier();
             });
         }
         assert_eq!(ran.load(Ordering::Relaxed), 60);
         assert!(!team.shared.resting.load(Ordering::Relaxed));
-    }
-
-    #[test]
-    fn work_runs_hand_out_every_item_once() {
-        let team = Team::new(3);
-        for bounds in [
-            vec![0, 10, 10, 40],
-            vec![0, 0, 0, 0],
-            vec![0, 100, 101, 300],
-        ] {
-            let runs = WorkRuns::new(&bounds);
-            let n = *bounds.last().unwrap();
-            let seen: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
-            team.run(|m| {
-                while let Some(k) = runs.claim(m.index) {
-                    seen[k].fetch_add(1, Ordering::Relaxed);
-                }
-            });
-            assert!(seen.iter().all(|c| c.load(Ordering::Relaxed) == 1));
-        }
     }
 
     #[test]
@@ -534,7 +393,8 @@ mod tests {
                 if m.index == 1 {
                     panic!("boom");
                 }
-                m.barrier();
+                // the others wait for a signal that never comes: the panic must end the wait
+                m.wait_until(|| false);
             })
         }));
         assert!(r.is_err());
