@@ -29,6 +29,7 @@ pub mod prelude;
 pub mod registry;
 pub mod registry_check;
 pub mod shape;
+pub mod simd;
 pub mod stress;
 pub mod units;
 pub mod yield_criterion;

@@ -704,56 +704,7 @@ impl ContactLaw {
     /// overlapping lanes, `0..c.len − c.necks`; zero on necks), the clamp F_r = max(F_e + F_d, 0),
     /// the contact radius (if asked for), cohesion, tangential, rolling.
     pub fn evaluate_chunk(&self, c: &mut ContactChunk, dt: f64) {
-        let n = c.len;
-        let touching = n - c.necks.min(n);
-        // every slot's `apply` fills its outputs in every lane; absent slots give zero
-        if self.damping.is_none() {
-            c.damping[..n].fill(0.0);
-        }
-        if self.cohesion.is_none() {
-            c.cohesion[..n].fill(0.0);
-        }
-        if self.tangential.is_none() {
-            c.tangential.iter_mut().for_each(|a| a[..n].fill(0.0));
-        }
-        if self.rolling.is_none() {
-            c.rolling.iter_mut().for_each(|a| a[..n].fill(0.0));
-        }
-        c.len = touching;
-        c.memory_rows = self.derived.normal_memory;
-        self.normal.apply(c);
-        if let Some(d) = &self.damping {
-            d.apply(c);
-        }
-        c.len = n;
-        for k in touching..n {
-            c.elastic[k] = 0.0;
-            c.stiffness[k] = 0.0;
-            c.damping[k] = 0.0;
-        }
-        for k in 0..n {
-            c.repulsive[k] = (c.elastic[k] + c.damping[k]).max(0.0);
-        }
-        if self.derived.contact_radius {
-            for k in 0..n {
-                c.contact_radius[k] = if k < touching {
-                    self.normal.contact_radius(c.overlap[k], &c.work(k))
-                } else {
-                    0.0
-                };
-            }
-        }
-        if let Some(m) = &self.cohesion {
-            c.memory_rows = self.derived.cohesion_memory;
-            m.apply(c);
-        }
-        c.memory_rows = (0, 0);
-        if let Some(t) = &self.tangential {
-            t.apply(c, dt);
-        }
-        if let Some(r) = &self.rolling {
-            r.apply(c, dt);
-        }
+        evaluate_chunk_lanes(self, c, dt)
     }
 
     /// Evaluate every slot on a list of contacts (packed into chunks on the way). A contact
@@ -820,5 +771,62 @@ impl ContactLaw {
             .as_ref()
             .map_or(0.0, |c| c.force_with_memory(w, &mut memory[..rows]));
         w.normal_force()
+    }
+}
+
+crate::lane_kernel! {
+    /// The body of [`ContactLaw::evaluate_chunk`], compiled for the CPU's widest SIMD units
+    /// (the slots' own loops dispatch themselves).
+    fn evaluate_chunk_lanes(this: &ContactLaw, c: &mut ContactChunk, dt: f64) {
+        let n = c.len;
+        let touching = n - c.necks.min(n);
+        // every slot's `apply` fills its outputs in every lane; absent slots give zero
+        if this.damping.is_none() {
+            c.damping[..n].fill(0.0);
+        }
+        if this.cohesion.is_none() {
+            c.cohesion[..n].fill(0.0);
+        }
+        if this.tangential.is_none() {
+            c.tangential.iter_mut().for_each(|a| a[..n].fill(0.0));
+        }
+        if this.rolling.is_none() {
+            c.rolling.iter_mut().for_each(|a| a[..n].fill(0.0));
+        }
+        c.len = touching;
+        c.memory_rows = this.derived.normal_memory;
+        this.normal.apply(c);
+        if let Some(d) = &this.damping {
+            d.apply(c);
+        }
+        c.len = n;
+        for k in touching..n {
+            c.elastic[k] = 0.0;
+            c.stiffness[k] = 0.0;
+            c.damping[k] = 0.0;
+        }
+        for k in 0..n {
+            c.repulsive[k] = (c.elastic[k] + c.damping[k]).max(0.0);
+        }
+        if this.derived.contact_radius {
+            for k in 0..n {
+                c.contact_radius[k] = if k < touching {
+                    this.normal.contact_radius(c.overlap[k], &c.work(k))
+                } else {
+                    0.0
+                };
+            }
+        }
+        if let Some(m) = &this.cohesion {
+            c.memory_rows = this.derived.cohesion_memory;
+            m.apply(c);
+        }
+        c.memory_rows = (0, 0);
+        if let Some(t) = &this.tangential {
+            t.apply(c, dt);
+        }
+        if let Some(r) = &this.rolling {
+            r.apply(c, dt);
+        }
     }
 }

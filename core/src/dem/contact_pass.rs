@@ -301,6 +301,24 @@ impl ChunkScratch {
         dt: f64,
         first: usize,
     ) -> ChunkTally {
+        chunk_pass_lanes(self, law, pairs, out, state, p, b, dt, first)
+    }
+}
+
+crate::lane_kernel! {
+    /// The body of [`ChunkScratch::evaluate`], compiled for the CPU's widest SIMD units.
+    #[allow(clippy::too_many_arguments)]
+    fn chunk_pass_lanes(
+        this: &mut ChunkScratch,
+        law: &ContactLaw,
+        pairs: &[(u32, u32)],
+        out: PairOutputs<'_, '_>,
+        state: &mut ChunkState,
+        p: &GrainView<'_>,
+        b: &Boundary,
+        dt: f64,
+        first: usize,
+    ) -> ChunkTally {
         let PairOutputs {
             history,
             mut records,
@@ -320,13 +338,13 @@ impl ChunkScratch {
         let n = p.position.len();
         let sums_len = sums.force.len();
         let sums_torque = &mut sums.torque[..sums_len];
-        let g = &mut *self.inputs;
+        let g = &mut *this.inputs;
         // 1. which pairs touch (and, for a law with a reach, which formed contacts still
         //    hold a neck): their indices are packed, overlapping pairs first
         let (touching, m, now) = if law.reaches() {
-            detect_with_reach(g, &mut self.slot, law, pairs, history, p, b)
+            detect_with_reach(g, &mut this.slot, law, pairs, history, p, b)
         } else {
-            let (m, now) = detect(g, &mut self.slot, pairs, p, b);
+            let (m, now) = detect(g, &mut this.slot, pairs, p, b);
             (m, m, now)
         };
         if let Some(r) = records.as_mut() {
@@ -350,12 +368,12 @@ impl ChunkScratch {
         state.touching_mask = now;
         state.touching = m as u32;
         // 3. touching pairs: gather the grains' state and the springs lane by lane ...
-        let ch = &mut *self.chunk;
+        let ch = &mut *this.chunk;
         ch.len = m;
         ch.necks = m - touching;
         let keeps_memory = law.memory_len() > 0;
         for c in 0..m {
-            let k = self.slot[c] as usize;
+            let k = this.slot[c] as usize;
             let (i, j) = pairs[k];
             let (iu, ju) = (i as usize, j as usize);
             // true since step 1; said again here so that the compiler drops the per-array checks
@@ -446,7 +464,7 @@ impl ChunkScratch {
             ..Default::default()
         };
         for c in 0..m {
-            let k = self.slot[c] as usize;
+            let k = this.slot[c] as usize;
             let v = |x: &[Lanes; 3]| Vec3::new(x[0][c], x[1][c], x[2][c]);
             let h = &mut history[k];
             h.tangential = v(&ch.spring);

@@ -119,25 +119,30 @@ pub(crate) struct Found {
     pub(crate) non_finite: Option<usize>,
 }
 
-/// Update a run of grains: with `kick`, the closing half kick; with `drift`, the next step's
-/// opening half kick and drift, the wrap, and the drift check against `reference` (flat
-/// positions at the last list build, with the squared limit; `None`: not checked).
-pub(crate) fn update(
-    now: Now<'_>,
-    next: Next<'_>,
-    drive: &Drive<'_>,
-    (kick, drift): (bool, bool),
-    axes: &Axes,
-    reference: Option<(&[f64], f64)>,
-) -> Found {
-    match (kick, drift) {
-        (true, true) => run::<true, true>(now, next, drive, axes, reference),
-        (true, false) => run::<true, false>(now, next, drive, axes, reference),
-        (false, true) => run::<false, true>(now, next, drive, axes, reference),
-        (false, false) => run::<false, false>(now, next, drive, axes, reference),
+crate::lane_kernel! {
+    /// Update a run of grains, `modes` = (kick, drift): with kick, the closing half kick;
+    /// with drift, the next step's opening half kick and drift, the wrap, and the drift check
+    /// against `reference` (flat positions at the last list build, with the squared limit;
+    /// `None`: not checked). Compiled for the CPU's widest SIMD units (`run` is inlined here).
+    pub(crate) fn update(
+        now: Now<'_>,
+        next: Next<'_>,
+        drive: &Drive<'_>,
+        modes: (bool, bool),
+        axes: &Axes,
+        reference: Option<(&[f64], f64)>,
+    ) -> Found {
+        match modes {
+            (true, true) => run::<true, true>(now, next, drive, axes, reference),
+            (true, false) => run::<true, false>(now, next, drive, axes, reference),
+            (false, true) => run::<false, true>(now, next, drive, axes, reference),
+            (false, false) => run::<false, false>(now, next, drive, axes, reference),
+        }
     }
 }
 
+// (inlined into each SIMD copy of `update`)
+#[inline(always)]
 fn run<const KICK: bool, const DRIFT: bool>(
     now: Now<'_>,
     next: Next<'_>,

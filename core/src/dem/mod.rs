@@ -4,13 +4,15 @@
 //! - [`contact`]: the contact-law slots (normal, damping, cohesion, tangential, rolling) as
 //!   trait objects, the per-contact work record, and the material-pair table.
 //! - [`contact_pass`]: one chunk of candidate pairs through geometry, contact law and write-back.
-//! - [`neighbor`]: cell-grid Verlet pair list with a skin; contact history survives rebuilds.
+//! - [`neighbor`]: Verlet pair list with a skin over a cell grid (`cell_grid`); contact
+//!   history survives rebuilds.
 //! - [`field`]: external fields and self-gravity (trait; plugins implement uniform, direct, tree).
 //! - [`boundary`]: open space, periodic box, planar and spherical walls.
 //! - [`simulation`]: the kick-drift-kick integrator with watchdogs (its per-grain kicks and
 //!   drifts run as lane loops, `lanes_update`).
-//! - [`team`]: the persistent thread team that runs each step's parallel phases (which member
-//!   does which grain block: `block_schedule`).
+//! - `team` (crate-private): the persistent thread team that runs each step's parallel pass,
+//!   its `Disjoint` output slices and its work-stealing claim protocol (which member does which
+//!   grain block, and the work chunks' cost model: `block_schedule`).
 //! - [`io`]: LAMMPS data files (`atom_style sphere`) and CSV packings.
 //! - [`probe`]: the two-sphere collision probe; [`pull`]: the quasi-static pull probe
 //!   (loading and unloading at imposed separation, for adhesive laws).

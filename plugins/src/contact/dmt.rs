@@ -31,10 +31,17 @@ impl CohesionModel for Dmt {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
+        dmt_cohesion_lanes(self, c)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `Dmt`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn dmt_cohesion_lanes(this: &Dmt, c: &mut ContactChunk) {
         let n = c.len;
         let (r, out) = (&c.effective_radius[..n], &mut c.cohesion[..n]);
         for q in 0..n {
-            out[q] = self.pull(r[q]);
+            out[q] = this.pull(r[q]);
         }
     }
 }

@@ -38,11 +38,7 @@ impl NormalModel for Hertz {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
-        let n = c.len;
-        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
-        for q in 0..n {
-            (f[q], k[q]) = self.spring(xi[q]);
-        }
+        hertz_normal_lanes(self, c)
     }
 
     /// t_c = 2 I ξ_max / v with I the Hertz time integral (energy conservation).
@@ -56,6 +52,17 @@ impl NormalModel for Hertz {
 
     fn hertz_stiffness(&self) -> Option<f64> {
         Some(self.stiffness)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `Hertz`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn hertz_normal_lanes(this: &Hertz, c: &mut ContactChunk) {
+        let n = c.len;
+        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
+        for q in 0..n {
+            (f[q], k[q]) = this.spring(xi[q]);
+        }
     }
 }
 

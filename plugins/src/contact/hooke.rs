@@ -28,11 +28,7 @@ impl NormalModel for Hooke {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
-        let n = c.len;
-        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
-        for q in 0..n {
-            (f[q], k[q]) = self.spring(xi[q]);
-        }
+        hooke_normal_lanes(self, c)
     }
 
     /// Half a period of the contact oscillator, π sqrt(m*/k).
@@ -42,6 +38,17 @@ impl NormalModel for Hooke {
 
     fn power_law_exponent(&self) -> Option<f64> {
         Some(1.0)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `Hooke`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn hooke_normal_lanes(this: &Hooke, c: &mut ContactChunk) {
+        let n = c.len;
+        let (xi, f, k) = (&c.overlap[..n], &mut c.elastic[..n], &mut c.stiffness[..n]);
+        for q in 0..n {
+            (f[q], k[q]) = this.spring(xi[q]);
+        }
     }
 }
 

@@ -104,9 +104,16 @@ impl CohesionModel for Jkr {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
+        jkr_cohesion_lanes(self, c)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `Jkr`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn jkr_cohesion_lanes(this: &Jkr, c: &mut ContactChunk) {
         let n = c.len;
         for q in 0..n {
-            let (f, a) = self.pair(c.overlap[q], c.effective_radius[q]);
+            let (f, a) = this.pair(c.overlap[q], c.effective_radius[q]);
             c.cohesion[q] = f;
             c.contact_radius[q] = a;
         }

@@ -29,10 +29,17 @@ impl DampingModel for LinearDashpot {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
+        linear_dashpot_damping_lanes(self, c)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `LinearDashpot`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn linear_dashpot_damping_lanes(this: &LinearDashpot, c: &mut ContactChunk) {
         let n = c.len;
         let (rate, out) = (&c.overlap_rate[..n], &mut c.damping[..n]);
         for q in 0..n {
-            out[q] = self.dashpot(rate[q]);
+            out[q] = this.dashpot(rate[q]);
         }
     }
 }

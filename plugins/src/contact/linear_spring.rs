@@ -92,6 +92,13 @@ impl TangentialModel for LinearSpring {
 
     /// [`LinearSpring::step`] lane by lane.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        linear_spring_tangential_lanes(self, c, dt)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `LinearSpring`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn linear_spring_tangential_lanes(this: &LinearSpring, c: &mut ContactChunk, dt: f64) {
         let n = c.len;
         let ContactChunk {
             normal,
@@ -110,11 +117,11 @@ impl TangentialModel for LinearSpring {
         let [tx, ty, tz] = tangential;
         let (tx, ty, tz) = (&mut tx[..n], &mut ty[..n], &mut tz[..n]);
         for q in 0..n {
-            let (f, u) = self.step(
+            let (f, u) = this.step(
                 [sx[q], sy[q], sz[q]],
                 [nx[q], ny[q], nz[q]],
                 [vx[q], vy[q], vz[q]],
-                self.cap.value(rep[q], coh[q]),
+                this.cap.value(rep[q], coh[q]),
                 dt,
             );
             [tx[q], ty[q], tz[q]] = f;

@@ -61,16 +61,7 @@ impl DampingModel for Restitution {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
-        let n = c.len;
-        let (m, k, rate) = (
-            &c.effective_mass[..n],
-            &c.stiffness[..n],
-            &c.overlap_rate[..n],
-        );
-        let out = &mut c.damping[..n];
-        for q in 0..n {
-            out[q] = self.dashpot(m[q], k[q], rate[q]);
-        }
+        restitution_damping_lanes(self, c)
     }
 
     fn prepare(&mut self, normal: &dyn NormalModel) -> Result<(), String> {
@@ -83,6 +74,22 @@ impl DampingModel for Restitution {
         }
         self.damping_factor = damping_factor_for(p, e)?;
         Ok(())
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `Restitution`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn restitution_damping_lanes(this: &Restitution, c: &mut ContactChunk) {
+        let n = c.len;
+        let (m, k, rate) = (
+            &c.effective_mass[..n],
+            &c.stiffness[..n],
+            &c.overlap_rate[..n],
+        );
+        let out = &mut c.damping[..n];
+        for q in 0..n {
+            out[q] = this.dashpot(m[q], k[q], rate[q]);
+        }
     }
 }
 

@@ -30,10 +30,17 @@ impl CohesionModel for SanchezScheeres {
     }
 
     fn apply(&self, c: &mut ContactChunk) {
+        sanchez_scheeres_cohesion_lanes(self, c)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `SanchezScheeres`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn sanchez_scheeres_cohesion_lanes(this: &SanchezScheeres, c: &mut ContactChunk) {
         let n = c.len;
         let (ri, rj, out) = (&c.radius_i[..n], &c.radius_j[..n], &mut c.cohesion[..n]);
         for q in 0..n {
-            out[q] = self.pull(ri[q], rj[q]);
+            out[q] = this.pull(ri[q], rj[q]);
         }
     }
 }

@@ -113,6 +113,13 @@ impl RollingModel for SpringLimit {
 
     /// [`SpringLimit::step`] lane by lane.
     fn apply(&self, c: &mut ContactChunk, dt: f64) {
+        spring_limit_rolling_lanes(self, c, dt)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The lane loop of `SpringLimit`'s `apply`, compiled for the CPU's widest SIMD units.
+    fn spring_limit_rolling_lanes(this: &SpringLimit, c: &mut ContactChunk, dt: f64) {
         let n = c.len;
         let ContactChunk {
             normal,
@@ -149,9 +156,9 @@ impl RollingModel for SpringLimit {
                 effective_radius: rs[q],
                 normal_stiffness: stiff[q],
                 rolling_inertia: inertia[q],
-                cap: self.cap.value(rep[q], coh[q]),
+                cap: this.cap.value(rep[q], coh[q]),
             };
-            let (torque, kept) = self.step([sx[q], sy[q], sz[q]], &inputs, dt);
+            let (torque, kept) = this.step([sx[q], sy[q], sz[q]], &inputs, dt);
             [ox[q], oy[q], oz[q]] = torque;
             [sx[q], sy[q], sz[q]] = kept;
         }
