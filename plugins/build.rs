@@ -122,7 +122,13 @@ fn derivatives(order: usize, out: &mut String) {
         "/// Derivatives of 1/r of order {order} ({len} terms), written out."
     )
     .unwrap();
-    writeln!(out, "#[allow(clippy::all)]\npub fn derivatives_{order}<T: Lane>(r: [T; 3], out: &mut [T]) {{\n{body}}}\n").unwrap();
+    // (the lane orders are inlined into their dispatched passes, `lane_pass`)
+    let inline = if order <= MAX_LANE_ORDER {
+        "#[inline(always)]\n"
+    } else {
+        ""
+    };
+    writeln!(out, "#[allow(clippy::all)]\n{inline}pub fn derivatives_{order}<T: Lane>(r: [T; 3], out: &mut [T]) {{\n{body}}}\n").unwrap();
 }
 
 /// The one-way M2L kernel of `order` into a sink: L[k] += Σ_n (−1)^|n| M[n] D[n+k], generic
@@ -160,7 +166,13 @@ fn m2l_sink(order: usize, out: &mut String) {
         "/// One-way M2L of order {order} ({len} terms) into a sink, written out."
     )
     .unwrap();
-    writeln!(out, "#[allow(clippy::all)]\npub fn m2l_sink_{order}<T: Lane>(d: &[T], m: &[T], l: &mut [T]) {{\n{body}}}\n").unwrap();
+    writeln!(out, "#[allow(clippy::all)]\n#[inline(always)]\npub fn m2l_sink_{order}<T: Lane>(d: &[T], m: &[T], l: &mut [T]) {{\n{body}}}\n").unwrap();
+}
+
+/// One eight-lane pass of `order` (derivatives, then the one-way M2L into the sink's lanes) as
+/// a `lane_kernel!`: compiled for AVX2 / AVX-512 and chosen at run time.
+fn lane_pass(order: usize, out: &mut String) {
+    writeln!(out, "talus_core::lane_kernel! {{\n    /// Eight lanes of order {order}: D(R), then L += M2L(D, M).\n    #[allow(clippy::all)]\n    pub fn lane_pass_{order}(r: [F64x8; 3], d: &mut [F64x8], m: &[F64x8], l: &mut [F64x8]) {{\n        derivatives_{order}::<F64x8>(r, d);\n        m2l_sink_{order}::<F64x8>(d, m, l);\n    }}\n}}\n").unwrap();
 }
 
 fn main() {
@@ -170,12 +182,13 @@ fn main() {
         "/// Highest order with written-out kernels.\npub const MAX_ORDER: usize = {MAX_ORDER};\n"
     )
     .unwrap();
-    writeln!(out, "use super::Lane;\n").unwrap();
+    writeln!(out, "use super::{{F64x8, Lane}};\n").unwrap();
     for order in 1..=MAX_ORDER {
         m2l(order, &mut out);
         derivatives(order, &mut out);
         if order <= MAX_LANE_ORDER {
             m2l_sink(order, &mut out);
+            lane_pass(order, &mut out);
         }
     }
     let arms = |top: usize, f: &dyn Fn(usize) -> String| -> String {
@@ -185,17 +198,14 @@ fn main() {
     };
     let m2l_arms = arms(MAX_ORDER, &|p| format!("m2l_{p}"));
     let d_arms = arms(MAX_ORDER, &|p| format!("derivatives_{p}::<f64>"));
-    let lane_arms = arms(MAX_LANE_ORDER, &|p| {
-        format!("(derivatives_{p}::<F64x8>, m2l_sink_{p}::<F64x8>)")
-    });
+    let lane_arms = arms(MAX_LANE_ORDER, &|p| format!("lane_pass_{p}"));
     writeln!(out, "/// A mutual M2L kernel: (D, M_A, L_A, M_B, L_B).\npub type M2l = fn(&[f64], &[f64], &mut [f64], &[f64], &mut [f64]);").unwrap();
     writeln!(
         out,
         "/// A derivatives kernel: (R, D).\npub type Derivatives = fn([f64; 3], &mut [f64]);"
     )
     .unwrap();
-    writeln!(out, "/// Eight-lane kernels: derivatives (R, D) and one-way M2L (D, M, L).\npub type LaneKernels = (fn([F64x8; 3], &mut [F64x8]), fn(&[F64x8], &[F64x8], &mut [F64x8]));").unwrap();
-    writeln!(out, "use super::F64x8;").unwrap();
+    writeln!(out, "/// An eight-lane pass: derivatives D(R), then L += M2L(D, M): (R, D, M, L).\npub type LaneKernels = fn([F64x8; 3], &mut [F64x8], &[F64x8], &mut [F64x8]);").unwrap();
     writeln!(out, "/// The written-out M2L of `order`, if generated.\npub fn m2l_kernel(order: usize) -> Option<M2l> {{\n    match order {{\n{m2l_arms}        _ => None,\n    }}\n}}\n").unwrap();
     writeln!(out, "/// The written-out derivatives of `order`, if generated.\npub fn derivatives_kernel(order: usize) -> Option<Derivatives> {{\n    match order {{\n{d_arms}        _ => None,\n    }}\n}}\n").unwrap();
     writeln!(out, "/// The eight-lane kernels of `order`, if generated.\npub fn lane_kernels(order: usize) -> Option<LaneKernels> {{\n    match order {{\n{lane_arms}        _ => None,\n    }}\n}}").unwrap();

@@ -169,8 +169,8 @@ impl Tables {
         tables
     }
 
-    /// The eight-lane kernels of this order (derivatives, one-way M2L into a sink), when
-    /// generated.
+    /// The eight-lane pass of this order (derivatives, then the one-way M2L into a sink),
+    /// dispatched to the CPU's widest SIMD units, when generated.
     pub fn lane_kernels(&self) -> Option<generated::LaneKernels> {
         generated::lane_kernels(self.order)
     }
@@ -285,6 +285,7 @@ impl Tables {
     }
 
     /// Add the moments of `m` at offset `d` from the centre: M_n += m d^n / n!.
+    #[inline]
     pub fn add_point(&self, m: f64, d: [f64; 3], scratch: &mut [f64], moments: &mut [f64]) {
         self.powers(d, scratch);
         for (mom, p) in moments.iter_mut().zip(scratch.iter()) {
@@ -295,6 +296,7 @@ impl Tables {
     /// M2M or L2L by the shift t: with `down = false`, out_n += Σ_{k≤n} a_k t^{n−k}/(n−k)!
     /// (multipoles, t = child − parent); with `down = true`, out_k += Σ_{n≥k} a_n t^{n−k}/(n−k)!
     /// (locals, t = child − parent).
+    #[inline]
     pub fn shift(&self, a: &[f64], t: [f64; 3], down: bool, scratch: &mut [f64], out: &mut [f64]) {
         self.powers(t, scratch);
         for &(big, small, diff) in &self.shift {
@@ -357,6 +359,7 @@ impl Tables {
     }
 
     /// The gradient ∇ψ at offset `e` from a local expansion's centre, and ψ itself.
+    #[inline]
     pub fn evaluate(&self, l: &[f64], e: [f64; 3], scratch: &mut [f64]) -> ([f64; 3], f64) {
         self.powers(e, scratch);
         let mut grad = [0.0; 3];
@@ -445,7 +448,7 @@ mod tests {
             t.m2l_by_table(&slow, (&m_a, &mut la2), (&m_b, &mut lb2));
             assert!(close(&la, &la2) && close(&lb, &lb2), "M2L of order {p}");
             // the eight-lane kernels, one lane filled, against the one-way table loop
-            if let Some((lane_d, lane_m2l)) = t.lane_kernels() {
+            if let Some(pass) = t.lane_kernels() {
                 let mut rl = [F64x8([1.0; 8]), F64x8::default(), F64x8::default()];
                 let mut ml = vec![F64x8::default(); n];
                 for axis in 0..3 {
@@ -455,8 +458,7 @@ mod tests {
                     v.0[3] = x;
                 }
                 let (mut dl, mut ll) = (vec![F64x8::default(); n], vec![F64x8::default(); n]);
-                lane_d(rl, &mut dl);
-                lane_m2l(&dl, &ml, &mut ll);
+                pass(rl, &mut dl, &ml, &mut ll);
                 let mut one_way = vec![0.0; n];
                 t.m2l_sink_by_table(&slow, &m_b, &mut one_way);
                 let lane3: Vec<f64> = ll.iter().map(|v| v.0[3]).collect();

@@ -238,37 +238,7 @@ impl Octree {
     /// Multipoles of the leaves from their grains, then of every parent from its children
     /// (cells are stored parents first, so a reverse sweep sees children before parents).
     fn upward(&mut self, tab: &Tables) {
-        let n = tab.len();
-        let mut scratch = vec![0.0; n];
-        let mut m = vec![0.0; n];
-        for id in (0..self.cells.len()).rev() {
-            let c = self.cells[id];
-            m.fill(0.0);
-            if c.is_leaf() {
-                for k in c.start..c.end {
-                    let s = &self.src;
-                    let d = [
-                        s.x[k] - c.centre[0],
-                        s.y[k] - c.centre[1],
-                        s.z[k] - c.centre[2],
-                    ];
-                    tab.add_point(s.m[k], d, &mut scratch, &mut m);
-                }
-            } else {
-                for ch in c.children() {
-                    let z = self.cells[ch].centre;
-                    let t = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
-                    tab.shift(
-                        &self.multipoles[ch * n..(ch + 1) * n],
-                        t,
-                        false,
-                        &mut scratch,
-                        &mut m,
-                    );
-                }
-            }
-            self.multipoles[id * n..(id + 1) * n].copy_from_slice(&m);
-        }
+        upward_lanes(self, tab)
     }
 }
 
@@ -374,39 +344,7 @@ impl Octree {
     /// Local expansions passed down to the leaves and evaluated at their grains: the far-field
     /// ∇ψ and ψ per grain, in tree order.
     fn downward(&mut self, tab: &Tables) -> Vec<[f64; 4]> {
-        let n = tab.len();
-        let mut scratch = vec![0.0; n];
-        let mut out = vec![[0.0; 4]; self.order.len()];
-        for id in 0..self.cells.len() {
-            let c = self.cells[id];
-            if c.is_leaf() {
-                let l = &self.locals[id * n..(id + 1) * n];
-                for (k, slot) in out.iter_mut().enumerate().take(c.end).skip(c.start) {
-                    let s = &self.src;
-                    let e = [
-                        s.x[k] - c.centre[0],
-                        s.y[k] - c.centre[1],
-                        s.z[k] - c.centre[2],
-                    ];
-                    let (grad, psi) = tab.evaluate(l, e, &mut scratch);
-                    *slot = [grad[0], grad[1], grad[2], psi];
-                }
-                continue;
-            }
-            for ch in c.children() {
-                let z = self.cells[ch].centre;
-                let shift = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
-                let (parent, child) = self.locals.split_at_mut(ch * n);
-                tab.shift(
-                    &parent[id * n..(id + 1) * n],
-                    shift,
-                    true,
-                    &mut scratch,
-                    &mut child[..n],
-                );
-            }
-        }
-        out
+        downward_lanes(self, tab)
     }
 
     /// The near field: every leaf gathers the grains of its direct partners (those of its
@@ -445,6 +383,82 @@ impl Octree {
                 let cell = &self.cells[c];
                 add_near_sums(buffer, &grains, cell.start..cell.end, eps2 as f32, mine);
             });
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The body of `Octree::upward`, compiled for the CPU's widest SIMD units.
+    fn upward_lanes(this: &mut Octree, tab: &Tables) {
+        let n = tab.len();
+        let mut scratch = vec![0.0; n];
+        let mut m = vec![0.0; n];
+        for id in (0..this.cells.len()).rev() {
+            let c = this.cells[id];
+            m.fill(0.0);
+            if c.is_leaf() {
+                for k in c.start..c.end {
+                    let s = &this.src;
+                    let d = [
+                        s.x[k] - c.centre[0],
+                        s.y[k] - c.centre[1],
+                        s.z[k] - c.centre[2],
+                    ];
+                    tab.add_point(s.m[k], d, &mut scratch, &mut m);
+                }
+            } else {
+                for ch in c.children() {
+                    let z = this.cells[ch].centre;
+                    let t = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
+                    tab.shift(
+                        &this.multipoles[ch * n..(ch + 1) * n],
+                        t,
+                        false,
+                        &mut scratch,
+                        &mut m,
+                    );
+                }
+            }
+            this.multipoles[id * n..(id + 1) * n].copy_from_slice(&m);
+        }
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The body of `Octree::downward`, compiled for the CPU's widest SIMD units.
+    fn downward_lanes(this: &mut Octree, tab: &Tables) -> Vec<[f64; 4]> {
+        let n = tab.len();
+        let mut scratch = vec![0.0; n];
+        let mut out = vec![[0.0; 4]; this.order.len()];
+        for id in 0..this.cells.len() {
+            let c = this.cells[id];
+            if c.is_leaf() {
+                let l = &this.locals[id * n..(id + 1) * n];
+                for (k, slot) in out.iter_mut().enumerate().take(c.end).skip(c.start) {
+                    let s = &this.src;
+                    let e = [
+                        s.x[k] - c.centre[0],
+                        s.y[k] - c.centre[1],
+                        s.z[k] - c.centre[2],
+                    ];
+                    let (grad, psi) = tab.evaluate(l, e, &mut scratch);
+                    *slot = [grad[0], grad[1], grad[2], psi];
+                }
+                continue;
+            }
+            for ch in c.children() {
+                let z = this.cells[ch].centre;
+                let shift = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
+                let (parent, child) = this.locals.split_at_mut(ch * n);
+                tab.shift(
+                    &parent[id * n..(id + 1) * n],
+                    shift,
+                    true,
+                    &mut scratch,
+                    &mut child[..n],
+                );
+            }
+        }
+        out
     }
 }
 
@@ -507,7 +521,7 @@ fn partners_by_cell(pairs: &[(u32, u32)], cells: usize) -> Vec<Vec<u32>> {
 /// into the lanes (a short last pass is padded with massless sources at unit distance), the
 /// kernels run once per pass, and the lanes are summed into `local` in lane order.
 fn m2l_in_lanes(
-    (derivatives, m2l): LaneKernels,
+    pass: LaneKernels,
     n: usize,
     list: &[u32],
     offset: &dyn Fn(u32) -> [f64; 3],
@@ -529,8 +543,7 @@ fn m2l_in_lanes(
         for (t, mk) in m.iter_mut().enumerate() {
             *mk = F64x8(std::array::from_fn(|k| multipoles[rows[k] + t]));
         }
-        derivatives(r, &mut d);
-        m2l(&d, &m, &mut acc);
+        pass(r, &mut d, &m, &mut acc);
     }
     for (l, a) in local.iter_mut().zip(&acc) {
         *l += a.0.iter().sum::<f64>();

@@ -231,6 +231,7 @@ impl FarList {
     /// Σ over the nodes of the monopole and (if `quadrupole`) quadrupole acceleration at `x`,
     /// without the factor G: with s = x − com, a = −M s/|s|³ + Q s/|s|⁵ − (5/2)(sᵀQs) s/|s|⁷.
     /// Fixed accumulator lanes keep the summation order independent of threads.
+    #[inline]
     fn sum(&self, x: &Vec3, quadrupole: bool) -> Vec3 {
         const L: usize = 4;
         let (mut ax, mut ay, mut az) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
@@ -328,12 +329,27 @@ impl Tree {
                 stack.extend(w.children[c].iter().rev());
             }
         }
+        leaf_sums(far, near, members, p, [g, e2], self.quadrupole)
+    }
+}
+
+talus_core::lane_kernel! {
+    /// Every member's acceleration from the leaf's interaction list: its far nodes and its
+    /// near grains (`constants` = [G, ε²]), compiled for the CPU's widest SIMD units.
+    fn leaf_sums(
+        far: &FarList,
+        near: &Sources,
+        members: &[usize],
+        p: &Particles,
+        constants: [f64; 2],
+        quadrupole: bool,
+    ) -> Vec<(usize, Vec3)> {
+        let [g, e2] = constants;
         members
             .iter()
             .map(|&i| {
                 let x = p.position[i];
-                let a =
-                    far.sum(&x, self.quadrupole) * g + pair_sum(near, 0..near.x.len(), &x, g, e2);
+                let a = far.sum(&x, quadrupole) * g + pair_sum(near, 0..near.x.len(), &x, g, e2);
                 (i, a)
             })
             .collect()
