@@ -64,10 +64,11 @@ pub enum Command {
         /// The experiment's output directory.
         dir: PathBuf,
     },
-    /// Redraw an experiment directory's figures from its results with the current plotting
-    /// code (only the PNG/SVG figures are rewritten).
+    /// Redraw the figures of an experiment's, a lab run's or a lab calibration's output
+    /// directory from its results with the current plotting code (only the PNG/SVG figures
+    /// are rewritten).
     Replot {
-        /// The experiment's output directory.
+        /// The output directory (of `talus run` or `talus lab`).
         dir: PathBuf,
     },
     /// Validate an experiment config without running it, and print what it implies.
@@ -287,6 +288,10 @@ pub fn main() -> ExitCode {
         return ExitCode::from(3);
     }
     let cli = Cli::parse();
+    if let Err(e) = talus_core::simd::env_cap() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match &cli.command {
         Command::Plugins { json, markdown } => Ok(if *json {
             plugins_cmd::plugins_json()

@@ -4,7 +4,7 @@
 //! lowest demand (dark) to the highest (yellow), the most demanding point of each map
 //! marked; PNG and SVG.
 
-use crate::plot::{atomically, register_font};
+use crate::plot::{atomically, register_font, write_png};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -70,26 +70,18 @@ pub fn write_maps(dir: &Path, mesh: &BodyMesh, demand: &[f64], label: &str) -> R
         };
         let title = format!("{label}, {}", map.title);
         let stem = dir.join(map.stem);
-        for ext in ["svg", "png"] {
-            let path = stem.with_extension(ext);
-            atomically(&path, |tmp| {
-                if ext == "svg" {
-                    draw(
-                        SVGBackend::new(tmp, map.size).into_drawing_area(),
-                        &cells,
-                        &title,
-                        map,
-                    )
-                } else {
-                    draw(
-                        BitMapBackend::new(tmp, map.size).into_drawing_area(),
-                        &cells,
-                        &title,
-                        map,
-                    )
-                }
-            })?;
-        }
+        atomically(&stem.with_extension("svg"), |tmp| {
+            draw(
+                SVGBackend::new(tmp, map.size).into_drawing_area(),
+                &cells,
+                &title,
+                map,
+                1,
+            )
+        })?;
+        write_png(&stem.with_extension("png"), map.size, |area, scale| {
+            draw(area, &cells, &title, map, scale)
+        })?;
     }
     Ok(())
 }
@@ -276,12 +268,17 @@ fn push_surface_quarters(cells: &mut Vec<Cell>, square: [LonLat; 4], value: [f64
     }
 }
 
+/// Draw one map with every length (fonts, margins, strokes, markers) multiplied by `scale`,
+/// the supersampling factor of the bitmap (1 for SVG).
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     cells: &[Cell],
     title: &str,
     map: &Map,
+    scale: u32,
 ) -> Result<(), String> {
+    let px = |n: u32| n * scale;
+    let pxi = |n: i32| n * scale as i32;
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (lo, hi) = cells
@@ -300,23 +297,27 @@ fn draw<DB: DrawingBackend>(
             (-extent..extent, -extent..extent)
         }
     };
-    let (title_area, plot_area) = root.split_vertically(56);
+    let (title_area, plot_area) = root.split_vertically(px(56));
     title_area
-        .draw(&Text::new(title.to_string(), (12, 8), ("sans-serif", 15)))
+        .draw(&Text::new(
+            title.to_string(),
+            (pxi(12), pxi(8)),
+            ("sans-serif", px(15)),
+        ))
         .map_err(e)?;
     title_area
         .draw(&Text::new(
             format!(
                 "cohesion demanded at the nodes: {lo:.4} (dark) to {hi:.4} (yellow); x: the highest"
             ),
-            (12, 30),
-            ("sans-serif", 13),
+            (pxi(12), pxi(30)),
+            ("sans-serif", px(13)),
         ))
         .map_err(e)?;
     let mut chart = ChartBuilder::on(&plot_area)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(48)
+        .margin(px(12))
+        .x_label_area_size(px(40))
+        .y_label_area_size(px(48))
         .build_cartesian_2d(x_range, y_range)
         .map_err(e)?;
     chart
@@ -324,6 +325,10 @@ fn draw<DB: DrawingBackend>(
         .disable_mesh()
         .x_desc(map.labels[0])
         .y_desc(map.labels[1])
+        .label_style(("sans-serif", px(12)))
+        .axis_desc_style(("sans-serif", px(12)))
+        .axis_style(BLACK.stroke_width(px(1)))
+        .set_all_tick_mark_size(px(5))
         .draw()
         .map_err(e)?;
     let span = (hi - lo).max(1e-300);
@@ -336,7 +341,7 @@ fn draw<DB: DrawingBackend>(
     if let Some(c) = cells.iter().max_by(|a, b| a.value.total_cmp(&b.value)) {
         let (x, y) = c.node;
         chart
-            .draw_series([Cross::new((x, y), 8, RED.stroke_width(2))])
+            .draw_series([Cross::new((x, y), pxi(8), RED.stroke_width(px(2)))])
             .map_err(e)?;
     }
     root.present().map_err(e)

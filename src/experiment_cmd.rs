@@ -88,10 +88,14 @@ pub fn resume(dir: &Path) -> Result<String, CmdError> {
 /// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
 /// `peaks_vs_bounds`, PNG and SVG) from its `config.toml`, `run_K/result.json` and
 /// `run_K/series.csv` with the current plotting code, so that figures written by an older
-/// binary match today's; or a lab calibration's `calibration` figure from its summary. Only
-/// the figures are rewritten; a case without a result is left out and named.
+/// binary match today's; or a lab calibration's `calibration` figure from its summary; or a
+/// lab run's stress-strain and π-plane figures from its summary and curves. Only the figures
+/// are rewritten; a case without a result is left out and named.
 pub fn replot(dir: &Path) -> Result<String, CmdError> {
     if let Some(text) = replot_lab_calibration(dir)? {
+        return Ok(text);
+    }
+    if let Some(text) = crate::lab_cmd::replot_tests(dir)? {
         return Ok(text);
     }
     let cfg = stored_experiment(dir)?;

@@ -2,13 +2,14 @@
 //! criteria, `summary.json` and the plots (stress-strain, volumetric, π plane).
 
 use crate::experiment_cmd::CmdError;
+use crate::lab_plots::PlottedTest;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
 use talus_core::io::write_atomic;
 use talus_core::lab::config::LabConfig;
 use talus_core::lab::fit::fit;
-use talus_core::lab::run::{TestResult, run_test};
+use talus_core::lab::run::{CurveRow, TestResult, run_test};
 use talus_core::stress::PrincipalStresses;
 
 /// `talus lab CONFIG [--out DIR] [--set k=v] [--json]`.
@@ -60,11 +61,12 @@ pub fn run(
         std::fs::create_dir_all(&dir)
             .map_err(|e| CmdError::Run(format!("{}: {e}", dir.display())))?;
         for r in done {
-            write_curve(&dir.join(curve_name(r)), r)?;
+            write_curve(&dir.join(curve_name(&r.kind, r.confining)), r)?;
         }
         let summary = summary_json(&cfg, v, done);
         write_json(&dir.join("summary.json"), &summary)?;
-        crate::lab_plots::plots(&dir, &cfg, done, &summary).map_err(CmdError::Run)?;
+        let plotted: Vec<_> = done.iter().map(PlottedTest::of).collect();
+        crate::lab_plots::plots(&dir, &cfg, &plotted, &summary).map_err(CmdError::Run)?;
         summaries.push(summary);
     }
     let (summary, text) = if cfg.calibration {
@@ -224,12 +226,16 @@ fn run_jobs(cfg: &LabConfig, jobs: &[Job]) -> Vec<Result<TestResult, String>> {
     })
 }
 
-fn curve_name(r: &TestResult) -> String {
-    format!("{}_p{}.csv", r.kind, r.confining)
+/// The file name of a test's curve: `{kind}_p{confining}.csv`.
+fn curve_name(kind: &str, confining: f64) -> String {
+    format!("{kind}_p{confining}.csv")
 }
 
+/// The columns of a curve file, in order.
+const CURVE_HEADER: &str = "axial_strain,volumetric_strain,s1,s2,s3,porosity,coordination";
+
 fn write_curve(path: &Path, r: &TestResult) -> Result<(), CmdError> {
-    let mut s = String::from("axial_strain,volumetric_strain,s1,s2,s3,porosity,coordination\n");
+    let mut s = format!("{CURVE_HEADER}\n");
     for row in &r.curve {
         s += &format!(
             "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.4}\n",
@@ -389,4 +395,100 @@ fn report(summary: &serde_json::Value, path: &Path) -> String {
         );
     }
     s
+}
+
+/// A `talus lab` test directory (its `summary.json` lists `tests` and `fit`, its
+/// `config.toml` is the lab config it ran): the stress-strain, volumetric and π-plane figures
+/// redrawn from the summary and the curve files. `None` for any other directory.
+pub fn replot_tests(dir: &Path) -> Result<Option<String>, CmdError> {
+    let path = dir.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let summary: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CmdError::Run(format!("{}: {e}", path.display())))?;
+    let (Some(tests), true) = (summary["tests"].as_array(), summary["fit"].is_object()) else {
+        return Ok(None);
+    };
+    let cfg = LabConfig::load(&dir.join("config.toml"), &[])?;
+    let plotted = tests
+        .iter()
+        .enumerate()
+        .map(|(k, t)| plotted_test(dir, k, t))
+        .collect::<Result<Vec<_>, _>>()?;
+    crate::lab_plots::plots(dir, &cfg, &plotted, &summary).map_err(CmdError::Run)?;
+    Ok(Some(format!(
+        "redrew {} and {} ({} tests of a lab run)\n",
+        dir.join("stress_strain.png").display(),
+        dir.join("pi_plane.png").display(),
+        plotted.len()
+    )))
+}
+
+/// Test `k` of a lab summary, with its curve read back from its file in `dir`.
+fn plotted_test(dir: &Path, k: usize, t: &serde_json::Value) -> Result<PlottedTest, CmdError> {
+    let bad = |what: &str| {
+        CmdError::Run(format!(
+            "{}: tests[{k}]: {what}",
+            dir.join("summary.json").display()
+        ))
+    };
+    let kind = t["kind"]
+        .as_str()
+        .ok_or_else(|| bad("no kind"))?
+        .to_string();
+    let confining = t["confining"].as_f64().ok_or_else(|| bad("no confining"))?;
+    let peak: Vec<f64> = t["peak"]["sigma"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    let peak: [f64; 3] = peak
+        .try_into()
+        .map_err(|_| bad("peak.sigma is not three numbers"))?;
+    let curve = read_curve(&dir.join(curve_name(&kind, confining)))?;
+    Ok(PlottedTest {
+        kind,
+        confining,
+        peak,
+        curve,
+    })
+}
+
+/// A curve file written by `write_curve`.
+fn read_curve(path: &Path) -> Result<Vec<CurveRow>, CmdError> {
+    let err = |what: String| CmdError::Run(format!("{}: {what}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(CURVE_HEADER) {
+        return Err(err(format!("the first line is not `{CURVE_HEADER}`")));
+    }
+    lines
+        .enumerate()
+        .map(|(k, line)| {
+            let v: Vec<f64> = line
+                .split(',')
+                .map(str::parse)
+                .collect::<Result<_, _>>()
+                .map_err(|e| err(format!("line {}: {e}", k + 2)))?;
+            let [
+                axial_strain,
+                volumetric_strain,
+                s1,
+                s2,
+                s3,
+                porosity,
+                coordination,
+            ] = v[..]
+            else {
+                return Err(err(format!("line {}: {} columns, not 7", k + 2, v.len())));
+            };
+            Ok(CurveRow {
+                axial_strain,
+                volumetric_strain,
+                s: [s1, s2, s3],
+                porosity,
+                coordination,
+            })
+        })
+        .collect()
 }

@@ -4,8 +4,32 @@
 use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::path::Path;
 use talus_core::lab::config::LabConfig;
-use talus_core::lab::run::TestResult;
+use talus_core::lab::run::{CurveRow, TestResult};
 use talus_core::stress::PrincipalStresses;
+
+/// What the lab's figures show of one test: its name, its peak state and its curve.
+pub(crate) struct PlottedTest {
+    /// Test kind (`triaxial-compression`, ...).
+    pub kind: String,
+    /// Confining pressure (compressive magnitude, stress).
+    pub confining: f64,
+    /// The peak state σ1 ≥ σ2 ≥ σ3, tension positive (stress).
+    pub peak: [f64; 3],
+    /// The stress-strain curve.
+    pub curve: Vec<CurveRow>,
+}
+
+impl PlottedTest {
+    /// The figures' view of a finished test.
+    pub(crate) fn of(r: &TestResult) -> Self {
+        PlottedTest {
+            kind: r.kind.clone(),
+            confining: r.confining,
+            peak: r.peak.sigma,
+            curve: r.curve.clone(),
+        }
+    }
+}
 
 /// c(σ_yy) of every fitted criterion (markers) with the Rumpf estimate (dashed), and φ(σ_yy),
 /// from a calibration summary.
@@ -73,10 +97,10 @@ pub(crate) fn calibration_plot(path: &Path, top: &serde_json::Value) -> Result<(
 pub(crate) fn plots(
     out: &Path,
     cfg: &LabConfig,
-    done: &[TestResult],
+    done: &[PlottedTest],
     summary: &serde_json::Value,
 ) -> Result<(), String> {
-    let series = |y: &dyn Fn(&talus_core::lab::run::CurveRow) -> f64| -> Vec<Series> {
+    let series = |y: &dyn Fn(&CurveRow) -> f64| -> Vec<Series> {
         done.iter()
             .enumerate()
             .map(|(k, r)| Series {
@@ -120,7 +144,7 @@ pub(crate) fn plots(
 fn pi_plane(
     out: &Path,
     cfg: &LabConfig,
-    done: &[TestResult],
+    done: &[PlottedTest],
     summary: &serde_json::Value,
 ) -> Result<(), String> {
     // π-plane coordinates of a tension-positive state: x = (σ1 − σ3)/√2, y = (2σ2 − σ1 − σ3)/√6,
@@ -134,15 +158,16 @@ fn pi_plane(
     };
     let mut series = vec![Series {
         label: "peaks".into(),
-        points: done.iter().map(|r| to_pi(r.peak.sigma)).collect(),
+        points: done.iter().map(|r| to_pi(r.peak)).collect(),
         stroke: Stroke::Markers,
         color: 0,
     }];
     let p_mean = done
         .iter()
-        .map(|r| -(r.peak.sigma.iter().sum::<f64>()) / 3.0)
+        .map(|r| -(r.peak.iter().sum::<f64>()) / 3.0)
         .sum::<f64>()
         / done.len().max(1) as f64;
+    let mut fitted = Vec::new();
     for (k, c) in cfg.criteria.iter().enumerate() {
         let f = &summary["fit"][c.label()];
         let (Some(phi), Some(coh)) = (f["friction_angle_deg"].as_f64(), f["cohesion"].as_f64())
@@ -177,13 +202,14 @@ fn pi_plane(
                 (2.0 * u[1] - u[0] - u[2]) / 6f64.sqrt() / p_mean,
             ));
         }
-        series.push(Series {
-            label: format!("{} fit", c.label()),
+        fitted.push(Series {
+            label: c.label(),
             points: pts,
             stroke: Stroke::Thin,
             color: k + 1,
         });
     }
+    series.extend(merge_coinciding(fitted));
     write_figure(
         &out.join("pi_plane"),
         &[Panel {
@@ -195,4 +221,88 @@ fn pi_plane(
             series,
         }],
     )
+}
+
+/// The fitted yield curves (each labelled by its criterion) as series, those that coincide (every point within 1e-6, as
+/// when all peaks lie on one meridian and every fit passes through them) drawn once under
+/// one label naming them all, so that no curve hides another unsaid.
+fn merge_coinciding(fitted: Vec<Series>) -> Vec<Series> {
+    let same = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(p, q)| (p.0 - q.0).abs() < 1e-6 && (p.1 - q.1).abs() < 1e-6)
+    };
+    // each drawn curve with the criteria it stands for
+    let mut groups: Vec<(Vec<String>, Series)> = Vec::new();
+    for s in fitted {
+        match groups.iter_mut().find(|g| same(&g.1.points, &s.points)) {
+            Some(g) => g.0.push(s.label),
+            None => groups.push((vec![s.label.clone()], s)),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(labels, s)| Series {
+            label: merged_label(&labels),
+            ..s
+        })
+        .collect()
+}
+
+/// "X fit" for one label; for several with a common stem before " (", e.g.
+/// "Drucker-Prager (compression, extension) fits: one curve"; else the labels joined.
+fn merged_label(labels: &[String]) -> String {
+    if let [one] = labels {
+        return format!("{one} fit");
+    }
+    let split: Vec<Option<(&str, &str)>> = labels
+        .iter()
+        .map(|l| {
+            l.split_once(" (")
+                .map(|(a, b)| (a, b.trim_end_matches(')')))
+        })
+        .collect();
+    let stem = split[0].map(|s| s.0);
+    if stem.is_some() && split.iter().all(|s| s.map(|s| s.0) == stem) {
+        let kinds: Vec<&str> = split.iter().flatten().map(|s| s.1).collect();
+        return format!(
+            "{} ({}) fits: one curve",
+            stem.unwrap_or_default(),
+            kinds.join(", ")
+        );
+    }
+    format!("{} fits: one curve", labels.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Curves that coincide are drawn once under one label; a distinct one keeps its own.
+    #[test]
+    fn coinciding_fits_are_merged_and_named() {
+        let circle = vec![(1.0, 0.0), (0.0, 1.0)];
+        let curve = |label: &str, points: Vec<(f64, f64)>, color| Series {
+            label: label.into(),
+            points,
+            stroke: Stroke::Thin,
+            color,
+        };
+        let fitted = vec![
+            curve("Mohr-Coulomb", vec![(2.0, 0.0), (0.0, 2.0)], 1),
+            curve("Drucker-Prager (compression)", circle.clone(), 2),
+            curve("Drucker-Prager (extension)", circle.clone(), 3),
+        ];
+        let series = merge_coinciding(fitted);
+        let labels: Vec<&str> = series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "Mohr-Coulomb fit",
+                "Drucker-Prager (compression, extension) fits: one curve"
+            ]
+        );
+        assert_eq!(series[1].color, 2);
+    }
 }

@@ -316,18 +316,38 @@ where
 /// whole pixels, and a wide, slowly rising curve then shows bumps its data do not have).
 const SUPERSAMPLE: u32 = 3;
 
-/// Draw the panels at [`SUPERSAMPLE`] times `size` and average each block of pixels into an
-/// RGB image of `size`.
-fn supersampled(panels: &[Panel], size: (u32, u32)) -> Result<Vec<u8>, String> {
+/// Draw with `draw` at [`SUPERSAMPLE`] times `size` (it is given the drawing area and the
+/// factor, by which it multiplies every length it draws) and average each block of pixels
+/// into an RGB image of `size`.
+fn supersampled(
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>, u32) -> Result<(), String>,
+) -> Result<Vec<u8>, String> {
     let k = SUPERSAMPLE;
     let (w, h) = (size.0 * k, size.1 * k);
     let mut big = vec![0u8; (w * h * 3) as usize];
-    draw_all(
+    draw(
         BitMapBackend::with_buffer(&mut big, (w, h)).into_drawing_area(),
-        panels,
         k,
     )?;
     Ok(box_average(&big, w as usize, size, k as usize))
+}
+
+/// Write `path` (a PNG of `size` pixels) drawn by `draw` supersampled (see [`supersampled`]),
+/// atomically as [`atomically`] does.
+pub(crate) fn write_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>, u32) -> Result<(), String>,
+) -> Result<(), String> {
+    let pixels = supersampled(size, draw)?;
+    atomically(path, |tmp| {
+        let mut backend = BitMapBackend::new(tmp, size);
+        backend
+            .blit_bitmap((0, 0), size, &pixels)
+            .map_err(|e| e.to_string())?;
+        backend.present().map_err(|e| e.to_string())
+    })
 }
 
 /// Average `k`×`k` blocks of an RGB image `w` pixels wide into one of `size`.
@@ -362,14 +382,8 @@ pub fn write_figure(stem: &Path, panels: &[Panel]) -> Result<(), String> {
     atomically(&svg, |tmp| {
         draw_all(SVGBackend::new(tmp, size).into_drawing_area(), panels, 1)
     })?;
-    let pixels = supersampled(panels, size)?;
-    let png = stem.with_extension("png");
-    atomically(&png, |tmp| {
-        let mut backend = BitMapBackend::new(tmp, size);
-        backend
-            .blit_bitmap((0, 0), size, &pixels)
-            .map_err(|e| e.to_string())?;
-        backend.present().map_err(|e| e.to_string())
+    write_png(&stem.with_extension("png"), size, |area, k| {
+        draw_all(area, panels, k)
     })
 }
 

@@ -666,5 +666,53 @@ fn replot_redraws_an_experiment_directory_from_its_results() {
     let (code, text, err) = talus(&["replot", lab.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}\n{err}");
     assert_eq!(size(&lab.join("calibration.png")), (1120, 440));
+    // a lab run is redrawn from its summary, curves and config (its material beside it)
+    let quick = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results/lab-quick");
+    let run = dir.join("lab-run");
+    for (from, to) in [
+        ("materials", dir.join("materials")),
+        ("out-shell-c0", run.clone()),
+    ] {
+        std::fs::create_dir_all(&to).unwrap();
+        for e in std::fs::read_dir(quick.join(from)).unwrap() {
+            let e = e.unwrap().path();
+            if e.extension()
+                .is_some_and(|x| x == "toml" || x == "json" || x == "csv")
+            {
+                std::fs::copy(&e, to.join(e.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+    let (code, text, err) = talus(&["replot", run.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}\n{err}");
+    assert!(text.contains("5 tests of a lab run"), "{text}");
+    assert_eq!(size(&run.join("stress_strain.png")), (1120, 440));
+    assert_eq!(size(&run.join("pi_plane.png")), (560, 440));
+    // a curve that is not one: an error naming the file and the line
+    let curve = run.join("triaxial-compression_p0.1.csv");
+    let mut broken = std::fs::read_to_string(&curve).unwrap();
+    broken.push_str("1.0,2.0\n");
+    std::fs::write(&curve, broken).unwrap();
+    assert_fails_with(
+        &["replot", run.to_str().unwrap()],
+        &["triaxial-compression_p0.1.csv", "2 columns, not 7"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// An unknown `TALUS_SIMD` value is refused up front with the allowed values (exit 2), not
+/// silently ignored.
+#[test]
+fn unknown_simd_cap_is_refused() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["plugins"])
+        .env("TALUS_SIMD", "avx3")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("TALUS_SIMD=avx3") && err.contains("base, avx2 and avx512"),
+        "{err}"
+    );
 }

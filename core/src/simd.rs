@@ -63,12 +63,40 @@ pub fn level() -> Level {
     }
 }
 
-/// The level the environment allows (`TALUS_SIMD`), `Avx512` if unset or unknown.
+/// The level the environment allows (`TALUS_SIMD`), `Avx512` if unset; an unknown value
+/// caps nothing and is reported once on stderr (the CLI refuses it up front, see
+/// [`env_cap`]).
 fn cap_from_env() -> Level {
-    match std::env::var("TALUS_SIMD").as_deref() {
-        Ok("base") => Level::Base,
-        Ok("avx2") => Level::Avx2,
-        _ => Level::Avx512,
+    env_cap()
+        .unwrap_or_else(|e| {
+            eprintln!("talus: {e}; ignored");
+            None
+        })
+        .unwrap_or(Level::Avx512)
+}
+
+/// The cap `TALUS_SIMD` sets: `None` if unset or empty, an error naming the allowed values
+/// for anything but `base`, `avx2` or `avx512`.
+pub fn env_cap() -> Result<Option<Level>, String> {
+    match std::env::var("TALUS_SIMD") {
+        Err(std::env::VarError::NotPresent) => Ok(None),
+        Err(std::env::VarError::NotUnicode(v)) => Err(format!(
+            "TALUS_SIMD={v:?}: allowed values are base, avx2 and avx512"
+        )),
+        Ok(v) => parse_cap(&v),
+    }
+}
+
+/// A `TALUS_SIMD` value as a cap (`""` caps nothing).
+fn parse_cap(v: &str) -> Result<Option<Level>, String> {
+    match v {
+        "" => Ok(None),
+        "base" => Ok(Some(Level::Base)),
+        "avx2" => Ok(Some(Level::Avx2)),
+        "avx512" => Ok(Some(Level::Avx512)),
+        other => Err(format!(
+            "TALUS_SIMD={other}: allowed values are base, avx2 and avx512"
+        )),
     }
 }
 
@@ -130,6 +158,21 @@ macro_rules! lane_kernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The three names cap, empty caps nothing, and anything else is refused with the
+    /// allowed values.
+    #[test]
+    fn simd_caps_parse_and_unknown_values_are_refused() {
+        assert_eq!(parse_cap("base"), Ok(Some(Level::Base)));
+        assert_eq!(parse_cap("avx2"), Ok(Some(Level::Avx2)));
+        assert_eq!(parse_cap("avx512"), Ok(Some(Level::Avx512)));
+        assert_eq!(parse_cap(""), Ok(None));
+        let e = parse_cap("avx3").unwrap_err();
+        assert!(
+            e.contains("TALUS_SIMD=avx3") && e.contains("base, avx2 and avx512"),
+            "{e}"
+        );
+    }
 
     crate::lane_kernel! {
         /// A loop with a multiply-add per lane: equal bits at every level show that nothing
