@@ -8,7 +8,8 @@
 //! radius of the smallest sphere about the centre of mass that holds every grain of the cell;
 //! the relative force error then falls roughly as θ^p with the order p. The walk lists the
 //! cell pairs in one fixed order; the far field then runs per sink cell and the near field
-//! per leaf in parallel, each summing its partners in list order, so the result does not
+//! per leaf in parallel, each summing its partners in list order, and the upward and downward
+//! passes run depth by depth with the cells of one depth in parallel, so the result does not
 //! depend on the number of threads. The near sums run in single precision with double
 //! accumulation (`near`), which adds a relative force error of about 1e-6.
 
@@ -104,6 +105,11 @@ struct Octree {
     src: Sources,
     multipoles: Vec<f64>,
     locals: Vec<f64>,
+    /// the cells of each depth, root first: the build is breadth-first, so each depth's
+    /// cells are one stretch of the cell list
+    levels: Vec<std::ops::Range<usize>>,
+    /// each cell's parent (the root's is itself)
+    parent: Vec<usize>,
 }
 
 /// Octant of `x` about `c`, 0..8.
@@ -132,6 +138,8 @@ impl Octree {
             src: Sources::default(),
             multipoles: Vec::new(),
             locals: Vec::new(),
+            levels: Vec::new(),
+            parent: Vec::new(),
         };
         let mut boxes = vec![((lo + hi) * 0.5, size, 0u32)];
         let mut next = 0;
@@ -149,7 +157,49 @@ impl Octree {
         t.locals = vec![0.0; t.cells.len() * terms];
         t.measure_cells();
         t.list_leaves();
+        t.list_levels(boxes.iter().map(|b| b.2));
         t
+    }
+
+    /// The stretch of cells of each depth (`depths`: each cell's, in cell order, never
+    /// decreasing), and each cell's parent.
+    fn list_levels(&mut self, depths: impl Iterator<Item = u32>) {
+        let mut levels: Vec<std::ops::Range<usize>> = Vec::new();
+        for (id, depth) in depths.enumerate() {
+            match levels.get_mut(depth as usize) {
+                Some(level) => level.end = id + 1,
+                None => levels.push(id..id + 1),
+            }
+        }
+        self.levels = levels;
+        self.parent = (0..self.cells.len()).collect();
+        for (id, c) in self.cells.iter().enumerate() {
+            for ch in c.children() {
+                self.parent[ch] = id;
+            }
+        }
+    }
+
+    /// Every leaf's own stretch of `out` (one entry per grain in tree order), for the leaves
+    /// `leaves` in tree order.
+    fn leaf_stretches<'a, T>(
+        &self,
+        leaves: &[usize],
+        out: &'a mut [T],
+    ) -> Vec<(usize, &'a mut [T])> {
+        let mut rest = out;
+        let mut offset = 0;
+        let mut stretches = Vec::with_capacity(leaves.len());
+        for &c in leaves {
+            let cell = &self.cells[c];
+            let tail = std::mem::take(&mut rest);
+            let (_, from_leaf) = tail.split_at_mut(cell.start - offset);
+            let (mine, after) = from_leaf.split_at_mut(cell.end - cell.start);
+            stretches.push((c, mine));
+            rest = after;
+            offset = cell.end;
+        }
+        stretches
     }
 
     /// The leaves in tree order, and the run of them under every cell (a cell's grains are
@@ -235,10 +285,34 @@ impl Octree {
         }
     }
 
-    /// Multipoles of the leaves from their grains, then of every parent from its children
-    /// (cells are stored parents first, so a reverse sweep sees children before parents).
+    /// Multipoles of the leaves from their grains, then of every parent from its children:
+    /// depth by depth from the deepest, the cells of one depth in parallel (a cell's children
+    /// are all one depth below it), each summing its children in order, so the result does
+    /// not depend on the number of threads.
     fn upward(&mut self, tab: &Tables) {
-        upward_lanes(self, tab)
+        let n = tab.len();
+        let Octree {
+            cells,
+            src,
+            multipoles,
+            levels,
+            ..
+        } = self;
+        for level in levels.iter().rev() {
+            let (head, below) = multipoles.split_at_mut(level.end * n);
+            let below = &*below;
+            head[level.start * n..]
+                .par_chunks_mut(n)
+                .with_min_len(8)
+                .enumerate()
+                .for_each_init(
+                    || vec![0.0; n],
+                    |scratch, (k, m)| {
+                        let id = level.start + k;
+                        upward_cell(cells, src, id, below, level.end, tab, scratch, m)
+                    },
+                );
+        }
     }
 }
 
@@ -342,9 +416,47 @@ impl Octree {
     }
 
     /// Local expansions passed down to the leaves and evaluated at their grains: the far-field
-    /// ∇ψ and ψ per grain, in tree order.
+    /// ∇ψ and ψ per grain, in tree order. Depth by depth from the root's children, every
+    /// cell of a depth in parallel adds its parent's expansion to its own; then the leaves
+    /// evaluate theirs in parallel. Each sum is the same whatever the number of threads.
     fn downward(&mut self, tab: &Tables) -> Vec<[f64; 4]> {
-        downward_lanes(self, tab)
+        let n = tab.len();
+        let Octree {
+            cells,
+            locals,
+            levels,
+            parent,
+            ..
+        } = self;
+        for level in levels.iter().skip(1) {
+            let (above, rest) = locals.split_at_mut(level.start * n);
+            let above = &*above;
+            rest[..level.len() * n]
+                .par_chunks_mut(n)
+                .with_min_len(8)
+                .enumerate()
+                .for_each_init(
+                    || vec![0.0; n],
+                    |scratch, (k, local)| {
+                        let (id, p) = (level.start + k, parent[level.start + k]);
+                        let centres = [cells[id].centre, cells[p].centre];
+                        shift_down(centres, &above[p * n..(p + 1) * n], tab, scratch, local)
+                    },
+                );
+        }
+        let mut out = vec![[0.0; 4]; self.order.len()];
+        let (cells, src, locals) = (&self.cells, &self.src, &self.locals);
+        self.leaf_stretches(&self.leaves, &mut out)
+            .into_par_iter()
+            .with_min_len(4)
+            .for_each_init(
+                || vec![0.0; n],
+                |scratch, (c, mine)| {
+                    let l = &locals[c * n..(c + 1) * n];
+                    evaluate_leaf(&cells[c], src, l, tab, scratch, mine)
+                },
+            );
+        out
     }
 
     /// The near field: every leaf gathers the grains of its direct partners (those of its
@@ -361,20 +473,8 @@ impl Octree {
             .copied()
             .filter(|&c| first[c + 1] > first[c])
             .collect();
-        // every leaf's own stretch of `out` (the leaves tile the tree order)
-        let mut rest = out;
-        let mut offset = 0;
-        let mut jobs = Vec::with_capacity(leaves.len());
-        for &c in &leaves {
-            let cell = &self.cells[c];
-            let tail = std::mem::take(&mut rest);
-            let (_, from_leaf) = tail.split_at_mut(cell.start - offset);
-            let (mine, after) = from_leaf.split_at_mut(cell.end - cell.start);
-            jobs.push((c, mine));
-            rest = after;
-            offset = cell.end;
-        }
-        jobs.into_par_iter()
+        self.leaf_stretches(&leaves, out)
+            .into_par_iter()
             .for_each_init(NearBuffer::default, |buffer, (c, mine)| {
                 buffer.clear();
                 for range in &ranges[first[c]..first[c + 1]] {
@@ -387,78 +487,80 @@ impl Octree {
 }
 
 talus_core::lane_kernel! {
-    /// The body of `Octree::upward`, compiled for the CPU's widest SIMD units.
-    fn upward_lanes(this: &mut Octree, tab: &Tables) {
+    /// The multipole `m` of cell `id`: from its grains for a leaf, else from its children's
+    /// multipoles (`below`, which starts at cell `offset`), compiled for the CPU's widest
+    /// SIMD units.
+    #[allow(clippy::too_many_arguments)]
+    fn upward_cell(
+        cells: &[Cell],
+        s: &Sources,
+        id: usize,
+        below: &[f64],
+        offset: usize,
+        tab: &Tables,
+        scratch: &mut [f64],
+        m: &mut [f64],
+    ) {
         let n = tab.len();
-        let mut scratch = vec![0.0; n];
-        let mut m = vec![0.0; n];
-        for id in (0..this.cells.len()).rev() {
-            let c = this.cells[id];
-            m.fill(0.0);
-            if c.is_leaf() {
-                for k in c.start..c.end {
-                    let s = &this.src;
-                    let d = [
-                        s.x[k] - c.centre[0],
-                        s.y[k] - c.centre[1],
-                        s.z[k] - c.centre[2],
-                    ];
-                    tab.add_point(s.m[k], d, &mut scratch, &mut m);
-                }
-            } else {
-                for ch in c.children() {
-                    let z = this.cells[ch].centre;
-                    let t = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
-                    tab.shift(
-                        &this.multipoles[ch * n..(ch + 1) * n],
-                        t,
-                        false,
-                        &mut scratch,
-                        &mut m,
-                    );
-                }
+        let c = cells[id];
+        m.fill(0.0);
+        if c.is_leaf() {
+            for k in c.start..c.end {
+                let d = [
+                    s.x[k] - c.centre[0],
+                    s.y[k] - c.centre[1],
+                    s.z[k] - c.centre[2],
+                ];
+                tab.add_point(s.m[k], d, scratch, m);
             }
-            this.multipoles[id * n..(id + 1) * n].copy_from_slice(&m);
+        } else {
+            for ch in c.children() {
+                let z = cells[ch].centre;
+                let t = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
+                let at = (ch - offset) * n;
+                tab.shift(&below[at..at + n], t, false, scratch, m);
+            }
         }
     }
 }
 
 talus_core::lane_kernel! {
-    /// The body of `Octree::downward`, compiled for the CPU's widest SIMD units.
-    fn downward_lanes(this: &mut Octree, tab: &Tables) -> Vec<[f64; 4]> {
-        let n = tab.len();
-        let mut scratch = vec![0.0; n];
-        let mut out = vec![[0.0; 4]; this.order.len()];
-        for id in 0..this.cells.len() {
-            let c = this.cells[id];
-            if c.is_leaf() {
-                let l = &this.locals[id * n..(id + 1) * n];
-                for (k, slot) in out.iter_mut().enumerate().take(c.end).skip(c.start) {
-                    let s = &this.src;
-                    let e = [
-                        s.x[k] - c.centre[0],
-                        s.y[k] - c.centre[1],
-                        s.z[k] - c.centre[2],
-                    ];
-                    let (grad, psi) = tab.evaluate(l, e, &mut scratch);
-                    *slot = [grad[0], grad[1], grad[2], psi];
-                }
-                continue;
-            }
-            for ch in c.children() {
-                let z = this.cells[ch].centre;
-                let shift = [z[0] - c.centre[0], z[1] - c.centre[1], z[2] - c.centre[2]];
-                let (parent, child) = this.locals.split_at_mut(ch * n);
-                tab.shift(
-                    &parent[id * n..(id + 1) * n],
-                    shift,
-                    true,
-                    &mut scratch,
-                    &mut child[..n],
-                );
-            }
+    /// The local expansion of cell `id` completed with its parent's (`from`, shifted to the
+    /// cell's centre; `centres` are the cell and its parent's), compiled for the CPU's
+    /// widest SIMD units.
+    fn shift_down(
+        centres: [[f64; 3]; 2],
+        from: &[f64],
+        tab: &Tables,
+        scratch: &mut [f64],
+        local: &mut [f64],
+    ) {
+        let [z, c] = centres;
+        let shift = [z[0] - c[0], z[1] - c[1], z[2] - c[2]];
+        tab.shift(from, shift, true, scratch, local);
+    }
+}
+
+talus_core::lane_kernel! {
+    /// The far-field ∇ψ and ψ at the grains of leaf `c` from its local expansion `l`
+    /// (`out`: the leaf's grains in tree order), compiled for the CPU's widest SIMD units.
+    fn evaluate_leaf(
+        c: &Cell,
+        s: &Sources,
+        l: &[f64],
+        tab: &Tables,
+        scratch: &mut [f64],
+        out: &mut [[f64; 4]],
+    ) {
+        for (k, slot) in (c.start..c.end).zip(out.iter_mut()) {
+            let e = [
+                s.x[k] - c.centre[0],
+                s.y[k] - c.centre[1],
+                s.z[k] - c.centre[2],
+            ];
+            let (grad, psi) = tab.evaluate(l, e, scratch);
+            *slot = [grad[0], grad[1], grad[2], psi];
         }
-        out
     }
 }
 
