@@ -301,17 +301,10 @@ impl Octree {
         for level in levels.iter().rev() {
             let (head, below) = multipoles.split_at_mut(level.end * n);
             let below = &*below;
-            head[level.start * n..]
-                .par_chunks_mut(n)
-                .with_min_len(8)
-                .enumerate()
-                .for_each_init(
-                    || vec![0.0; n],
-                    |scratch, (k, m)| {
-                        let id = level.start + k;
-                        upward_cell(cells, src, id, below, level.end, tab, scratch, m)
-                    },
-                );
+            for_each_row(&mut head[level.start * n..], n, |k, m, scratch| {
+                let id = level.start + k;
+                upward_cell(cells, src, id, below, level.end, tab, scratch, m)
+            });
         }
     }
 }
@@ -431,18 +424,11 @@ impl Octree {
         for level in levels.iter().skip(1) {
             let (above, rest) = locals.split_at_mut(level.start * n);
             let above = &*above;
-            rest[..level.len() * n]
-                .par_chunks_mut(n)
-                .with_min_len(8)
-                .enumerate()
-                .for_each_init(
-                    || vec![0.0; n],
-                    |scratch, (k, local)| {
-                        let (id, p) = (level.start + k, parent[level.start + k]);
-                        let centres = [cells[id].centre, cells[p].centre];
-                        shift_down(centres, &above[p * n..(p + 1) * n], tab, scratch, local)
-                    },
-                );
+            for_each_row(&mut rest[..level.len() * n], n, |k, local, scratch| {
+                let (id, p) = (level.start + k, parent[level.start + k]);
+                let centres = [cells[id].centre, cells[p].centre];
+                shift_down(centres, &above[p * n..(p + 1) * n], tab, scratch, local)
+            });
         }
         let mut out = vec![[0.0; 4]; self.order.len()];
         let (cells, src, locals) = (&self.cells, &self.src, &self.locals);
@@ -484,6 +470,16 @@ impl Octree {
                 add_near_sums(buffer, &grains, cell.start..cell.end, eps2 as f32, mine);
             });
     }
+}
+
+/// `f(k, row, scratch)` for every row `k` of `rows` (rows of `n` coefficients, one per cell
+/// of a stretch of cells) in parallel, with one scratch row of `n` per worker; each row is
+/// written by one call only, so the result does not depend on the number of threads.
+fn for_each_row(rows: &mut [f64], n: usize, f: impl Fn(usize, &mut [f64], &mut [f64]) + Sync) {
+    rows.par_chunks_mut(n)
+        .with_min_len(8)
+        .enumerate()
+        .for_each_init(|| vec![0.0; n], |scratch, (k, row)| f(k, row, scratch));
 }
 
 talus_core::lane_kernel! {
