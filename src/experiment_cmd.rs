@@ -2,14 +2,15 @@
 //! in parallel, progress bars, `summary.json` and the plots.
 
 use crate::plot::{Panel, Series, Stroke, write_figure};
-use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use crate::ranks::Ranks;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use talus_core::error::ConfigError;
 use talus_core::experiment::builder::derive;
 use talus_core::experiment::config::ExperimentConfig;
 use talus_core::experiment::preflight::preflight;
-use talus_core::experiment::run::{RunResult, prepare_aggregate, run_case, run_dir};
+use talus_core::experiment::run::{Prepared, RunResult, prepare_aggregate, run_case, run_dir};
 use talus_core::io::{OutputLock, write_atomic};
 
 /// A failed command: bad input (exit 2) or a run that could not finish (exit 1).
@@ -77,12 +78,38 @@ fn stored_experiment(dir: &Path) -> Result<ExperimentConfig, CmdError> {
 }
 
 /// `talus resume DIR`.
+/// Under MPI (`mpirun -n K talus resume DIR`), rank 0 takes the lock and every rank resumes
+/// its own share of the cases, each from its checkpoint.
 pub fn resume(dir: &Path) -> Result<String, CmdError> {
+    let ranks = Ranks::join("talus resume").map_err(CmdError::Run)?;
     let cfg = stored_experiment(dir)?;
     preflight(&cfg).map_err(|e| e.in_file(dir.join("config.toml")))?;
-    let _lock =
-        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))?;
-    run_in(cfg, dir)
+    let _lock = on_root(&ranks, || {
+        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))
+    })?;
+    run_in(cfg, dir, &ranks)
+}
+
+/// Take a step that only rank 0 takes (the output lock, the stored config, the aggregate):
+/// rank 0 gets its value, the other ranks `None` once rank 0 succeeded, and every rank an
+/// error when it failed (rank 0 its own, the others one saying that rank 0 stopped).
+fn on_root<T>(
+    ranks: &Ranks,
+    step: impl FnOnce() -> Result<T, CmdError>,
+) -> Result<Option<T>, CmdError> {
+    if ranks.is_root() {
+        let r = step();
+        // the other ranks learn the outcome; rank 0 reports its own error as it is
+        let _ = ranks.after_root(r.as_ref().map(|_| ()).map_err(|e| e.to_string()));
+        return r.map(Some);
+    }
+    ranks.after_root(Ok(())).map_err(|e| {
+        CmdError::Run(format!(
+            "rank {}: stopped, because rank 0 failed: {e}",
+            ranks.rank()
+        ))
+    })?;
+    Ok(None)
 }
 
 /// `talus replot DIR`: redraw an experiment directory's figures (`spin_vs_time`,
@@ -180,16 +207,32 @@ fn keep_calibration(cfg: &ExperimentConfig, out: &Path) -> Result<(), CmdError> 
 }
 
 /// `talus run CONFIG`.
+///
+/// Under MPI (`mpirun -n K talus run CONFIG`, feature `mpi`) the ranks share the cases: see
+/// [`crate::ranks`].
 pub fn run(config: &Path, out: Option<&Path>, sets: &[String]) -> Result<String, CmdError> {
+    let ranks = Ranks::join("talus run").map_err(CmdError::Run)?;
     let cfg = ExperimentConfig::load(config, sets)?;
     preflight(&cfg).map_err(|e| e.in_file(config))?;
-    let (out, _lock) = claim_output(out, &cfg.name, &cfg.table, |dir| {
-        format!(
-            "{dir} already holds an experiment with a different config; its results would be reused. \
-             Use a new --out, delete the directory, or `talus resume {dir}` to continue it"
-        )
+    let claimed = on_root(&ranks, || {
+        claim_output(out, &cfg.name, &cfg.table, |dir| {
+            format!(
+                "{dir} already holds an experiment with a different config; its results would be reused. \
+                 Use a new --out, delete the directory, or `talus resume {dir}` to continue it"
+            )
+        })
     })?;
-    run_in(cfg, &out)
+    let (out, _lock) = match claimed {
+        Some((dir, lock)) => (dir, Some(lock)),
+        None => (output_dir(out, &cfg.name), None),
+    };
+    run_in(cfg, &out, &ranks)
+}
+
+/// A command's output directory: `out`, else `out/NAME`.
+fn output_dir(out: Option<&Path>, name: &str) -> PathBuf {
+    out.map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("out").join(name))
 }
 
 /// The output directory of a command (`out`, else `out/NAME`), created, with the validated
@@ -203,9 +246,7 @@ pub fn claim_output(
     table: &toml::Table,
     refusal: impl Fn(&str) -> String,
 ) -> Result<(PathBuf, OutputLock), CmdError> {
-    let out: PathBuf = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("out").join(name));
+    let out = output_dir(out, name);
     std::fs::create_dir_all(&out).map_err(|e| CmdError::Run(format!("{}: {e}", out.display())))?;
     let lock =
         OutputLock::acquire(&out).map_err(|e| CmdError::Config(ConfigError::new("--out", e)))?;
@@ -247,48 +288,18 @@ fn style() -> ProgressStyle {
         .progress_chars("=> ")
 }
 
-fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
-    keep_calibration(&cfg, out)?;
-    let bars = MultiProgress::new();
-    let build_bar = bars.add(
-        ProgressBar::new(1000)
-            .with_style(style())
-            .with_prefix("aggregate"),
-    );
-    let prep = prepare_aggregate(&cfg, out, &|f| build_bar.set_position((f * 1000.0) as u64))
-        .map_err(CmdError::Run)?;
-    build_bar.finish_with_message(format!(
-        "porosity {:.3}, coordination {:.2}",
-        prep.build.porosity, prep.build.coordination
-    ));
-    let n = cfg.cases.len();
-    let case_bars: Vec<ProgressBar> = (0..n)
-        .map(|k| {
-            bars.add(
-                ProgressBar::new(1000)
-                    .with_style(style())
-                    .with_prefix(format!("run {k}")),
-            )
-        })
-        .collect();
-    let results = crate::jobs::run_side_by_side(n, |k| {
-        let bar = &case_bars[k];
-        let r = run_case(&cfg, k, &prep, &run_dir(out, k), &|p| {
-            bar.set_position((p.fraction * 1000.0) as u64);
-            bar.set_message(format!(
-                "step {} t {:.1} spin {:.4}",
-                p.step, p.time, p.spin
-            ));
-        });
-        match &r {
-            Ok(res) => bar.finish_with_message(format!(
-                "peak {:.4} at t {:.1}",
-                res.peak_spin, res.peak_time
-            )),
-            Err(e) => bar.abandon_with_message(e.clone()),
-        }
-        r
-    });
+fn run_in(cfg: ExperimentConfig, out: &Path, ranks: &Ranks) -> Result<String, CmdError> {
+    on_root(ranks, || keep_calibration(&cfg, out))?;
+    let bars = if ranks.is_root() {
+        MultiProgress::new()
+    } else {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    };
+    let prep = prepare_on_ranks(&cfg, out, ranks, &bars)?;
+    let Some(results) = run_cases(&cfg, out, ranks, &bars, &prep)? else {
+        // another rank's: rank 0 reports the cases and writes the summary
+        return Ok(String::new());
+    };
     let mut ok = Vec::new();
     let mut errors = Vec::new();
     let mut failed = Vec::new();
@@ -308,6 +319,7 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
         "aggregate": prep.build,
         "derived": prep.derived,
         "machine": machine(),
+        "ranks": ranks.size(),
         "normalisation": "spin / sqrt(pi G rho_bulk); cohesion / (pi rho_bulk^2 G R^2); time / (1/sqrt(pi G rho_bulk))",
         "runs": runs_json,
         "failed": failed,
@@ -359,6 +371,82 @@ fn run_in(cfg: ExperimentConfig, out: &Path) -> Result<String, CmdError> {
     } else {
         Err(CmdError::Run(format!("{text}{}", errors.join("\n"))))
     }
+}
+
+/// The aggregate, built (or loaded from the output directory) by rank 0 first, then loaded
+/// from what it wrote by the other ranks.
+fn prepare_on_ranks(
+    cfg: &ExperimentConfig,
+    out: &Path,
+    ranks: &Ranks,
+    bars: &MultiProgress,
+) -> Result<Prepared, CmdError> {
+    let build_bar = bars.add(
+        ProgressBar::new(1000)
+            .with_style(style())
+            .with_prefix("aggregate"),
+    );
+    let built = on_root(ranks, || {
+        prepare_aggregate(cfg, out, &|f| build_bar.set_position((f * 1000.0) as u64))
+            .map_err(CmdError::Run)
+    })?;
+    let prep = match built {
+        Some(prep) => prep,
+        None => prepare_aggregate(cfg, out, &|_| {}).map_err(CmdError::Run)?,
+    };
+    build_bar.finish_with_message(format!(
+        "porosity {:.3}, coordination {:.2}",
+        prep.build.porosity, prep.build.coordination
+    ));
+    Ok(prep)
+}
+
+/// This rank's share of the cases, side by side on its cores, with a progress bar each;
+/// every case's result (or error) at rank 0 in case order, `None` at the other ranks.
+fn run_cases(
+    cfg: &ExperimentConfig,
+    out: &Path,
+    ranks: &Ranks,
+    bars: &MultiProgress,
+    prep: &Prepared,
+) -> Result<Option<Vec<Result<RunResult, String>>>, CmdError> {
+    let n = cfg.cases.len();
+    let mine = ranks.share(n);
+    let (rank, size) = (ranks.rank(), ranks.size());
+    let case_bars: Vec<ProgressBar> = mine
+        .iter()
+        .map(|k| {
+            bars.add(
+                ProgressBar::new(1000)
+                    .with_style(style())
+                    .with_prefix(format!("run {k}")),
+            )
+        })
+        .collect();
+    let results = crate::jobs::run_side_by_side_on(ranks.cores(), mine.len(), |j| {
+        let (k, bar) = (mine[j], &case_bars[j]);
+        let r = run_case(cfg, k, prep, &run_dir(out, k), &|p| {
+            bar.set_position((p.fraction * 1000.0) as u64);
+            bar.set_message(format!(
+                "step {} t {:.1} spin {:.4}",
+                p.step, p.time, p.spin
+            ));
+        });
+        match &r {
+            Ok(res) => bar.finish_with_message(format!(
+                "peak {:.4} at t {:.1}",
+                res.peak_spin, res.peak_time
+            )),
+            Err(e) => bar.abandon_with_message(e.clone()),
+        }
+        r.map_err(|e| match size {
+            1 => e,
+            _ => format!("(on rank {rank}) {e}"),
+        })
+    });
+    ranks
+        .gather_at_root(n, &mine, results)
+        .map_err(CmdError::Run)
 }
 
 fn machine() -> serde_json::Value {

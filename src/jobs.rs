@@ -5,12 +5,27 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// The cores this process can run on (its CPU affinity), at least 1.
+pub fn available_cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1)
+}
+
+/// Run `job(k)` for k in 0..n on all the cores this process can run on: see
+/// [`run_side_by_side_on`].
+pub fn run_side_by_side<T: Send>(n: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    run_side_by_side_on(available_cores(), n, job)
+}
+
 /// Run `job(k)` for k in 0..n on min(n, cores) workers, each inside a rayon pool of
 /// cores / workers threads, and return the results by k.
-pub fn run_side_by_side<T: Send>(n: usize, job: impl Fn(usize) -> T + Sync) -> Vec<T> {
-    let cores = std::thread::available_parallelism()
-        .map(|c| c.get())
-        .unwrap_or(1);
+pub fn run_side_by_side_on<T: Send>(
+    cores: usize,
+    n: usize,
+    job: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    let cores = cores.max(1);
     let concurrent = n.min(cores).max(1);
     let threads = (cores / concurrent).max(1);
     let next = AtomicUsize::new(0);

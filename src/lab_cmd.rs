@@ -19,6 +19,7 @@ pub fn run(
     sets: &[String],
     json_out: bool,
 ) -> Result<String, CmdError> {
+    crate::ranks::Ranks::refuse_many("talus lab").map_err(CmdError::Run)?;
     let cfg = LabConfig::load(config, sets)?;
     let (out, _lock) = crate::experiment_cmd::claim_output(
         out,

@@ -26,5 +26,6 @@ pub mod lab_plots;
 pub mod plot;
 pub mod plugins_cmd;
 pub mod probe_cmd;
+pub mod ranks;
 pub mod shape_cmd;
 pub mod spin_limits;

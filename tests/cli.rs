@@ -716,3 +716,41 @@ fn unknown_simd_cap_is_refused() {
         "{err}"
     );
 }
+
+/// A binary built without the `mpi` feature, started as several MPI ranks, refuses `run`,
+/// `resume` and `lab` (each rank would write the same directory) and says how to build one
+/// that shares the work; one rank is a plain run.
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn several_ranks_without_the_mpi_feature_are_refused() {
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/quick.toml");
+    let lab = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/lab/quick-shell.toml");
+    let dir = std::env::temp_dir().join(format!("talus-ranks-{}", std::process::id()));
+    for args in [
+        vec!["run", config, "--out", dir.to_str().unwrap()],
+        vec!["resume", dir.to_str().unwrap()],
+        vec!["lab", lab, "--out", dir.to_str().unwrap()],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+            .args(&args)
+            .env("OMPI_COMM_WORLD_SIZE", "2")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("2 MPI ranks"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!dir.exists(), "a refused command wrote its directory");
+    // one rank goes on to the command itself: here, to a missing config
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(["run", "/nonexistent/one-rank.toml"])
+        .env("OMPI_COMM_WORLD_SIZE", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("one-rank.toml") && !err.contains("MPI"),
+        "{err}"
+    );
+}
