@@ -3,7 +3,9 @@
 //! LAMMPS benchmark run.
 //!
 //! `cargo run --release --example bench_bed -- FILE.data [NWARM] [NSTEPS] [THREADS]`
-//! prints `talus_particle_steps_per_s X` (grains × NSTEPS / wall seconds of the timed run).
+//! prints `talus_particle_steps_per_s X` (grains × NSTEPS / wall seconds of the timed run) and
+//! `talus_peak_rss_bytes_per_grain M` (the process's peak resident memory, `VmHWM`, over the
+//! grains: binary and allocator included, so only large beds give the cost of a grain).
 
 use talus::bed::{bed_simulation, read_bed, state_fingerprint};
 use talus_plugins as _;
@@ -59,5 +61,17 @@ fn main() {
             "talus_particle_steps_per_s {:.6e}",
             n as f64 * nsteps as f64 / secs
         );
+        if let Some(bytes) = peak_resident_bytes() {
+            println!("talus_peak_rss_bytes_per_grain {:.0}", bytes as f64 / n as f64);
+        }
     });
+}
+
+/// The process's peak resident set (`VmHWM` of `/proc/self/status`), bytes; `None` where the
+/// system does not tell.
+fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }

@@ -3,7 +3,9 @@
 //!
 //! `cargo run --release --example gravity_bed -- --grains 3000 --write bodies.csv`
 //! (`--field fmm` times one field only, the direct reference is still computed;
-//! `--order P --theta T --leaf L` set the fmm's parameters, defaults otherwise).
+//! `--order P --theta T --leaf L` set the fmm's parameters, defaults otherwise; `--gap-ms G`
+//! idles G ms before each timed evaluation, as a run's contact steps do between refreshes).
+//! Prints the best (`_ms_per_eval`) and the median (`_median_ms_per_eval`) evaluation.
 //!
 //! Prints `talus_<field>_ms_per_eval` (best of several repetitions) and
 //! `talus_<field>_rms_error` (rms relative force error against direct summation, on every
@@ -16,7 +18,7 @@ use std::io::Write;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use talus::core::dem::field::Field;
 use talus::core::dem::particles::{Particles, Vec3};
 use talus::plugins::fields::{direct::Direct, direct::Sources, fmm::Fmm, tree::Tree};
@@ -42,19 +44,20 @@ fn direct_at(p: &Particles, sinks: &[usize]) -> Vec<Vec3> {
         .collect()
 }
 
-/// Best wall time of one evaluation, ms, over repetitions filling about a second.
-fn time_field(f: &dyn Field, p: &Particles) -> (f64, Vec<Vec3>) {
+/// Best and median wall time of one evaluation, ms, over repetitions filling about a second
+/// (`gap` idle between evaluations, as a run's contact steps leave between two refreshes).
+fn time_field(f: &dyn Field, p: &Particles, gap: Duration) -> (f64, f64, Vec<Vec3>) {
     let mut a = vec![Vec3::zeros(); p.len()];
-    let mut best = f64::INFINITY;
+    let mut times = Vec::new();
     let started = Instant::now();
-    let mut reps = 0;
-    while reps < 3 || (started.elapsed().as_secs_f64() < 1.0 && reps < 50) {
+    while times.len() < 3 || (started.elapsed().as_secs_f64() < 1.0 && times.len() < 50) {
+        std::thread::sleep(gap);
         let t = Instant::now();
         f.accelerations(p, &mut a);
-        best = best.min(t.elapsed().as_secs_f64() * 1e3);
-        reps += 1;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    (best, a)
+    times.sort_by(f64::total_cmp);
+    (times[0], times[times.len() / 2], a)
 }
 
 fn main() {
@@ -64,6 +67,9 @@ fn main() {
             .position(|a| a == flag)
             .and_then(|k| args.get(k + 1))
     };
+    let gap = Duration::from_secs_f64(
+        value("--gap-ms").map_or(0.0, |v| v.parse::<f64>().expect("--gap-ms MS")) * 1e-3,
+    );
     let n: usize = value("--grains").map_or(3000, |v| v.parse().expect("--grains N"));
     let p = uniform_ball(n);
     let mut fmm = Fmm::new(1.0);
@@ -101,13 +107,14 @@ fn main() {
     println!("grains {n}");
     println!("threads {}", rayon::current_num_threads());
     for (name, f) in &fields {
-        let (ms, a) = time_field(f.as_ref(), &p);
+        let (ms, median, a) = time_field(f.as_ref(), &p, gap);
         let err: f64 = sinks
             .iter()
             .zip(&reference)
             .map(|(&i, d)| (a[i] - d).norm_squared() / d.norm_squared())
             .sum::<f64>();
         println!("talus_{name}_ms_per_eval {ms:.3}");
+        println!("talus_{name}_median_ms_per_eval {median:.3}");
         println!(
             "talus_{name}_rms_error {:.2e}",
             (err / sinks.len() as f64).sqrt()

@@ -20,6 +20,7 @@ pub mod cli;
 pub mod demand_maps;
 pub mod experiment_cmd;
 pub mod figures;
+pub mod halo;
 pub mod jobs;
 pub mod lab_cmd;
 pub mod lab_plots;

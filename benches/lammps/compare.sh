@@ -2,12 +2,18 @@
 # Side-by-side throughput of talus and LAMMPS on the same settled bed, same step count, same
 # thread/rank count, comparable model (Hertz + damping + tangential history + rolling).
 #
-#   benches/lammps/compare.sh [--threads N] [--grains 3000|30000] [--runs R] [--steps S]
+#   benches/lammps/compare.sh [--threads N] [--grains 3000|30000|300000] [--runs R] [--steps S]
 #
 # Prints, per run and then as medians:
 #   talus_particle_steps_per_s X
 #   lammps_particle_steps_per_s Y
 #   ratio R            (R = X / Y)
+# and, from the first run, each program's peak resident memory over the grains (binary and
+# libraries included; LAMMPS's from GNU time, so with one rank only):
+#   talus_peak_rss_bytes_per_grain M
+#   lammps_peak_rss_bytes_per_grain L
+# The 300 000-grain bed takes LAMMPS about 15 minutes to pour on two ranks (once; it is kept in
+# ${TMPDIR:-/tmp}/talus-lammps-300000).
 # Installs nothing: if LAMMPS (`lmp`, Debian package `lammps`) or, for N > 1, `mpirun`
 # (Debian package `openmpi-bin`) is missing, it says so and exits 3.
 set -euo pipefail
@@ -21,13 +27,14 @@ while [ $# -gt 0 ]; do
     --grains) grains="$2"; shift 2 ;;
     --runs) runs="$2"; shift 2 ;;
     --steps) steps="$2"; shift 2 ;;
-    *) echo "unknown option $1; use --threads N --grains 3000|30000 --runs R --steps S" >&2; exit 2 ;;
+    *) echo "unknown option $1; use --threads N --grains 3000|30000|300000 --runs R --steps S" >&2; exit 2 ;;
   esac
 done
 case "$grains" in
   3000) dims=(10 10 30) ;;
   30000) dims=(30 25 40) ;;
-  *) echo "--grains must be 3000 or 30000" >&2; exit 2 ;;
+  300000) dims=(60 50 100) ;;
+  *) echo "--grains must be 3000, 30000 or 300000" >&2; exit 2 ;;
 esac
 command -v lmp >/dev/null || { echo "missing: LAMMPS executable 'lmp' (Debian: apt-get install lammps)" >&2; exit 3; }
 [ "$threads" -eq 1 ] || command -v mpirun >/dev/null || { echo "missing: 'mpirun' for $threads ranks (Debian: apt-get install openmpi-bin)" >&2; exit 3; }
@@ -40,8 +47,13 @@ cd "$work"
 data="packing_${grains}.data"
 if [ ! -f "$data" ]; then
   echo "preparing the bed ($grains grains) with LAMMPS prep.in ..." >&2
-  lmp -log none -screen none -in prep.in -var nx "${dims[0]}" -var ny "${dims[1]}" -var nz "${dims[2]}" \
-      -var seed 4242 -var nfall 6000 -var out "$data" >/dev/null
+  prep=(lmp -log none -screen none -in prep.in -var nx "${dims[0]}" -var ny "${dims[1]}" -var nz "${dims[2]}"
+        -var seed 4242 -var nfall 6000 -var out "$data")
+  if [ "$threads" -gt 1 ]; then
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np "$threads" "${prep[@]}" >/dev/null
+  else
+    "${prep[@]}" >/dev/null
+  fi
 fi
 (cd "$top" && cargo build --release --quiet --example bench_bed)
 bin="$top/target/release/examples/bench_bed"
@@ -49,21 +61,31 @@ bin="$top/target/release/examples/bench_bed"
 lammps_run() {
   local log
   if [ "$threads" -eq 1 ]; then
-    log=$(lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps")
+    if [ -x /usr/bin/time ]; then
+      log=$(/usr/bin/time -f 'peak_rss_kib %M' lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps" 2>&1)
+    else
+      log=$(lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps")
+    fi
   else
     log=$(OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np "$threads" \
           lmp -log none -in bench.in -var data "$data" -var model full -var rx 1 -var ry 1 -var nwarm 500 -var nsteps "$steps")
   fi
   local secs
   secs=$(echo "$log" | grep '^Loop time' | tail -1 | awk '{print $4}')
+  local kib
+  kib=$(echo "$log" | awk '/^peak_rss_kib/ {print $2}')
+  [ -z "$kib" ] || echo "$kib" >"$work/lammps_rss_kib"
   awk -v n="$grains" -v s="$steps" -v t="$secs" 'BEGIN { printf "%.6e\n", n * s / t }'
 }
 
 median() { sort -g | awk '{a[NR]=$1} END { if (NR % 2) print a[(NR+1)/2]; else printf "%.6e\n", (a[NR/2]+a[NR/2+1])/2 }'; }
 
 t_all=() l_all=()
+rm -f "$work/lammps_rss_kib"
 for r in $(seq "$runs"); do
-  t=$("$bin" "$data" 500 "$steps" "$threads" 2>/dev/null | awk '/talus_particle_steps_per_s/ {print $2}')
+  talus_out=$("$bin" "$data" 500 "$steps" "$threads" 2>/dev/null)
+  t=$(echo "$talus_out" | awk '/talus_particle_steps_per_s/ {print $2}')
+  [ "$r" -gt 1 ] || talus_rss=$(echo "$talus_out" | awk '/talus_peak_rss_bytes_per_grain/ {print $2}')
   l=$(lammps_run)
   echo "run $r: talus_particle_steps_per_s $t lammps_particle_steps_per_s $l" >&2
   t_all+=("$t"); l_all+=("$l")
@@ -74,3 +96,7 @@ echo "grains $grains threads $threads steps $steps runs $runs"
 echo "talus_particle_steps_per_s $T"
 echo "lammps_particle_steps_per_s $L"
 awk -v t="$T" -v l="$L" 'BEGIN { printf "ratio %.3f\n", t / l }'
+[ -z "${talus_rss:-}" ] || echo "talus_peak_rss_bytes_per_grain $talus_rss"
+if [ -f "$work/lammps_rss_kib" ]; then
+  awk -v k="$(cat "$work/lammps_rss_kib")" -v n="$grains" 'BEGIN { printf "lammps_peak_rss_bytes_per_grain %.0f\n", k * 1024 / n }'
+fi
