@@ -432,6 +432,11 @@ fn finish(r: Result<String, experiment_cmd::CmdError>) -> ExitCode {
 /// Print to stdout; a closed pipe (e.g. `talus plugins | head -1`) is not an error.
 fn print_out(text: &str) {
     use std::io::Write;
+    let text = text.trim_end();
+    if text.is_empty() {
+        // nothing to say (e.g. an MPI rank other than 0, whose cases rank 0 reports)
+        return;
+    }
     let mut out = std::io::stdout().lock();
-    let _ = writeln!(out, "{}", text.trim_end()).and_then(|_| out.flush());
+    let _ = writeln!(out, "{text}").and_then(|_| out.flush());
 }

@@ -300,46 +300,72 @@ fn run_in(cfg: ExperimentConfig, out: &Path, ranks: &Ranks) -> Result<String, Cm
         // another rank's: rank 0 reports the cases and writes the summary
         return Ok(String::new());
     };
-    let mut ok = Vec::new();
-    let mut errors = Vec::new();
-    let mut failed = Vec::new();
+    let (mut ok, mut failed) = (Vec::new(), Vec::new());
     for (k, r) in results.into_iter().enumerate() {
         match r {
             Ok(v) => ok.push(v),
-            Err(e) => {
-                failed.push(json!({ "case": k, "error": e }));
-                errors.push(format!("run {k} failed: {e}"));
-            }
+            Err(e) => failed.push((k, e)),
         }
     }
+    let mut errors: Vec<String> = failed
+        .iter()
+        .map(|(k, e)| format!("run {k} failed: {e}"))
+        .collect();
+    let sp = out.join("summary.json");
+    if let Err(e) = write_summary(&cfg, out, &prep, ranks.size(), &ok, &failed) {
+        // the cases' own errors are reported beside the output's
+        errors.push(e);
+        return Err(CmdError::Run(errors.join("\n")));
+    }
+    let text = format!("wrote {}\n{}", sp.display(), report(&ok));
+    if errors.is_empty() {
+        Ok(text)
+    } else {
+        Err(CmdError::Run(format!("{text}{}", errors.join("\n"))))
+    }
+}
+
+/// `summary.json` (the aggregate, the machine, every finished case with its cohesion
+/// bracket, every failed case with its error) and the experiment's plots.
+fn write_summary(
+    cfg: &ExperimentConfig,
+    out: &Path,
+    prep: &Prepared,
+    ranks: usize,
+    ok: &[RunResult],
+    failed: &[(usize, String)],
+) -> Result<(), String> {
     let runs_json: Vec<serde_json::Value> =
-        ok.iter().map(|r| with_cohesion_bracket(&cfg, r)).collect();
+        ok.iter().map(|r| with_cohesion_bracket(cfg, r)).collect();
+    let failed: Vec<serde_json::Value> = failed
+        .iter()
+        .map(|(k, e)| json!({ "case": k, "error": e }))
+        .collect();
     let summary = json!({
         "name": cfg.name,
         "aggregate": prep.build,
         "derived": prep.derived,
         "machine": machine(),
-        "ranks": ranks.size(),
+        "ranks": ranks,
         "normalisation": "spin / sqrt(pi G rho_bulk); cohesion / (pi rho_bulk^2 G R^2); time / (1/sqrt(pi G rho_bulk))",
         "runs": runs_json,
         "failed": failed,
     });
-    let sp = out.join("summary.json");
-    let written = write_atomic(
-        &sp,
+    write_atomic(
+        &out.join("summary.json"),
         serde_json::to_string_pretty(&summary)
             .expect("json")
             .as_bytes(),
     )
-    .map_err(|e| e.to_string())
-    .and_then(|()| plots(&cfg, out, &ok, Slices::Required));
-    if let Err(e) = written {
-        // the cases' own errors are reported beside the output's
-        errors.push(e);
-        return Err(CmdError::Run(errors.join("\n")));
-    }
-    let mut text = format!("wrote {}\n", sp.display());
-    for r in &ok {
+    .map_err(|e| e.to_string())?;
+    plots(cfg, out, ok, Slices::Required)
+}
+
+/// What `talus run` prints of each finished case: peak, bounds, losses, wall time, where the
+/// time went and the measured material's bounds.
+fn report(ok: &[RunResult]) -> String {
+    let mut text = String::new();
+    for r in ok {
         text += &format!(
             "run {}: core {:.2}, shell cohesion {}, peak spin {:.4} at t {:.1} (bounds {:.4}-{:.4}), lofted {}, escaped {}, {:.0} s\n",
             r.case,
@@ -366,11 +392,7 @@ fn run_in(cfg: ExperimentConfig, out: &Path, ranks: &Ranks) -> Result<String, Cm
             );
         }
     }
-    if errors.is_empty() {
-        Ok(text)
-    } else {
-        Err(CmdError::Run(format!("{text}{}", errors.join("\n"))))
-    }
+    text
 }
 
 /// The aggregate, built (or loaded from the output directory) by rank 0 first, then loaded
