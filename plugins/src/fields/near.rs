@@ -91,8 +91,9 @@ pub(super) fn add_near_sums(
 }
 
 /// The sums of [`add_near_sums`] for one block of sinks: the AVX-512 kernel where the CPU has
-/// it, else the AVX2 + FMA one, else the portable one (chosen at run time, so a binary built
-/// for any x86-64 takes the fast path of the CPU it runs on).
+/// it, else the AVX2 + FMA one, else the portable one (chosen at run time by
+/// `talus_core::simd::level`, so a binary built for any x86-64 takes the fast path of the CPU
+/// it runs on, and `TALUS_SIMD` caps it as it caps every lane loop).
 ///
 /// Only the first `count` sinks need their sums (the rest pad the block); the AVX2 kernel
 /// skips the padding, the others compute it and it is discarded.
@@ -104,14 +105,13 @@ fn block_sums(
 ) -> [[f64; 4]; BLOCK] {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { avx512::block_sums(buf, sinks, eps2) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { avx2::block_sums(buf, sinks, count, eps2) };
+        use talus_core::simd::{Level, level};
+        match level() {
+            // SAFETY: `level` reports AVX-512 only when the CPU has AVX-512F (and VL, DQ, BW).
+            Level::Avx512 => return unsafe { avx512::block_sums(buf, sinks, eps2) },
+            // SAFETY: `level` reports AVX2 only when the CPU has AVX2 and FMA.
+            Level::Avx2 => return unsafe { avx2::block_sums(buf, sinks, count, eps2) },
+            Level::Base => {}
         }
     }
     block_sums_portable(buf, sinks, eps2)
