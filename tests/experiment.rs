@@ -3,34 +3,7 @@
 
 use std::path::{Path, PathBuf};
 mod common;
-use common::talus;
-
-const TINY: &str = r#"
-name = "tiny"
-[aggregate]
-particles = 80
-seed = 3
-overlap_target = 0.01
-compaction_time = 3.0
-settle_time = 4.0
-[spinup]
-model = "step-increments"
-initial_spin = 0.6
-ramp_increment = 0.2
-increment = 0.05
-hold = 0.5
-stop_after_peak = 1.0
-max_spin = 0.9
-[gravity]
-model = "direct"
-refresh_every = 2
-[layout]
-model = "core-shell"
-core_radius = 0.5
-[output]
-series_every = 0.1
-checkpoint_seconds = 1.0e9
-"#;
+use common::{TINY, talus};
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("talus-exp-{}-{name}", std::process::id()));

@@ -8,36 +8,13 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+mod common;
+use common::{TINY, talus};
 
 /// Three cases on two ranks: rank 0 runs cases 0 and 2, rank 1 case 1.
-const SWEEP: &str = r#"
-name = "ranks"
-[aggregate]
-particles = 80
-seed = 5
-overlap_target = 0.01
-compaction_time = 3.0
-settle_time = 4.0
-[spinup]
-model = "step-increments"
-initial_spin = 0.6
-ramp_increment = 0.2
-increment = 0.05
-hold = 0.5
-stop_after_peak = 1.0
-max_spin = 0.9
-[gravity]
-model = "direct"
-refresh_every = 2
-[layout]
-model = "core-shell"
-core_radius = 0.5
-[sweep]
-core_radius = [0.0, 0.4, 0.7]
-[output]
-series_every = 0.1
-checkpoint_seconds = 1.0e9
-"#;
+fn sweep() -> String {
+    format!("{TINY}[sweep]\ncore_radius = [0.0, 0.4, 0.7]\n")
+}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("talus-mpi-{}-{name}", std::process::id()));
@@ -46,24 +23,17 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// `talus ARGS` on one process, or on `ranks` MPI ranks: (exit code, stdout, stderr).
-fn talus(ranks: Option<usize>, args: &[&str]) -> (i32, String, String) {
-    let bin = env!("CARGO_BIN_EXE_talus");
-    let mut cmd = match ranks {
-        None => Command::new(bin),
-        Some(k) => {
-            let mut c = Command::new("mpirun");
-            c.args(["-n", &k.to_string(), "--oversubscribe", bin]);
-            c
-        }
-    };
-    let out = cmd
+/// `talus ARGS` on `ranks` MPI ranks: (exit code, stdout, stderr).
+fn on_ranks(ranks: usize, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new("mpirun")
+        .args(["-n", &ranks.to_string(), "--oversubscribe"])
+        .arg(env!("CARGO_BIN_EXE_talus"))
         .args(args)
         // the CI runs as root, which Open MPI refuses unless told
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .output()
-        .expect("run talus");
+        .expect("run mpirun");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -106,15 +76,12 @@ fn a_sweep_over_two_ranks_equals_one_process_case_by_case() {
     }
     let d = scratch("equal");
     let cfg = d.join("sweep.toml");
-    std::fs::write(&cfg, SWEEP).unwrap();
+    std::fs::write(&cfg, sweep()).unwrap();
     let (one, two) = (d.join("one"), d.join("two"));
-    let (code, _, err) = talus(
-        None,
-        &["run", cfg.to_str().unwrap(), "--out", one.to_str().unwrap()],
-    );
+    let (code, _, err) = talus(&["run", cfg.to_str().unwrap(), "--out", one.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    let (code, stdout, err) = talus(
-        Some(2),
+    let (code, stdout, err) = on_ranks(
+        2,
         &["run", cfg.to_str().unwrap(), "--out", two.to_str().unwrap()],
     );
     assert_eq!(code, 0, "{err}");
@@ -139,20 +106,17 @@ fn a_halted_rank_is_reported_and_resume_continues_each_case() {
     }
     let d = scratch("resume");
     let cfg = d.join("sweep.toml");
-    std::fs::write(&cfg, SWEEP).unwrap();
+    std::fs::write(&cfg, sweep()).unwrap();
     let (whole, halted) = (d.join("whole"), d.join("halted"));
-    let (code, _, err) = talus(
-        None,
-        &[
-            "run",
-            cfg.to_str().unwrap(),
-            "--out",
-            whole.to_str().unwrap(),
-        ],
-    );
+    let (code, _, err) = talus(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = talus(
-        Some(2),
+    let (code, _, err) = on_ranks(
+        2,
         &[
             "run",
             cfg.to_str().unwrap(),
@@ -178,7 +142,7 @@ fn a_halted_rank_is_reported_and_resume_continues_each_case() {
         .unwrap()
         .replace("halt_after_steps = 700", "");
     std::fs::write(&stored, text).unwrap();
-    let (code, _, err) = talus(Some(2), &["resume", halted.to_str().unwrap()]);
+    let (code, _, err) = on_ranks(2, &["resume", halted.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let (a, b) = (runs(&whole), runs(&halted));
     for (k, (x, y)) in a.iter().zip(&b).enumerate() {
