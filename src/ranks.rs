@@ -146,13 +146,17 @@ impl Ranks {
             #[cfg(feature = "mpi")]
             match &self.mpi {
                 Some(w) => {
-                    let bytes = serde_json::to_vec(&pairs).map_err(|e| e.to_string())?;
+                    // every rank must take part in the gather: a rank that cannot encode its
+                    // results sends the reason, which rank 0 then fails to decode and reports
+                    let bytes = serde_json::to_vec(&pairs).unwrap_or_else(|e| {
+                        format!("rank {} could not encode its results: {e}", w.rank()).into_bytes()
+                    });
                     match w.gather_at_root(bytes) {
                         Some(all) => all
                             .iter()
-                            .map(|b| serde_json::from_slice::<Vec<(usize, T)>>(b))
-                            .collect::<Result<Vec<_>, _>>()
-                            .map_err(|e| format!("a rank's results did not decode: {e}"))?,
+                            .enumerate()
+                            .map(|(rank, b)| decode(rank, b))
+                            .collect::<Result<Vec<_>, _>>()?,
                         None => return Ok(None),
                     }
                 }
@@ -163,6 +167,15 @@ impl Ranks {
         };
         in_case_order(n, parts).map(Some)
     }
+}
+
+/// One rank's (case, result) list as it sent it; an error quoting what it sent otherwise.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn decode<T: DeserializeOwned>(rank: usize, bytes: &[u8]) -> Result<Vec<(usize, T)>, String> {
+    serde_json::from_slice(bytes).map_err(|e| {
+        let sent = String::from_utf8_lossy(&bytes[..bytes.len().min(300)]).into_owned();
+        format!("the results of rank {rank} did not decode ({e}): {sent}")
+    })
 }
 
 /// The cases rank `rank` of `size` runs out of `n`: k with k mod size = rank, in increasing
@@ -328,6 +341,14 @@ mod tests {
         assert!(e.contains("case 1"), "{e}");
         let e = in_case_order(2, vec![vec![(0, 'a'), (1, 'b'), (5, 'x')]]).unwrap_err();
         assert!(e.contains("case 5"), "{e}");
+    }
+
+    #[test]
+    fn a_rank_that_sent_an_error_is_named_with_it() {
+        let sent = b"rank 1 could not encode its results: boom";
+        let e = decode::<u8>(1, sent).unwrap_err();
+        assert!(e.contains("rank 1") && e.contains("boom"), "{e}");
+        assert_eq!(decode::<u8>(0, b"[[2,7]]").unwrap(), vec![(2, 7)]);
     }
 
     #[test]
