@@ -69,17 +69,35 @@ fn ranks_of(dir: &Path) -> u64 {
         .unwrap()
 }
 
+/// A scratch directory with the sweep's config, and the sweep run there on one process into
+/// `one/`: (directory, config, the one-process output).
+fn one_process_sweep(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let d = scratch(name);
+    let cfg = d.join("sweep.toml");
+    std::fs::write(&cfg, sweep()).unwrap();
+    let one = d.join("one");
+    let (code, _, err) = talus(&["run", cfg.to_str().unwrap(), "--out", one.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    (d, cfg, one)
+}
+
+/// Both summaries hold the same three runs, case by case (wall times aside).
+fn assert_same_runs(a: &Path, b: &Path, what: &str) {
+    let (x, y) = (runs(a), runs(b));
+    assert_eq!(x.len(), 3);
+    assert_eq!(x.len(), y.len(), "{what}: a different number of cases");
+    for (k, (r, s)) in x.iter().zip(&y).enumerate() {
+        assert_eq!(r, s, "case {k} differs: {what}");
+    }
+}
+
 #[test]
 fn a_sweep_over_two_ranks_equals_one_process_case_by_case() {
     if !have_mpirun() {
         return;
     }
-    let d = scratch("equal");
-    let cfg = d.join("sweep.toml");
-    std::fs::write(&cfg, sweep()).unwrap();
-    let (one, two) = (d.join("one"), d.join("two"));
-    let (code, _, err) = talus(&["run", cfg.to_str().unwrap(), "--out", one.to_str().unwrap()]);
-    assert_eq!(code, 0, "{err}");
+    let (d, cfg, one) = one_process_sweep("equal");
+    let two = d.join("two");
     let (code, stdout, err) = on_ranks(
         2,
         &["run", cfg.to_str().unwrap(), "--out", two.to_str().unwrap()],
@@ -90,11 +108,7 @@ fn a_sweep_over_two_ranks_equals_one_process_case_by_case() {
         3,
         "rank 0 alone reports, every case once: {stdout}"
     );
-    let (a, b) = (runs(&one), runs(&two));
-    assert_eq!(a.len(), 3);
-    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-        assert_eq!(x, y, "case {k} differs between one process and two ranks");
-    }
+    assert_same_runs(&one, &two, "one process against two ranks");
     assert_eq!((ranks_of(&one), ranks_of(&two)), (1, 2));
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -104,17 +118,8 @@ fn a_halted_rank_is_reported_and_resume_continues_each_case() {
     if !have_mpirun() {
         return;
     }
-    let d = scratch("resume");
-    let cfg = d.join("sweep.toml");
-    std::fs::write(&cfg, sweep()).unwrap();
-    let (whole, halted) = (d.join("whole"), d.join("halted"));
-    let (code, _, err) = talus(&[
-        "run",
-        cfg.to_str().unwrap(),
-        "--out",
-        whole.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (d, cfg, whole) = one_process_sweep("resume");
+    let halted = d.join("halted");
     let (code, _, err) = on_ranks(
         2,
         &[
@@ -144,12 +149,6 @@ fn a_halted_rank_is_reported_and_resume_continues_each_case() {
     std::fs::write(&stored, text).unwrap();
     let (code, _, err) = on_ranks(2, &["resume", halted.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
-    let (a, b) = (runs(&whole), runs(&halted));
-    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-        assert_eq!(
-            x, y,
-            "case {k}: the resumed sweep differs from the whole one"
-        );
-    }
+    assert_same_runs(&whole, &halted, "the resumed sweep against the whole one");
     std::fs::remove_dir_all(&d).unwrap();
 }
