@@ -9,7 +9,8 @@
 //!
 //! Prints `talus_<field>_ms_per_eval` (best of several repetitions) and
 //! `talus_<field>_rms_error` (rms relative force error against direct summation, on every
-//! body up to 30 000 and on 2 000 sampled bodies above) for `direct` (up to 30 000 bodies),
+//! body up to 30 000 and on 2 000 sampled bodies above) for `direct` and `direct-f32` (up to
+//! 30 000 bodies),
 //! `tree` and `fmm` at their defaults.
 
 use std::io::Write;
@@ -21,6 +22,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use std::time::{Duration, Instant};
 use talus::core::dem::field::Field;
 use talus::core::dem::particles::{Particles, Vec3};
+use talus::plugins::fields::direct_f32::DirectF32;
 use talus::plugins::fields::{direct::Direct, direct::Sources, fmm::Fmm, tree::Tree};
 
 /// Largest N at which every body's direct sum is computed.
@@ -100,6 +102,7 @@ fn main() {
         vec![("tree", Box::new(Tree::new(1.0))), ("fmm", Box::new(fmm))];
     if n <= FULL_DIRECT {
         fields.insert(0, ("direct", Box::new(Direct::new(1.0))));
+        fields.insert(1, ("direct-f32", Box::new(DirectF32::new(1.0))));
     }
     if let Some(only) = value("--field") {
         fields.retain(|(name, _)| name == only);

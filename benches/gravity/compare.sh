@@ -1,5 +1,5 @@
 #!/bin/sh
-# Self-gravity side by side: talus's direct, tree and fmm fields against REBOUND's tree
+# Self-gravity side by side: talus's direct, direct-f32, tree and fmm fields against REBOUND's tree
 # (theta 0.5, quadrupoles) and direct sum on the same bodies (N uniform in a ball).
 #   benches/gravity/compare.sh [--grains N ...] [--threads T] [--rounds K]
 # Needs python3 with `rebound` (pip install rebound); installs nothing. One thread by default
