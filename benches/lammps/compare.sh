@@ -3,6 +3,7 @@
 # thread/rank count, comparable model (Hertz + damping + tangential history + rolling).
 #
 #   benches/lammps/compare.sh [--threads N] [--grains 3000|30000|300000] [--runs R] [--steps S]
+#                             [--pour-steps P]
 #
 # Prints, per run and then as medians:
 #   talus_particle_steps_per_s X
@@ -12,22 +13,26 @@
 # libraries included; LAMMPS's from GNU time, so with one rank only):
 #   talus_peak_rss_bytes_per_grain M
 #   lammps_peak_rss_bytes_per_grain L
-# The 300 000-grain bed takes LAMMPS about 15 minutes to pour on two ranks (once; it is kept in
-# ${TMPDIR:-/tmp}/talus-lammps-300000).
+# The bed is poured once per size and pour length and kept in ${TMPDIR:-/tmp}/talus-lammps-N.
+# --pour-steps sets the lightly damped fall (default 6000 steps of 1e-4 s, then 3000 steps of
+# quench and rest): enough for the 30-layer 3000-grain column, whose top falls about 0.9 m;
+# the 100-layer 300 000-grain column's top falls about 3 m (0.8 s in free fall), so it needs
+# about 15000 to be at rest (about 40 minutes on two ranks).
 # Installs nothing: if LAMMPS (`lmp`, Debian package `lammps`) or, for N > 1, `mpirun`
 # (Debian package `openmpi-bin`) is missing, it says so and exits 3.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 top="$(cd "$here/../.." && pwd)"
 inputs="${TALUS_LAMMPS_INPUTS:-$here}"
-threads=1 grains=3000 runs=3 steps=5000
+threads=1 grains=3000 runs=3 steps=5000 pour=6000
 while [ $# -gt 0 ]; do
   case "$1" in
     --threads) threads="$2"; shift 2 ;;
     --grains) grains="$2"; shift 2 ;;
     --runs) runs="$2"; shift 2 ;;
     --steps) steps="$2"; shift 2 ;;
-    *) echo "unknown option $1; use --threads N --grains 3000|30000|300000 --runs R --steps S" >&2; exit 2 ;;
+    --pour-steps) pour="$2"; shift 2 ;;
+    *) echo "unknown option $1; use --threads N --grains 3000|30000|300000 --runs R --steps S --pour-steps P" >&2; exit 2 ;;
   esac
 done
 case "$grains" in
@@ -36,6 +41,7 @@ case "$grains" in
   300000) dims=(60 50 100) ;;
   *) echo "--grains must be 3000, 30000 or 300000" >&2; exit 2 ;;
 esac
+[[ "$pour" =~ ^[0-9]+$ ]] || { echo "--pour-steps must be a whole number of steps" >&2; exit 2; }
 command -v lmp >/dev/null || { echo "missing: LAMMPS executable 'lmp' (Debian: apt-get install lammps)" >&2; exit 3; }
 [ "$threads" -eq 1 ] || command -v mpirun >/dev/null || { echo "missing: 'mpirun' for $threads ranks (Debian: apt-get install openmpi-bin)" >&2; exit 3; }
 [ -f "$inputs/prep.in" ] || { echo "missing: LAMMPS inputs in $inputs (set TALUS_LAMMPS_INPUTS)" >&2; exit 3; }
@@ -44,11 +50,11 @@ work="${TMPDIR:-/tmp}/talus-lammps-$grains"
 mkdir -p "$work"
 cp "$inputs"/*.in "$work/"
 cd "$work"
-data="packing_${grains}.data"
+if [ "$pour" -eq 6000 ]; then data="packing_${grains}.data"; else data="packing_${grains}_pour${pour}.data"; fi
 if [ ! -f "$data" ]; then
-  echo "preparing the bed ($grains grains) with LAMMPS prep.in ..." >&2
+  echo "preparing the bed ($grains grains, $pour steps of fall) with LAMMPS prep.in ..." >&2
   prep=(lmp -log none -screen none -in prep.in -var nx "${dims[0]}" -var ny "${dims[1]}" -var nz "${dims[2]}"
-        -var seed 4242 -var nfall 6000 -var out "$data")
+        -var seed 4242 -var nfall "$pour" -var out "$data")
   if [ "$threads" -gt 1 ]; then
     OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np "$threads" "${prep[@]}" >/dev/null
   else
@@ -92,7 +98,7 @@ for r in $(seq "$runs"); do
 done
 T=$(printf '%s\n' "${t_all[@]}" | median)
 L=$(printf '%s\n' "${l_all[@]}" | median)
-echo "grains $grains threads $threads steps $steps runs $runs"
+echo "grains $grains threads $threads steps $steps runs $runs pour_steps $pour"
 echo "talus_particle_steps_per_s $T"
 echo "lammps_particle_steps_per_s $L"
 awk -v t="$T" -v l="$L" 'BEGIN { printf "ratio %.3f\n", t / l }'
