@@ -77,11 +77,12 @@ impl DirectF32 {
         let tiles = tiles(n, tile);
         let pairs = tile_pairs(&tiles);
         let eps2 = (self.softening * self.softening) as f32;
+        let batch = batch.max(1);
         let mut sums = vec![[0.0; 4]; n];
-        for (k, chunk) in pairs.chunks(batch.max(1)).enumerate() {
+        for (k, chunk) in pairs.chunks(batch).enumerate() {
             let (slabs, offsets) = pair_slabs(&grains, chunk, eps2);
             let window = Batch {
-                first: k * batch.max(1),
+                first: k * batch,
                 slabs: &slabs,
                 offsets: &offsets,
             };
@@ -164,7 +165,7 @@ impl Field for DirectF32 {
 
     fn potential_energy(&self, p: &Particles) -> Option<f64> {
         let (_, phi) = self.evaluate(p);
-        Some(0.5 * phi.iter().zip(&p.mass).map(|(f, m)| f * m).sum::<f64>())
+        Some(super::self_energy(&phi, &p.mass))
     }
 }
 

@@ -692,7 +692,7 @@ impl Field for Fmm {
 
     fn potential_energy(&self, p: &Particles) -> Option<f64> {
         let (_, phi) = self.evaluate(p);
-        Some(0.5 * phi.iter().zip(&p.mass).map(|(f, m)| f * m).sum::<f64>())
+        Some(super::self_energy(&phi, &p.mass))
     }
 }
 
