@@ -69,8 +69,9 @@ pub struct TestResult {
     /// The mean state over the last fifth of the strain budget (null where the servo lost the
     /// held stresses there by more than 5 % of the stress scale).
     pub critical: Option<StatePoint>,
-    /// Largest servo error over the last fifth of the strain budget (same scale).
-    pub critical_servo_error: f64,
+    /// Largest servo error over the last fifth of the strain budget (same scale); null where
+    /// no servo update fell in it.
+    pub critical_servo_error: Option<f64>,
     /// Porosity after the isotropic compression.
     pub porosity: f64,
     /// Coordination after the isotropic compression.
@@ -81,11 +82,13 @@ pub struct TestResult {
     pub preparation_friction: f64,
     /// I = ε̇ d sqrt(ρ/p) of the axial drive.
     pub inertial_number: f64,
-    /// Largest servo error of the held stresses from 1 % strain to the peak, over the stress
-    /// scale max(p, |s_axial − p|).
-    pub servo_error: f64,
-    /// Root mean square of that error from 1 % strain to the peak (same scale).
-    pub servo_error_rms: f64,
+    /// Largest servo error of the held stresses from the start of shearing to the peak, over
+    /// the stress scale max(p, |s_axial − p|); null where nothing was measured (a peak at the
+    /// first state).
+    pub servo_error: Option<f64>,
+    /// Root mean square of that error from the start of shearing to the peak (same scale);
+    /// null where nothing was measured.
+    pub servo_error_rms: Option<f64>,
     /// Steps taken (preparation and shearing).
     pub steps: u64,
     /// The curve.
@@ -373,6 +376,47 @@ pub fn prepare_cell(
     Ok((cell, state, preparation))
 }
 
+/// Most steps one test may shear for: 200 times the calibration presets' 5e5 (a 500-grain
+/// test that long takes about a day); beyond it a budget is a typo or an endless run.
+pub const MAX_SHEAR_STEPS: f64 = 1.0e8;
+
+/// Refuse a campaign whose tests would shear for more than [`MAX_SHEAR_STEPS`] steps (a
+/// tiny `inertial_number`, a huge `axial_strain` or `time.steps_per_contact`), naming the key
+/// to change, before any cell is prepared.
+pub fn check_budget(cfg: &LabConfig) -> Result<(), crate::error::ConfigError> {
+    let p_max = cfg
+        .tests
+        .iter()
+        .flat_map(|t| t.confining.iter().copied())
+        .fold(0.0, f64::max);
+    let g = grains_of(cfg, p_max);
+    for (k, test) in cfg.tests.iter().enumerate() {
+        for &p in &test.confining {
+            let rate = test.inertial_number * (p / cfg.sample.density).sqrt() / g.mean_diameter;
+            let steps = test.axial_strain / (rate * g.dt);
+            if steps <= MAX_SHEAR_STEPS {
+                continue;
+            }
+            // the share of the time step: at the default 25 steps per contact, is it fine?
+            let key = if steps * 25.0 / cfg.steps_per_contact <= MAX_SHEAR_STEPS {
+                "time.steps_per_contact".to_string()
+            } else {
+                format!("test[{k}].inertial_number")
+            };
+            return Err(crate::error::ConfigError::new(
+                key,
+                format!(
+                    "test[{k}] at p = {p} would shear for {steps:.3e} steps (axial_strain {} at \
+                     I = {:e}, dt = {:.3e}): more than the {MAX_SHEAR_STEPS:e} a test may take; \
+                     raise inertial_number or lower axial_strain or time.steps_per_contact",
+                    test.axial_strain, test.inertial_number, g.dt
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The grains and time step of the whole campaign (set by its largest confining pressure),
 /// checked against the variant's laws, and a cell of them prepared at pressure `p`.
 fn prepared(
@@ -421,7 +465,8 @@ pub fn run_test(
     let stretch = test.kind.stretches();
     let record_every = (total / 400).max(1);
     let mut curve = Vec::new();
-    // the held stresses' error (over the stress scale) of every segment after 1 % strain, by strain
+    // the held stresses' error (over the stress scale) of every segment from the start of
+    // shearing, by strain (a brittle peak can come well before 1 % strain: it is checked too)
     let mut errors: Vec<(f64, f64)> = Vec::new();
     for k in 0..=total {
         let state = cell.measure();
@@ -432,14 +477,12 @@ pub fn run_test(
         } else {
             p + test.kind.b * (s_z - p)
         };
-        if axial.abs() > 0.01 {
-            // over the state's stress scale: p, or the deviator once it is larger (a cohesive
-            // cell at low confinement reaches deviators many times p)
-            let scale = p.max((s_z - p).abs());
-            let e_y = (-state.stress[(1, 1)] - p).abs() / scale;
-            let e_x = (-state.stress[(0, 0)] - s2_target).abs() / scale;
-            errors.push((axial, e_x.max(e_y)));
-        }
+        // over the state's stress scale: p, or the deviator once it is larger (a cohesive
+        // cell at low confinement reaches deviators many times p)
+        let scale = p.max((s_z - p).abs());
+        let e_y = (-state.stress[(1, 1)] - p).abs() / scale;
+        let e_x = (-state.stress[(0, 0)] - s2_target).abs() / scale;
+        errors.push((axial, e_x.max(e_y)));
         if k % record_every == 0 || k == total {
             curve.push(CurveRow {
                 axial_strain: axial,
@@ -477,16 +520,19 @@ pub fn run_test(
 }
 
 /// The largest and the rms of the errors `(strain, error)` whose strain magnitude lies in
-/// `range`.
-fn servo_errors(errors: &[(f64, f64)], range: std::ops::RangeInclusive<f64>) -> (f64, f64) {
+/// `range`; `None` where no error lies in it.
+fn servo_errors(errors: &[(f64, f64)], range: std::ops::RangeInclusive<f64>) -> Option<(f64, f64)> {
     let within: Vec<f64> = errors
         .iter()
         .filter(|(a, _)| range.contains(&a.abs()))
         .map(|e| e.1)
         .collect();
+    if within.is_empty() {
+        return None;
+    }
     let max = within.iter().copied().fold(0.0, f64::max);
-    let rms = (within.iter().map(|e| e * e).sum::<f64>() / within.len().max(1) as f64).sqrt();
-    (max, rms)
+    let rms = (within.iter().map(|e| e * e).sum::<f64>() / within.len() as f64).sqrt();
+    Some((max, rms))
 }
 
 /// Peak, critical state and the diagnosis of a curve. The servo must hold the lateral
@@ -522,15 +568,18 @@ fn judge_curve(
         .collect();
     let n = tail.len().max(1) as f64;
     let mean = [0, 1, 2].map(|a| tail.iter().map(|r| r.s[a]).sum::<f64>() / n);
-    let (servo_error, servo_error_rms) = servo_errors(errors, 0.0..=peak.axial_strain.abs());
-    if servo_error > MAX_SERVO_ERROR {
+    let to_peak = servo_errors(errors, 0.0..=peak.axial_strain.abs());
+    if let Some((worst, _)) = to_peak
+        && !(worst <= MAX_SERVO_ERROR)
+    {
         return Err(format!(
-            "{} at p = {p}: the servo lost the held stresses by {:.1} % of the stress scale max(p, |s_axial - p|) before the peak; lower inertial_number",
+            "{} at p = {p}: the servo lost the held stresses by {:.1} % of the stress scale max(p, |s_axial - p|) before the peak (at most {:.0} % allowed); lower inertial_number",
             test.kind.name,
-            100.0 * servo_error
+            100.0 * worst,
+            100.0 * MAX_SERVO_ERROR
         ));
     }
-    let (tail_error, _) = servo_errors(errors, 0.8 * end.abs()..=f64::INFINITY);
+    let tail_error = servo_errors(errors, 0.8 * end.abs()..=f64::INFINITY).map(|e| e.0);
     Ok(TestResult {
         kind: test.kind.name.into(),
         confining: p,
@@ -540,18 +589,110 @@ fn judge_curve(
             sigma: tension_positive(peak.s),
             axial_strain: peak.axial_strain,
         },
-        critical: (tail_error <= MAX_SERVO_ERROR).then_some(StatePoint {
-            sigma: tension_positive(mean),
-            axial_strain: end,
-        }),
+        critical: tail_error
+            .is_some_and(|e| e <= MAX_SERVO_ERROR)
+            .then_some(StatePoint {
+                sigma: tension_positive(mean),
+                axial_strain: end,
+            }),
         critical_servo_error: tail_error,
         porosity: start.porosity,
         coordination: start.coordination,
         preparation_friction: 0.0,
         inertial_number,
-        servo_error,
-        servo_error_rms,
+        servo_error: to_peak.map(|e| e.0),
+        servo_error_rms: to_peak.map(|e| e.1),
         steps,
         curve,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lab::config::TestKind;
+
+    fn tension() -> TestSpec {
+        TestSpec {
+            kind: TestKind {
+                name: "tension",
+                b: 1.0,
+            },
+            confining: vec![0.05],
+            axial_strain: 0.15,
+            inertial_number: 1e-3,
+        }
+    }
+
+    /// A tension curve that peaks at 0.4 % strain (a brittle bond breaking), then softens.
+    fn brittle_curve() -> Vec<CurveRow> {
+        (0..=100)
+            .map(|k| {
+                let e = -0.0015 * k as f64;
+                let q = if k <= 3 { 0.1 * k as f64 } else { 0.05 };
+                CurveRow {
+                    axial_strain: e,
+                    volumetric_strain: 0.0,
+                    s: [0.05, 0.05, 0.05 - q],
+                    porosity: 0.4,
+                    coordination: 5.0,
+                }
+            })
+            .collect()
+    }
+
+    fn state() -> CellState {
+        CellState {
+            stress: nalgebra::Matrix3::zeros(),
+            stiffness: [1.0; 3],
+            porosity: 0.4,
+            coordination: 5.0,
+        }
+    }
+
+    #[test]
+    fn a_servo_error_before_one_percent_strain_fails_the_test() {
+        let curve = brittle_curve();
+        // the held stress is lost by 8 % at 0.3 % strain, before the peak at 0.45 %
+        let errors: Vec<(f64, f64)> = curve
+            .iter()
+            .map(|r| {
+                (
+                    r.axial_strain,
+                    if r.axial_strain == -0.003 { 0.08 } else { 0.01 },
+                )
+            })
+            .collect();
+        let err = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1)
+            .expect_err("an 8 % servo error before the peak");
+        assert!(err.contains("8.0 %"), "{err}");
+    }
+
+    #[test]
+    fn the_servo_error_is_measured_from_the_start_of_shearing() {
+        let curve = brittle_curve();
+        let errors: Vec<(f64, f64)> = curve
+            .iter()
+            .map(|r| {
+                (
+                    r.axial_strain,
+                    if r.axial_strain == 0.0 { 0.02 } else { 0.01 },
+                )
+            })
+            .collect();
+        let r = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1).unwrap();
+        assert!((r.peak.axial_strain + 0.0045).abs() < 1e-12, "{:?}", r.peak);
+        assert_eq!(r.servo_error, Some(0.02));
+        assert_eq!(r.critical_servo_error, Some(0.01));
+    }
+
+    #[test]
+    fn nothing_measured_is_reported_as_null_not_zero() {
+        let r = judge_curve(&tension(), 0.05, brittle_curve(), &state(), 1e-3, &[], 1).unwrap();
+        assert_eq!(r.servo_error, None);
+        assert_eq!(r.servo_error_rms, None);
+        assert!(r.critical.is_none());
+        let json = serde_json::to_value(&r).unwrap();
+        assert!(json["servo_error"].is_null(), "{json}");
+    }
 }
