@@ -64,14 +64,34 @@ pub fn check(config: &Path, sets: &[String]) -> Result<String, CmdError> {
 
 /// The config of an experiment output directory (`DIR/config.toml`, with its calibration);
 /// a directory without one is an error naming `DIR`.
-fn stored_experiment(dir: &Path) -> Result<ExperimentConfig, CmdError> {
-    if !dir.join("config.toml").exists() {
-        return Err(CmdError::Config(ConfigError::new(
-            "DIR",
-            format!(
-                "{} has no config.toml; is it an experiment directory written by `talus run`?",
-                dir.display()
-            ),
+fn stored_experiment(dir: &Path, command: &str) -> Result<ExperimentConfig, CmdError> {
+    let not_ours = |what: String| CmdError::Config(ConfigError::new("DIR", what));
+    let path = dir.join("config.toml");
+    if !path.exists() {
+        return Err(not_ours(format!(
+            "{} has no config.toml; is it an experiment directory written by `talus run`?",
+            dir.display()
+        )));
+    }
+    if let Ok(t) = talus_core::config::read_toml_file(&path)
+        && !t.contains_key("aggregate")
+        && (t.contains_key("test") || t.contains_key("sample") || t.contains_key("material"))
+    {
+        let finished = dir.join("summary.json").exists();
+        return Err(not_ours(format!(
+            "{} is the output of `talus lab` (its config.toml has lab tests), {}; `{command}` \
+             continues or redraws spin-up experiments{}",
+            dir.display(),
+            if finished {
+                "not of `talus run`"
+            } else {
+                "without a summary.json (the lab run did not finish)"
+            },
+            if finished {
+                " and redraws finished lab runs"
+            } else {
+                ": rerun it with `talus lab` (a lab run has no checkpoints)"
+            }
         )));
     }
     Ok(ExperimentConfig::load_stored(dir)?)
@@ -82,10 +102,15 @@ fn stored_experiment(dir: &Path) -> Result<ExperimentConfig, CmdError> {
 /// its own share of the cases, each from its checkpoint.
 pub fn resume(dir: &Path) -> Result<String, CmdError> {
     let ranks = Ranks::join("talus resume").map_err(CmdError::Run)?;
-    let cfg = stored_experiment(dir)?;
+    let cfg = stored_experiment(dir, "talus resume")?;
     preflight(&cfg).map_err(|e| e.in_file(dir.join("config.toml")))?;
     let _lock = on_root(&ranks, || {
-        OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))
+        let lock =
+            OutputLock::acquire(dir).map_err(|e| CmdError::Config(ConfigError::new("DIR", e)))?;
+        // a kill during an atomic write leaves its temporary: ours, now that we hold the lock
+        talus_core::io::remove_stale_temporaries(dir)
+            .map_err(|e| CmdError::Run(format!("{}: {e}", dir.display())))?;
+        Ok(lock)
     })?;
     run_in(cfg, dir, &ranks)
 }
@@ -125,7 +150,7 @@ pub fn replot(dir: &Path) -> Result<String, CmdError> {
     if let Some(text) = crate::lab_cmd::replot_tests(dir)? {
         return Ok(text);
     }
-    let cfg = stored_experiment(dir)?;
+    let cfg = stored_experiment(dir, "talus replot")?;
     let (mut runs, mut missing) = (Vec::new(), Vec::new());
     for k in 0..cfg.cases.len() {
         let path = run_dir(dir, k).join("result.json");
@@ -483,16 +508,53 @@ fn machine() -> serde_json::Value {
     json!({ "cores": std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1), "cpu": cpu, "os": std::env::consts::OS })
 }
 
-fn read_series(path: &Path) -> Vec<(f64, f64)> {
-    std::fs::read_to_string(path)
-        .unwrap_or_default()
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let mut f = l.split(',');
-            Some((f.next()?.parse().ok()?, f.next()?.parse().ok()?))
+/// A numeric CSV file written by a run: its header must begin with `columns` (the leading
+/// column names this reader needs), and every row must hold as many finite numbers as the
+/// header has names (NaN included: a demand can be undefined); an empty file, a row short of
+/// numbers or text that is not a number is an error naming the file and the line.
+fn read_numeric_csv(path: &Path, columns: &str) -> Result<Vec<Vec<f64>>, String> {
+    let err = |what: String| format!("{}: {what}", path.display());
+    let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| err("not text (not a CSV written by talus)".into()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    if !header.starts_with(columns) {
+        return Err(err(format!(
+            "the header does not begin with `{columns}`: not a file written by talus run"
+        )));
+    }
+    let width = header.split(',').count();
+    let rows: Vec<Vec<f64>> = lines
+        .enumerate()
+        .map(|(k, line)| {
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.parse::<f64>().ok())
+                .collect::<Option<_>>()
+                .ok_or_else(|| err(format!("line {}: not {width} numbers", k + 2)))?;
+            if v.len() != width {
+                return Err(err(format!(
+                    "line {}: {} columns where the header has {width}",
+                    k + 2,
+                    v.len()
+                )));
+            }
+            Ok(v)
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    if rows.is_empty() {
+        return Err(err("no rows after the header".into()));
+    }
+    Ok(rows)
+}
+
+/// A run's spin against time from its `series.csv`.
+fn read_series(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+    Ok(read_numeric_csv(path, "time,spin,")?
+        .into_iter()
+        .map(|r| (r[0], r[1]))
+        .collect())
 }
 
 /// A legend label: the core radius and the cohesions of a core-shell run, or the cohesion of a
@@ -539,13 +601,15 @@ fn plots(
 fn spin_figure(out: &Path, runs: &[RunResult]) -> Result<(), String> {
     let series: Vec<Series> = runs
         .iter()
-        .map(|r| Series {
-            label: run_label(r),
-            points: read_series(&run_dir(out, r.case).join("series.csv")),
-            stroke: Stroke::Thin,
-            color: r.case,
+        .map(|r| {
+            Ok(Series {
+                label: run_label(r),
+                points: read_series(&run_dir(out, r.case).join("series.csv"))?,
+                stroke: Stroke::Thin,
+                color: r.case,
+            })
         })
-        .collect();
+        .collect::<Result<_, String>>()?;
     write_figure(
         &out.join("spin_vs_time"),
         &[Panel {
@@ -599,12 +663,15 @@ fn peaks_figure(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Resul
 
 /// A run's displacement slices (HSS15 Fig. 5-7), from its `displacement.csv`.
 fn slice_figure(dir: &Path, r: &RunResult) -> Result<(), String> {
-    let text = std::fs::read_to_string(dir.join("displacement.csv")).map_err(|e| e.to_string())?;
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
-        .collect();
+    let path = dir.join("displacement.csv");
+    if !path.exists() {
+        return Err(format!(
+            "{}: missing; the run's displacement slices are drawn from it (delete {} to run the case again and write it)",
+            path.display(),
+            dir.join("result.json").display()
+        ));
+    }
+    let rows = read_numeric_csv(&path, "x0,y0,z0,dx,dy,dz,region,in_body")?;
     let slab = 0.1;
     let mut panels = Vec::new();
     for (axis, (a, b), name) in [

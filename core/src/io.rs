@@ -29,6 +29,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     })
 }
 
+/// Remove the temporaries [`write_atomic`] leaves when its process is killed mid-write
+/// (`.NAME.tmpPID`) from `dir` and its immediate subdirectories; call it only while holding
+/// the directory's [`OutputLock`], so that no live writer owns them. Returns what it removed.
+pub fn remove_stale_temporaries(dir: &Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let is_temporary = |name: &str| {
+        name.starts_with('.')
+            && name
+                .rsplit_once(".tmp")
+                .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    };
+    let mut removed = Vec::new();
+    let mut dirs = vec![dir.to_path_buf()];
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        if entry.file_type()?.is_dir() {
+            dirs.push(entry.path());
+        }
+    }
+    for d in dirs {
+        for entry in std::fs::read_dir(&d)? {
+            let entry = entry?;
+            if entry.file_type()?.is_file() && is_temporary(&entry.file_name().to_string_lossy()) {
+                std::fs::remove_file(entry.path())?;
+                removed.push(entry.path());
+            }
+        }
+    }
+    Ok(removed)
+}
+
 /// A lock on an output directory for the life of a run: the file `.talus.lock` holding the
 /// process id, created exclusively. A second run into the same directory is refused while
 /// the first is alive; a lock left by a process that no longer exists (a kill -9) is taken
@@ -98,7 +128,31 @@ fn process_alive(pid: u32) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::OutputLock;
+    use super::{OutputLock, remove_stale_temporaries, write_atomic};
+
+    #[test]
+    fn stale_temporaries_are_removed_and_nothing_else() {
+        let dir = std::env::temp_dir().join(format!("talus-stale-{}", std::process::id()));
+        let run = dir.join("run_0");
+        std::fs::create_dir_all(&run).unwrap();
+        write_atomic(&run.join("series.csv"), b"time\n").unwrap();
+        std::fs::write(run.join(".checkpoint.json.tmp4242"), b"half").unwrap();
+        std::fs::write(dir.join(".summary.json.tmp7"), b"half").unwrap();
+        std::fs::write(dir.join("notes.tmp1"), b"a user's file").unwrap();
+        std::fs::write(dir.join(".hidden.tmpx"), b"not ours").unwrap();
+        let mut removed = remove_stale_temporaries(&dir).unwrap();
+        removed.sort();
+        assert_eq!(
+            removed,
+            vec![
+                dir.join(".summary.json.tmp7"),
+                run.join(".checkpoint.json.tmp4242")
+            ]
+        );
+        assert!(run.join("series.csv").exists() && dir.join("notes.tmp1").exists());
+        assert!(dir.join(".hidden.tmpx").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_lock_refuses_a_second_holder_and_a_stale_one_is_taken_over() {

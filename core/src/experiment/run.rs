@@ -289,6 +289,41 @@ struct CheckpointHeader {
     rows: u64,
     /// FNV-1a (64 bit) of the body's bytes, hex.
     checksum: String,
+    /// What the checkpoint is of: [`case_binding`] of the run that wrote it (empty in
+    /// checkpoints written before it existed, which are refused).
+    #[serde(default)]
+    binding: String,
+}
+
+/// FNV-1a of everything a case's physics depends on: the validated config without its
+/// `output` table (checkpoint and progress settings may change between sittings) and without
+/// the other cases, the case's own layout, the region strengths it assembled (the
+/// calibration's inversion included), its time step, and the packing it starts from. A
+/// checkpoint is resumed only by a run with the same binding, so an edited `config.toml`, a
+/// rebuilt packing or a checkpoint copied from another experiment is refused, not mixed in.
+fn case_binding(
+    cfg: &ExperimentConfig,
+    layout: &dyn BodyLayout,
+    asm: &Assembled,
+    packing: &Particles,
+) -> String {
+    let mut table = cfg.table.clone();
+    for other in ["output", "sweep", "case", "layout", "name"] {
+        table.remove(other);
+    }
+    let mut bytes = serde_json::to_vec(&(
+        &table,
+        serde_json::to_value(layout).unwrap_or_default(),
+        &asm.strengths,
+        asm.dt.to_bits(),
+    ))
+    .expect("json");
+    for (x, r) in packing.position.iter().zip(&packing.radius) {
+        for v in [x.x, x.y, x.z, *r] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    fnv1a(&bytes)
 }
 
 /// FNV-1a, 64 bit: enough to tell a damaged or edited checkpoint from the one written.
@@ -302,20 +337,28 @@ fn fnv1a(bytes: &[u8]) -> String {
 }
 
 /// A checkpoint as written: its header line, then its body.
-fn checkpoint_text(ck: &Checkpoint) -> String {
+fn checkpoint_text(ck: &Checkpoint, binding: &str) -> String {
     let body = serde_json::to_string(ck).expect("json");
     let header = CheckpointHeader {
         grains: ck.sim.particles.len(),
         rows: ck.tracker.rows,
         checksum: fnv1a(body.as_bytes()),
+        binding: binding.to_string(),
     };
     format!("{}\n{body}", serde_json::to_string(&header).expect("json"))
 }
 
-/// Read a checkpoint and check it against its checksum and against the run `sim` is set up
-/// for (grain count, materials, consistency of its arrays); every mismatch is an error that
-/// names the file.
-fn read_checkpoint(path: &Path, sim: &Simulation) -> Result<Checkpoint, String> {
+/// Read a checkpoint and check it against its checksum, against the run it must continue
+/// (its [`case_binding`], the grain count, materials, consistency of its arrays, the packing
+/// it started from) and against the physics of a run (times, counters and positions in
+/// range, even under a valid checksum); every mismatch is an error that names the file.
+fn read_checkpoint(
+    path: &Path,
+    sim: &Simulation,
+    binding: &str,
+    initial: &[Vec3],
+    series_every: f64,
+) -> Result<Checkpoint, String> {
     let bad = |why: String| {
         format!(
             "{}: {why}; it is not a checkpoint of this run (delete it, and the case's series, to \
@@ -332,6 +375,15 @@ fn read_checkpoint(path: &Path, sim: &Simulation) -> Result<Checkpoint, String> 
     if fnv1a(body.as_bytes()) != header.checksum {
         return Err(bad("its checksum does not match its contents".to_string()));
     }
+    if header.binding != binding {
+        return Err(bad(if header.binding.is_empty() {
+            "it was written by an older talus that did not record what run it is of".to_string()
+        } else {
+            "it was written for another config, case or packing (config.toml edited, or a \
+             checkpoint of another experiment)"
+                .to_string()
+        }));
+    }
     let ck: Checkpoint =
         serde_json::from_str(body).map_err(|e| bad(format!("unreadable body ({e})")))?;
     let grains = sim.particles.len();
@@ -344,10 +396,48 @@ fn read_checkpoint(path: &Path, sim: &Simulation) -> Result<Checkpoint, String> 
     ck.sim
         .check(grains, sim.table.materials.len())
         .map_err(bad)?;
-    if ck.tracker.initial.len() != grains {
-        return Err(bad("its initial positions are not this run's".to_string()));
+    if ck.tracker.initial != initial {
+        return Err(bad(
+            "its initial positions are not this run's packing".to_string()
+        ));
     }
+    in_range(&ck, sim.dt, series_every).map_err(bad)?;
     Ok(ck)
+}
+
+/// The checks of a checkpoint's numbers against a run's physics: time ≥ 0 and equal to its
+/// steps times the run's time step (to rounding), the series rows those of that time, the peak
+/// no later than now, every grain within 10⁶ body radii.
+fn in_range(ck: &Checkpoint, dt: f64, series_every: f64) -> Result<(), String> {
+    let (sim, tr) = (&ck.sim, &ck.tracker);
+    if sim.dt.to_bits() != dt.to_bits() {
+        return Err(format!("its time step {} is not this run's {dt}", sim.dt));
+    }
+    let t = sim.time;
+    if !(t >= 0.0 && (t - sim.step as f64 * dt).abs() <= 1e-6 * t.max(1.0)) {
+        return Err(format!(
+            "its time {t} is not its {} steps of {dt}",
+            sim.step
+        ));
+    }
+    // a row at every multiple of series_every up to the time (and one more may be due)
+    let due = (t / series_every).floor() + 1.0;
+    if !((tr.rows as f64 - due).abs() <= 1.0 && tr.rows >= 1) {
+        return Err(format!(
+            "it vouches for {} series rows where {due} are due by t = {t}",
+            tr.rows
+        ));
+    }
+    if !(tr.peak_time <= t && tr.peak_spin.is_finite() && tr.wall_seconds >= 0.0) {
+        return Err(format!(
+            "its peak (spin {} at t = {}) or wall time {} is out of range at t = {t}",
+            tr.peak_spin, tr.peak_time, tr.wall_seconds
+        ));
+    }
+    if sim.particles.position.iter().any(|x| !(x.norm() < 1e6)) {
+        return Err("a grain lies beyond 10^6 body radii".to_string());
+    }
+    Ok(())
 }
 
 /// Progress of a run, for progress bars.
@@ -509,8 +599,9 @@ struct Sample {
     members: Vec<bool>,
 }
 
-/// Fraction of the main body that may leave it between two samples before the run is taken
-/// to have blown up (rotational shedding and fission leave far more behind).
+/// Fraction of the main body that may leave it between two samples before the run stops as
+/// a break-up (rotational shedding and fission leave far more behind); with the energy and
+/// tunnelling guards passed, it is the body's physical disruption, not a numerical blow-up.
 const MAX_LOSS_PER_SAMPLE: f64 = 0.8;
 
 /// Largest displacement per step, in grain radii, before a step is taken to tunnel.
@@ -561,15 +652,16 @@ fn kinetic_energy(p: &Particles) -> f64 {
 /// The physics guards at every sample: no grain moves more than [`MAX_STEP_DISPLACEMENT`] of
 /// its radius per step (contacts would be jumped over), the kinetic energy stays within
 /// [`MAX_ENERGY_OVER_BUDGET`] times the run's energy budget (`budget`, see
-/// [`energy_budget`]), the main body did not lose most of its grains since the last sample
-/// (`previous`), the spin is finite. Errors are diagnoses with a step to try; they stop the
-/// run rather than let it report a result.
+/// [`energy_budget`]), the spin is finite. Errors are diagnoses with a step to try; they stop
+/// the run rather than let it report a result. A main body that lost most of its grains
+/// since the last sample (`previous`) while those guards hold is a physical break-up (the
+/// energy came from the spin-up, no grain jumped a contact): `Some` of the stop reason.
 fn check_sample(
     sim: &Simulation,
     s: &Sample,
     previous: Option<usize>,
     budget: f64,
-) -> Result<(), String> {
+) -> Result<Option<String>, String> {
     let p = &sim.particles;
     check_energy(p, budget, sim.time)?;
     let (worst, grain) = (0..p.len())
@@ -582,19 +674,20 @@ fn check_sample(
             sim.time
         ));
     }
-    if let Some(before) = previous
-        && (s.body.grains as f64) < (1.0 - MAX_LOSS_PER_SAMPLE) * before as f64
-    {
-        return Err(format!(
-            "the main body fell from {before} to {} grains within one sample interval at time \
-             {:.4}: a blow-up, not a failure; raise time.steps_per_contact",
-            s.body.grains, sim.time
-        ));
-    }
     if !s.spin.is_finite() {
         return Err(format!("the spin is not finite at time {:.4}", sim.time));
     }
-    Ok(())
+    if let Some(before) = previous
+        && (s.body.grains as f64) < (1.0 - MAX_LOSS_PER_SAMPLE) * before as f64
+    {
+        return Ok(Some(format!(
+            "the body broke up: its main body fell from {before} to {} grains within one sample \
+             interval at time {:.4}, with the kinetic energy within what the spin-up supplies \
+             and no contact jumped",
+            s.body.grains, sim.time
+        )));
+    }
+    Ok(None)
 }
 
 fn sample(
@@ -757,8 +850,15 @@ pub fn run_case(
     );
     let ckpt_path = dir.join("checkpoint.json");
     let series_path = dir.join("series.csv");
+    let binding = case_binding(cfg, layout, &asm, &prep.packing);
     let mut tracker = if ckpt_path.exists() {
-        let ck = read_checkpoint(&ckpt_path, &sim)?;
+        let ck = read_checkpoint(
+            &ckpt_path,
+            &sim,
+            &binding,
+            &prep.packing.position,
+            cfg.output.series_every,
+        )?;
         sim.import_state(ck.sim);
         // keep the header and the rows the checkpoint vouches for
         let text = std::fs::read_to_string(&series_path).map_err(|e| io_err(&series_path, e))?;
@@ -830,13 +930,14 @@ pub fn run_case(
                 sim: sim.export_state(),
                 tracker: tracker.clone(),
             };
-            write_atomic(&ckpt_path, checkpoint_text(&ck).as_bytes()).map_err(|e| e.to_string())
+            write_atomic(&ckpt_path, checkpoint_text(&ck, &binding).as_bytes())
+                .map_err(|e| e.to_string())
         };
     let stop_reason = loop {
         if sim.time >= tracker.next_sample {
             let measuring = Instant::now();
             let s = sample(&sim, &asm, r_body, crit, phi, unit);
-            check_sample(&sim, &s, last_grains, budget)?;
+            let broke_up = check_sample(&sim, &s, last_grains, budget)?;
             last_grains = Some(s.body.grains);
             let writing = Instant::now();
             measure_s += (writing - measuring).as_secs_f64();
@@ -852,6 +953,9 @@ pub fn run_case(
                 tracker.peak_time = sim.time;
                 tracker.peak_state = Some(sim.particles.clone());
                 tracker.peak_demands = s.demands.clone();
+            }
+            if let Some(reason) = broke_up {
+                break reason;
             }
             if sim.time >= ramp_end && sim.time - tracker.peak_time > stop_after {
                 break format!("spin not regained for {stop_after} time units after the peak");
