@@ -11,6 +11,7 @@ use talus_core::lab::config::LabConfig;
 use talus_core::lab::fit::fit;
 use talus_core::lab::run::{CurveRow, TestResult, run_test};
 use talus_core::stress::PrincipalStresses;
+use talus_core::yield_criterion::YieldCriterion;
 
 /// `talus lab CONFIG [--out DIR] [--set k=v] [--json]`.
 pub fn run(
@@ -67,7 +68,7 @@ pub fn run(
         let summary = summary_json(&cfg, v, done);
         write_json(&dir.join("summary.json"), &summary)?;
         let plotted: Vec<_> = done.iter().map(PlottedTest::of).collect();
-        crate::lab_plots::plots(&dir, &cfg, &plotted, &summary).map_err(CmdError::Run)?;
+        crate::lab_plots::plots(&dir, &cfg.criteria, &plotted, &summary).map_err(CmdError::Run)?;
         summaries.push(summary);
     }
     let (summary, text) = if cfg.calibration {
@@ -411,19 +412,37 @@ pub fn replot_tests(dir: &Path) -> Result<Option<String>, CmdError> {
     let (Some(tests), true) = (summary["tests"].as_array(), summary["fit"].is_object()) else {
         return Ok(None);
     };
-    let cfg = LabConfig::load(&dir.join("config.toml"), &[])?;
+    let criteria = stored_lab_criteria(dir)?;
     let plotted = tests
         .iter()
         .enumerate()
         .map(|(k, t)| plotted_test(dir, k, t))
         .collect::<Result<Vec<_>, _>>()?;
-    crate::lab_plots::plots(dir, &cfg, &plotted, &summary).map_err(CmdError::Run)?;
+    crate::lab_plots::plots(dir, &criteria, &plotted, &summary).map_err(CmdError::Run)?;
     Ok(Some(format!(
         "redrew {} and {} ({} tests of a lab run)\n",
         dir.join("stress_strain.png").display(),
         dir.join("pi_plane.png").display(),
         plotted.len()
     )))
+}
+
+/// The criteria of the lab config a test directory was written with: its own `config.toml`,
+/// or its calibration's (the parent directory's, for a `sigma_yy_X` directory). Only the
+/// criteria are read: the material it names is not resolved (its path is relative to where
+/// the lab ran, not to the output).
+fn stored_lab_criteria(dir: &Path) -> Result<Vec<Box<dyn YieldCriterion>>, CmdError> {
+    let path = [dir.join("config.toml"), dir.join("../config.toml")]
+        .into_iter()
+        .find(|p| p.exists())
+        .ok_or_else(|| {
+            CmdError::Run(format!(
+                "{}: a lab run's summary without the config.toml it ran (here or in the calibration directory above)",
+                dir.display()
+            ))
+        })?;
+    let table = talus_core::config::read_toml_file(&path)?;
+    talus_core::lab::config::criteria_of(&table).map_err(|e| CmdError::Config(e.in_file(&path)))
 }
 
 /// Test `k` of a lab summary, with its curve read back from its file in `dir`.

@@ -3,9 +3,9 @@
 
 use crate::plot::{Panel, Series, Stroke, write_figure};
 use std::path::Path;
-use talus_core::lab::config::LabConfig;
 use talus_core::lab::run::{CurveRow, TestResult};
 use talus_core::stress::PrincipalStresses;
+use talus_core::yield_criterion::YieldCriterion;
 
 /// What the lab's figures show of one test: its name, its peak state and its curve.
 pub(crate) struct PlottedTest {
@@ -96,7 +96,7 @@ pub(crate) fn calibration_plot(path: &Path, top: &serde_json::Value) -> Result<(
 /// The stress-strain, volumetric and π-plane figures of one material's tests.
 pub(crate) fn plots(
     out: &Path,
-    cfg: &LabConfig,
+    criteria: &[Box<dyn YieldCriterion>],
     done: &[PlottedTest],
     summary: &serde_json::Value,
 ) -> Result<(), String> {
@@ -136,14 +136,14 @@ pub(crate) fn plots(
             },
         ],
     )?;
-    pi_plane(out, cfg, done, summary)
+    pi_plane(out, criteria, done, summary)
 }
 
 /// The deviatoric (π) plane: the measured peaks and, per fitted criterion, its yield curve at
 /// the mean pressure of the peaks (found along each direction by bisection on the radius).
 fn pi_plane(
     out: &Path,
-    cfg: &LabConfig,
+    criteria: &[Box<dyn YieldCriterion>],
     done: &[PlottedTest],
     summary: &serde_json::Value,
 ) -> Result<(), String> {
@@ -168,7 +168,7 @@ fn pi_plane(
         .sum::<f64>()
         / done.len().max(1) as f64;
     let mut fitted = Vec::new();
-    for (k, c) in cfg.criteria.iter().enumerate() {
+    for (k, c) in criteria.iter().enumerate() {
         let f = &summary["fit"][c.label()];
         let (Some(phi), Some(coh)) = (f["friction_angle_deg"].as_f64(), f["cohesion"].as_f64())
         else {

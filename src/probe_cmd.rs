@@ -20,6 +20,22 @@ fn check(option: &str, x: f64, kind: ParamKind) -> Result<f64, ConfigError> {
     }
 }
 
+/// Refuse to write `--series` over an existing file (as `--vtu` and `--maps` refuse): a
+/// probe's output never replaces one the user already has.
+fn refuse_existing(series: Option<&Path>) -> Result<(), ConfigError> {
+    match series {
+        Some(p) if p.exists() => Err(ConfigError::new(
+            "--series",
+            format!("{} exists; remove it or name another file", p.display()),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Most separation increments per leg of `probe pull` (each is one force evaluation; a
+/// million resolve any law's curve far below plotting resolution).
+pub const MAX_PULL_STEPS: usize = 1_000_000;
+
 /// Load the `[contact]` table of a file into a contact law (errors name the file and key).
 pub fn load_law(path: &Path) -> Result<talus_core::dem::contact::ContactLaw, ConfigError> {
     let t = read_toml_file(path)?;
@@ -66,10 +82,15 @@ pub fn run_collision(
         spin: options.spin,
         record: options.series.is_some(),
     };
+    refuse_existing(options.series.as_deref())?;
     let law = load_law(contact)?;
     let m_eff = 0.5 * density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
     let reference = (angle == 0.0).then(|| reference_head_on(&law, m_eff, 0.5 * radius, velocity));
-    let r = collide(law, &setup).map_err(|e| ConfigError::new("--dt", e.to_string()))?;
+    // the step is the user's only where --dt gave it; otherwise the law sets it
+    let r = collide(law, &setup).map_err(|e| match dt {
+        Some(_) => ConfigError::new("--dt", e.to_string()),
+        None => ConfigError::new("contact", e.to_string()).in_file(contact),
+    })?;
     if let Some(path) = &options.series {
         write_series(path, &r.series)?;
     }
@@ -155,13 +176,45 @@ pub fn run_pull(
     check("--radius", setup.radius, ParamKind::positive())?;
     check("--density", setup.density, ParamKind::positive())?;
     check("--depth", setup.depth, ParamKind::open(0.0, setup.radius))?;
-    if setup.steps < 10 {
+    if !(10..=MAX_PULL_STEPS).contains(&setup.steps) {
         return Err(ConfigError::new(
             "--steps",
-            format!("got {}; expected at least 10", setup.steps),
+            format!("got {}; expected 10 to {MAX_PULL_STEPS}", setup.steps),
         ));
     }
+    // the separation is imposed through positions of magnitude `radius`: an increment below
+    // a thousand of their rounding steps is not resolved
+    let increment = 1.25 * setup.depth / setup.steps as f64;
+    let resolution = setup.radius * f64::EPSILON;
+    if increment < 1.0e3 * resolution {
+        return Err(ConfigError::new(
+            "--depth",
+            format!(
+                "{} in {} increments is {increment:.3e} per increment, below what positions of \
+                 grains of radius {} resolve (1000 rounding steps, {:.3e}); press deeper or take \
+                 fewer --steps",
+                setup.depth,
+                setup.steps,
+                setup.radius,
+                1.0e3 * resolution
+            ),
+        ));
+    }
+    refuse_existing(series)?;
     let law = load_law(contact)?;
+    let reach = law.reach(0.5 * setup.radius);
+    if !(reach < setup.radius) {
+        return Err(ConfigError::new(
+            "contact",
+            format!(
+                "the law keeps a contact alive to a gap of {reach:.3e}, beyond the grains' own \
+                 radius {}: its parameters (e.g. a work of adhesion) are outside the range of \
+                 contact mechanics for these grains",
+                setup.radius
+            ),
+        )
+        .in_file(contact));
+    }
     let r = talus_core::dem::pull::pull(law, setup)
         .map_err(|e| ConfigError::new("--depth", e.to_string()))?;
     if let Some(path) = series {

@@ -66,6 +66,17 @@ struct Solved {
 /// Solve the finite-element field of `shape` for the study's layout, with a spinner on a
 /// terminal.
 fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
+    let regions = r.study.layout.regions();
+    if r.file.core_shape.is_some() && regions.len() < 2 {
+        return Err(ConfigError::new(
+            "core_shape",
+            format!(
+                "the layout has one region ({}): there is no interior boundary for [core_shape] \
+                 to shape; remove [core_shape] or give a layout with a core",
+                regions.first().map_or("none".into(), |g| g.name.clone())
+            ),
+        ));
+    }
     let resolution = r.file.fem_resolution.unwrap_or(DEFAULT_RESOLUTION);
     let bar = ProgressBar::new_spinner()
         .with_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"))
@@ -76,18 +87,25 @@ fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let start = Instant::now();
     let core = r.file.core_shape.as_deref();
-    let field = ShapeField::solve(
+    let report = |done: usize, total: usize| {
+        bar.set_message(format!(
+            "finite elements of {}, {resolution} levels: self-gravity at node {done} of {total}",
+            shape.label()
+        ));
+    };
+    let field = ShapeField::solve_reporting(
         shape,
         core,
-        &r.study.layout.regions(),
+        &regions,
         r.study.poisson_ratio,
         resolution,
+        &report,
     );
     bar.finish_and_clear();
     let key = |m: &str| {
         if core.is_some() && m.contains("core shape") {
             "core_shape"
-        } else if r.file.fem_resolution.is_some() {
+        } else if r.file.fem_resolution.is_some() && m.contains("resolution") {
             "fem.resolution"
         } else {
             "shape"

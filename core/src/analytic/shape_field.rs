@@ -63,6 +63,20 @@ impl ShapeField {
         poisson_ratio: f64,
         resolution: usize,
     ) -> Result<Self, String> {
+        Self::solve_reporting(shape, core, regions, poisson_ratio, resolution, &|_, _| {})
+    }
+
+    /// [`ShapeField::solve`], calling `progress(done, total)` as the self-gravity of the
+    /// mesh's nodes is evaluated (the long part for a shape model of many faces: its cost is
+    /// nodes × faces), from any thread.
+    pub fn solve_reporting(
+        shape: &dyn Shape,
+        core: Option<&dyn Shape>,
+        regions: &[Region],
+        poisson_ratio: f64,
+        resolution: usize,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, String> {
         shape
             .radial_surface_check()
             .map_err(|m| format!("{}: {m}", shape.label()))?;
@@ -78,7 +92,7 @@ impl ShapeField {
             radius: &radius,
         };
         let mesh = build(&levels, &region_of_level, &rays)?;
-        let node_gravity = node_gravity(shape, &mesh)?;
+        let node_gravity = node_gravity(shape, &mesh, progress)?;
         let u = solve(&mesh, poisson_ratio, &node_gravity).map_err(|m| {
             format!(
                 "{m}: the mesh at resolution {resolution} does not resolve {}; raise the \
@@ -233,11 +247,22 @@ pub fn principal(s: &Voigt) -> PrincipalStresses {
 }
 
 /// The shape's self-gravity at every node, or the reason it cannot be had.
-fn node_gravity(shape: &dyn Shape, mesh: &BodyMesh) -> Result<Vec<[f64; 3]>, String> {
+fn node_gravity(
+    shape: &dyn Shape,
+    mesh: &BodyMesh,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<[f64; 3]>, String> {
     use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (done, total) = (AtomicUsize::new(0), mesh.nodes.len());
+    let every = (total / 200).max(1);
     mesh.nodes
         .par_iter()
         .map(|&x| {
+            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if k.is_multiple_of(every) || k == total {
+                progress(k, total);
+            }
             let g = shape
                 .gravity(x)
                 .ok_or_else(|| format!("{} cannot compute its self-gravity", shape.label()))?;

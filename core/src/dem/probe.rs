@@ -200,6 +200,25 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     }
     let dt =
         s.dt.unwrap_or_else(|| step_for(&law, (m_eff, r_eff, s.speed), &reference, &limits));
+    if !(dt.is_finite() && dt > 0.0 && t_est.is_finite() && t_est > 0.0) {
+        let shown = |x: f64| {
+            if x.is_finite() {
+                format!("{x:.3e}")
+            } else {
+                "undefined".to_string()
+            }
+        };
+        return Err(EngineError::Unresolved(format!(
+            "the law gives this impact no usable time scale (elastic contact time {}, time step \
+             {}): its parameters are out of range for grains of radius {} and density {} at \
+             closing speed {}",
+            shown(t_est),
+            shown(dt),
+            s.radius,
+            s.density,
+            s.speed
+        )));
+    }
     let budget = (50.0 * t_est.max(dt * DEFAULT_STEPS_PER_CONTACT) / dt).ceil();
     if budget.is_nan() || budget > MAX_PROBE_STEPS as f64 {
         let advice = if s.dt.is_some() {
@@ -238,6 +257,9 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let limit = budget as u64;
     let track = follow_impact(&mut sim, s, limit)?;
     let (max_ov, end, series) = (track.max_overlap, track.end, track.series);
+    if end.is_none() {
+        check_sticking(&sim.table.laws[0], &reference, s, sim.step)?;
+    }
     let p = &sim.particles;
     let d = p.position[1] - p.position[0];
     let n = d.normalize();
@@ -276,6 +298,32 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     };
     check_resolved(&result, n.x * th.cos() + n.y * th.sin())?;
     Ok(result)
+}
+
+/// Spheres that never separated within the probe's budget: a result only where the law
+/// holds them (a cohesion slot) and its exact head-on integration sticks too; a law the exact
+/// integration separates (a nearly overdamped rebound, slower than the budget) or one with no
+/// attraction at all (overdamped: no rebound to measure) is refused, as the probe guide says.
+fn check_sticking(
+    law: &ContactLaw,
+    reference: &ReferenceResult,
+    s: &CollisionSetup,
+    steps: u64,
+) -> Result<(), EngineError> {
+    let head_on = s.angle_deg.abs() <= 1e-12;
+    match reference.contact_time {
+        Some(t) if head_on => Err(EngineError::Unresolved(format!(
+            "the spheres had not separated after {steps} steps, while the law's exact head-on \
+             integration separates them after {t:.3e} with restitution {:.3e}: a nearly \
+             overdamped law, whose rebound is too slow and too small for the probe to measure",
+            reference.restitution
+        ))),
+        _ if law.cohesion.is_none() => Err(EngineError::Unresolved(format!(
+            "the spheres had not separated after {steps} steps and the law has no cohesion to \
+             hold them: it is overdamped (no rebound to measure)"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// Deepest overlap, in radii, of an impact the probe follows (the exact integration of the

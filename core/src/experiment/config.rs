@@ -261,26 +261,84 @@ pub fn apply_overrides(t: &mut toml::Table, sets: &[String]) -> Result<(), Confi
             .filter(|t| t.len() == 1)
             .and_then(|mut t| t.remove("x"))
             .unwrap_or_else(|| toml::Value::String(v.to_string()));
-        let parts: Vec<&str> = k.trim().split('.').collect();
-        if parts.iter().any(|p| p.trim().is_empty()) {
-            return Err(ConfigError::new(
+        let parts = key_path(k).ok_or_else(|| {
+            ConfigError::new(
                 "--set",
                 format!(
-                    "`{s}`: the key before `=` must be a dotted key such as time.steps_per_contact"
+                    "`{s}`: the key before `=` must be a dotted TOML key such as time.steps_per_contact (quote parts with dots or spaces: materials.\"my core\".cohesion; an entry of an array of tables by its index: test.0.inertial_number)"
                 ),
-            ));
-        }
-        let mut cur = &mut *t;
-        for p in &parts[..parts.len() - 1] {
-            cur = cur
-                .entry(p.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .ok_or_else(|| ConfigError::new("--set", format!("`{k}`: `{p}` is not a table")))?;
-        }
-        cur.insert(parts[parts.len() - 1].to_string(), value);
+            )
+        })?;
+        set_path(t, &parts, value)
+            .map_err(|why| ConfigError::new("--set", format!("`{k}`: {why}")))?;
     }
     Ok(())
+}
+
+/// The parts of a dotted TOML key (bare or quoted parts, as TOML spells them); `None` if it
+/// is not one.
+fn key_path(k: &str) -> Option<Vec<String>> {
+    let mut t: toml::Table = format!("{} = 0", k.trim()).parse().ok()?;
+    let mut parts = Vec::new();
+    loop {
+        if t.len() != 1 {
+            return None;
+        }
+        let (key, v) = t.into_iter().next()?;
+        parts.push(key);
+        match v {
+            toml::Value::Table(inner) => t = inner,
+            toml::Value::Integer(0) => return Some(parts),
+            _ => return None,
+        }
+    }
+}
+
+/// Set `value` at `parts` in `t`, creating tables on the way; a part that meets an array (an
+/// array of tables such as the lab's `[[test]]`) must be an index into it.
+fn set_path(t: &mut toml::Table, parts: &[String], value: toml::Value) -> Result<(), String> {
+    let (last, path) = parts.split_last().expect("a key has a part");
+    let mut cur = toml::Value::Table(std::mem::take(t));
+    let result = (|| {
+        let mut node = &mut cur;
+        for p in path {
+            node = match node {
+                toml::Value::Table(tab) => tab
+                    .entry(p.clone())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+                toml::Value::Array(items) => {
+                    let n = items.len();
+                    let i: usize = p.parse().ok().filter(|&i| i < n).ok_or_else(|| {
+                        format!(
+                            "`{p}` is not an index of an array of {n} entries (0 to {})",
+                            n.saturating_sub(1)
+                        )
+                    })?;
+                    &mut items[i]
+                }
+                _ => return Err(format!("`{p}` is inside a value that is not a table")),
+            };
+        }
+        match node {
+            toml::Value::Table(tab) => {
+                tab.insert(last.clone(), value);
+                Ok(())
+            }
+            toml::Value::Array(items) => {
+                let n = items.len();
+                let i: usize = last.parse().ok().filter(|&i| i < n).ok_or_else(|| {
+                    format!("`{last}` is not an index of an array of {n} entries")
+                })?;
+                items[i] = value;
+                Ok(())
+            }
+            _ => Err(format!("the value before `{last}` is not a table")),
+        }
+    })();
+    if let toml::Value::Table(back) = cur {
+        *t = back;
+    }
+    result
 }
 
 impl ExperimentConfig {
@@ -476,16 +534,7 @@ impl ExperimentConfig {
             .and_then(|c| c.get("tangential_ratio"))
             .is_some();
         contact.validate(&region_names, explicit_ratio)?;
-        let name = match t.get("name") {
-            None => "experiment".to_string(),
-            Some(toml::Value::String(s)) => safe_name(s)?,
-            Some(other) => {
-                return Err(ConfigError::new(
-                    "name",
-                    format!("got `{other}`; expected a string"),
-                ));
-            }
-        };
+        let name = output_name(&t, "experiment")?;
         Ok(Self {
             name,
             friction_angle_deg,
@@ -512,9 +561,21 @@ impl ExperimentConfig {
     }
 }
 
-/// An experiment's name, which names its default output directory `out/NAME`: one path
-/// component of letters, digits, `-`, `_` and `.`, not `.` or `..`, so that it cannot point
-/// outside `out/`.
+/// The top-level `name` of an experiment or lab config (`default` where it has none), which
+/// names its default output directory `out/NAME`: a string, checked by [`safe_name`].
+pub(crate) fn output_name(t: &toml::Table, default: &str) -> Result<String, ConfigError> {
+    match t.get("name") {
+        None => Ok(default.to_string()),
+        Some(toml::Value::String(s)) => safe_name(s),
+        Some(other) => Err(ConfigError::new(
+            "name",
+            format!("got `{other}`; expected a string"),
+        )),
+    }
+}
+
+/// An output name: one path component of letters, digits, `-`, `_` and `.`, not `.` or `..`,
+/// so that it cannot point outside `out/`.
 fn safe_name(name: &str) -> Result<String, ConfigError> {
     let ok = !name.is_empty()
         && name != "."

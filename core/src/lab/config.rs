@@ -185,6 +185,18 @@ fn number(
     }
 }
 
+/// `sample.seed`: a whole number in [0, 2^64), given as a TOML integer (default 1).
+fn seed(t: &toml::Table) -> Result<u64, ConfigError> {
+    match t.get("seed") {
+        None => Ok(1),
+        Some(toml::Value::Integer(i)) if *i >= 0 => Ok(*i as u64),
+        Some(v) => Err(ConfigError::new(
+            "sample.seed",
+            format!("got `{v}`; expected a whole number >= 0 (an integer, e.g. 1)"),
+        )),
+    }
+}
+
 fn positive(x: f64, key: &str) -> Result<f64, ConfigError> {
     if x > 0.0 {
         Ok(x)
@@ -255,12 +267,8 @@ impl LabConfig {
             }
             None => own_law(&t, sample_t, sweep.as_deref())?,
         };
-        let name = t
-            .get("name")
-            .and_then(|v| v.as_str())
-            .unwrap_or("lab")
-            .to_string();
-        Ok(Self {
+        let name = crate::experiment::config::output_name(&t, "lab")?;
+        let cfg = Self {
             name,
             sample,
             laws: law.laws,
@@ -273,7 +281,9 @@ impl LabConfig {
             material: law.source,
             table_toml: t,
             experiment: law.experiment,
-        })
+        };
+        super::run::check_budget(&cfg)?;
+        Ok(cfg)
     }
 }
 
@@ -368,7 +378,7 @@ fn sample_of(
             number(t, "density", "sample", density.or(Some(1.0)))?,
             "sample.density",
         )?,
-        seed: number(t, "seed", "sample", Some(1.0))? as u64,
+        seed: seed(t)?,
         preparation_friction: friction,
         target_porosity: target,
     })
@@ -973,9 +983,10 @@ fn test_of(v: &toml::Value, key: &str) -> Result<TestSpec, ConfigError> {
     })
 }
 
-/// The lab's criteria: `criteria = [...]`, by default Mohr-Coulomb and the three
-/// Drucker-Prager fits.
-fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
+/// The lab's criteria of a lab config's table (`criteria = [...]`, by default Mohr-Coulomb
+/// and the three Drucker-Prager fits); `talus replot` reads them from a stored config without
+/// resolving its material.
+pub fn criteria_of(t: &toml::Table) -> Result<Vec<Box<dyn YieldCriterion>>, ConfigError> {
     if t.contains_key("criteria") {
         return crate::experiment::config::criteria_list(t, &[]);
     }

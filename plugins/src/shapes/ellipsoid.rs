@@ -31,6 +31,14 @@ impl Shape for Ellipsoid {
         if !(lo > 0.0 && hi.is_finite()) {
             return Err(format!("axes [{a}, {b}, {c}] must be positive and finite"));
         }
+        let volume = a * b * c;
+        if !(volume.is_normal() && (1e-100..=1e100).contains(&volume)) {
+            return Err(format!(
+                "axes [{a}, {b}, {c}] are out of range: their product {volume:e} must lie in \
+                 [1e-100, 1e100]; only their ratios matter, so give them near 1 (e.g. [1.0, \
+                 0.8, 0.7])"
+            ));
+        }
         if hi / lo > 1.0e3 {
             return Err(format!(
                 "axes [{a}, {b}, {c}] are degenerate (ratio {:.3e} > 1000)",

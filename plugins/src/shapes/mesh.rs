@@ -239,11 +239,28 @@ impl Shape for Mesh {
     fn surface_radius(&self, direction: [f64; 3]) -> Option<f64> {
         let body = self.body()?;
         body.star_shaped.as_ref().ok()?;
-        let ray = Ray::new(
-            Vector::ZERO,
-            Vector::new(direction[0], direction[1], direction[2]),
-        );
-        body.surface.cast_local_ray(&ray, 1e3, false)
+        let d = Vector::new(direction[0], direction[1], direction[2]);
+        let cast = |d: Vector| {
+            body.surface
+                .cast_local_ray(&Ray::new(Vector::ZERO, d), 1e3, false)
+        };
+        // a ray through an edge or a vertex exactly can slip between the faces that share it
+        // (a cube's diagonal planes): the radius of a star-shaped body is continuous, so the
+        // same ray tilted by 1e-9 rad gives it to that accuracy
+        cast(d).or_else(|| {
+            let tilts = [
+                Vector::X,
+                Vector::Y,
+                Vector::Z,
+                -Vector::X,
+                -Vector::Y,
+                -Vector::Z,
+            ];
+            tilts.iter().find_map(|&e| {
+                let tilted = d + e * (1e-9 * d.length());
+                cast(tilted * (d.length() / tilted.length()))
+            })
+        })
     }
 
     fn mesh_warp(&self) -> [f64; 3] {
