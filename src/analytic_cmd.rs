@@ -263,6 +263,15 @@ pub fn bounds_text(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> String {
     s
 }
 
+/// An error at a key of the study file (not a `--flag`) names the file, if the error does not
+/// name one yet.
+fn in_study_file(e: ConfigError, args: &CommonArgs) -> ConfigError {
+    match (&e.file, &args.config) {
+        (None, Some(p)) if !e.key.starts_with("--") => e.in_file(p),
+        _ => e,
+    }
+}
+
 /// Run `bounds`.
 pub fn run_bounds(
     spin: Option<f64>,
@@ -279,7 +288,8 @@ pub fn run_bounds(
             )
         })?;
     if let Some(shape) = &r.file.shape {
-        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, outputs, args.json);
+        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, outputs, args.json)
+            .map_err(|e| in_study_file(e, args));
     }
     if let Some(option) = outputs.option() {
         return Err(ConfigError::new(
@@ -341,7 +351,8 @@ pub fn run_critical_spin(
         }
     };
     if let Some(shape) = r.file.shape.as_deref() {
-        return crate::shape_cmd::critical_spin(&r, shape, &cohesion_of, args.json);
+        return crate::shape_cmd::critical_spin(&r, shape, &cohesion_of, args.json)
+            .map_err(|e| in_study_file(e, args));
     }
     let spins = r.study.critical_spins(cohesion_of);
     debug_assert_eq!(spins.len(), n);

@@ -78,20 +78,21 @@ fn stored_experiment(dir: &Path, command: &str) -> Result<ExperimentConfig, CmdE
         && (t.contains_key("test") || t.contains_key("sample") || t.contains_key("material"))
     {
         let finished = dir.join("summary.json").exists();
-        return Err(not_ours(format!(
-            "{} is the output of `talus lab` (its config.toml has lab tests), {}; `{command}` \
-             continues or redraws spin-up experiments{}",
-            dir.display(),
-            if finished {
-                "not of `talus run`"
-            } else {
-                "without a summary.json (the lab run did not finish)"
-            },
-            if finished {
-                " and redraws finished lab runs"
-            } else {
-                ": rerun it with `talus lab` (a lab run has no checkpoints)"
+        let what = if finished {
+            "not of `talus run`"
+        } else {
+            "without a summary.json (the lab run did not finish)"
+        };
+        let advice = match (command, finished) {
+            ("replot", true) => "`talus replot` redraws it only once its summary.json is there",
+            (_, false) => "rerun it with `talus lab` (a lab run has no checkpoints)",
+            (_, true) => {
+                "`talus resume` continues spin-up experiments; `talus replot` redraws a finished lab run"
             }
+        };
+        return Err(not_ours(format!(
+            "{} is the output of `talus lab` (its config.toml has lab tests), {what}: {advice}",
+            dir.display()
         )));
     }
     Ok(ExperimentConfig::load_stored(dir)?)

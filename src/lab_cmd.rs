@@ -63,10 +63,15 @@ pub fn run(
         std::fs::create_dir_all(&dir)
             .map_err(|e| CmdError::Run(format!("{}: {e}", dir.display())))?;
         for r in done {
-            write_curve(&dir.join(curve_name(&r.kind, r.confining)), r)?;
+            write_curve(&dir.join(curve_name(&r.kind, r.b, r.confining)), r)?;
         }
         let summary = summary_json(&cfg, v, done);
         write_json(&dir.join("summary.json"), &summary)?;
+        let (failed, warned) = fit_failures(&summary, &sigma_prefix(&cfg, v));
+        errors.extend(failed);
+        for w in warned {
+            eprintln!("warning: {w}");
+        }
         let plotted: Vec<_> = done.iter().map(PlottedTest::of).collect();
         crate::lab_plots::plots(&dir, &cfg.criteria, &plotted, &summary).map_err(CmdError::Run)?;
         summaries.push(summary);
@@ -228,9 +233,14 @@ fn run_jobs(cfg: &LabConfig, jobs: &[Job]) -> Vec<Result<TestResult, String>> {
     })
 }
 
-/// The file name of a test's curve: `{kind}_p{confining}.csv`.
-fn curve_name(kind: &str, confining: f64) -> String {
-    format!("{kind}_p{confining}.csv")
+/// The file name of a test's curve: `{kind}_p{confining}.csv`, with `_b{b}` before the
+/// pressure for `true-triaxial` (whose tests differ by b at one pressure).
+fn curve_name(kind: &str, b: f64, confining: f64) -> String {
+    if kind == "true-triaxial" {
+        format!("{kind}_b{b}_p{confining}.csv")
+    } else {
+        format!("{kind}_p{confining}.csv")
+    }
 }
 
 /// The columns of a curve file, in order.
@@ -263,12 +273,8 @@ fn summary_json(cfg: &LabConfig, variant: usize, done: &[TestResult]) -> serde_j
         .iter()
         .filter_map(|r| r.critical.map(|c| PrincipalStresses(c.sigma)))
         .collect();
-    let mut fits = serde_json::Map::new();
-    let mut fits_critical = serde_json::Map::new();
-    for c in &cfg.criteria {
-        fits.insert(c.label(), json!(fit(c.as_ref(), &peaks)));
-        fits_critical.insert(c.label(), json!(fit(c.as_ref(), &critical)));
-    }
+    let (fits, fit_errors) = fits_of(cfg, &peaks);
+    let (fits_critical, fit_critical_errors) = fits_of(cfg, &critical);
     json!({
         "name": cfg.name,
         "stress_sign": "tension positive; s1 >= s2 >= s3 in the CSV curves are compressive magnitudes",
@@ -284,9 +290,54 @@ fn summary_json(cfg: &LabConfig, variant: usize, done: &[TestResult]) -> serde_j
         },
         "tests": done,
         "fit": fits,
+        "fit_errors": fit_errors,
         "fit_critical": fits_critical,
+        "fit_critical_errors": fit_critical_errors,
         "analytic": analytic_json(cfg, &fits),
     })
+}
+
+/// Every criterion's fit to `states` (null where it failed or there are fewer than two
+/// states) and, by criterion label, why a fit of two or more states failed.
+fn fits_of(
+    cfg: &LabConfig,
+    states: &[PrincipalStresses],
+) -> (
+    serde_json::Map<String, serde_json::Value>,
+    serde_json::Map<String, serde_json::Value>,
+) {
+    let mut fits = serde_json::Map::new();
+    let mut errors = serde_json::Map::new();
+    for c in &cfg.criteria {
+        let f = fit(c.as_ref(), states);
+        if let (Err(e), true) = (&f, states.len() >= 2) {
+            errors.insert(c.label(), json!(e));
+        }
+        fits.insert(c.label(), json!(f.ok()));
+    }
+    (fits, errors)
+}
+
+/// The failed fits of a summary as error lines (peak fits) and warning lines (critical-state
+/// fits), prefixed with the law's σ_yy in a calibration.
+fn fit_failures(summary: &serde_json::Value, prefix: &str) -> (Vec<String>, Vec<String>) {
+    let lines = |key: &str, what: &str| -> Vec<String> {
+        summary[key]
+            .as_object()
+            .into_iter()
+            .flatten()
+            .map(|(label, e)| {
+                format!(
+                    "{prefix}{label} fit to the {what}: {}",
+                    e.as_str().unwrap_or("")
+                )
+            })
+            .collect()
+    };
+    (
+        lines("fit_errors", "peaks"),
+        lines("fit_critical_errors", "critical states"),
+    )
 }
 
 /// The material's region judged in every case of its experiment: the analytic critical spins
@@ -385,7 +436,10 @@ fn report(summary: &serde_json::Value, path: &Path) -> String {
     }
     for (label, f) in summary["fit"].as_object().into_iter().flatten() {
         if f.is_null() {
-            s += &format!("{label:<30} no fit (fewer than two peaks)\n");
+            let why = summary["fit_errors"][label]
+                .as_str()
+                .unwrap_or("fewer than two peaks");
+            s += &format!("{label:<30} no fit ({why})\n");
             continue;
         }
         s += &format!(
@@ -458,6 +512,7 @@ fn plotted_test(dir: &Path, k: usize, t: &serde_json::Value) -> Result<PlottedTe
         .ok_or_else(|| bad("no kind"))?
         .to_string();
     let confining = t["confining"].as_f64().ok_or_else(|| bad("no confining"))?;
+    let b = t["b"].as_f64().ok_or_else(|| bad("no b"))?;
     let peak: Vec<f64> = t["peak"]["sigma"]
         .as_array()
         .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
@@ -465,7 +520,7 @@ fn plotted_test(dir: &Path, k: usize, t: &serde_json::Value) -> Result<PlottedTe
     let peak: [f64; 3] = peak
         .try_into()
         .map_err(|_| bad("peak.sigma is not three numbers"))?;
-    let curve = read_curve(&dir.join(curve_name(&kind, confining)))?;
+    let curve = read_curve(&dir.join(curve_name(&kind, b, confining)))?;
     Ok(PlottedTest {
         kind,
         confining,

@@ -171,6 +171,114 @@ fn resume_is_exact_before_the_first_checkpoint_and_bad_checkpoints_are_refused()
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// A run halted with a checkpoint, its stored config cleared of the halt.
+fn halted_run(cfg: &str, out: &Path, sets: &[&str]) {
+    let mut args = vec!["run", cfg, "--out", out.to_str().unwrap()];
+    args.extend(["--set", "output.halt_after_steps=700"]);
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let (code, _, err) = talus(&args);
+    assert_eq!(code, 1, "{err}");
+    let stored = out.join("config.toml");
+    let text = std::fs::read_to_string(&stored).unwrap();
+    std::fs::write(&stored, text.replace("halt_after_steps = 700", "")).unwrap();
+}
+
+/// `resume` refuses what does not continue the run that wrote the checkpoint: an edited
+/// `config.toml` (the spin limit, a region's cohesion, the grain count) and a checkpoint of
+/// another experiment of the same size, each naming the checkpoint and leaving every file but
+/// the summary's record of the case's error as it was; then, with the directory as a kill in the middle of a checkpoint write leaves it
+/// (the last good checkpoint and a partial `.checkpoint.json.tmpPID` beside it), resume
+/// removes the temporary and ends bit for bit as the uninterrupted run.
+#[test]
+fn resume_refuses_edits_and_foreign_checkpoints_and_survives_a_torn_write() {
+    let d = scratch("bind");
+    let cfg = write_config(&d, TINY);
+    let whole = d.join("whole");
+    let (code, _, err) = talus(&["run", &cfg, "--out", whole.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (mine, other) = (d.join("mine"), d.join("other"));
+    halted_run(&cfg, &mine, &[]);
+    halted_run(&cfg, &other, &["aggregate.seed=4"]);
+    let stored = mine.join("config.toml");
+    let good = std::fs::read_to_string(&stored).unwrap();
+    let edits = [
+        ("max_spin = 0.9", "max_spin = 0.95"),
+        ("particles = 80", "particles = 81"),
+        ("[layout]", "[layout]\ncore = { cohesion = 0.3 }"),
+    ];
+    let ckpt = mine.join("run_0/checkpoint.json");
+    let sorted = |d: &Path| {
+        let mut v = files_under(d);
+        v.sort();
+        v
+    };
+    let files_before = sorted(&mine);
+    let bytes_before: Vec<Vec<u8>> = files_before
+        .iter()
+        .map(|f| std::fs::read(f).unwrap())
+        .collect();
+    let refused = |why: &str| {
+        let (code, _, err) = talus(&["resume", mine.to_str().unwrap()]);
+        assert_ne!(code, 0, "{why}: resumed: {err}");
+        assert!(!err.contains("panicked"), "{why}: {err}");
+        assert!(
+            err.contains("config.toml") || err.contains("checkpoint.json"),
+            "{why}: {err}"
+        );
+        err
+    };
+    for (from, to) in edits {
+        assert!(good.contains(from), "{from}");
+        std::fs::write(&stored, good.replacen(from, to, 1)).unwrap();
+        let err = refused(to);
+        if !to.starts_with("particles") {
+            assert!(
+                err.contains("another config, case or packing"),
+                "{to}: {err}"
+            );
+        }
+        std::fs::write(&stored, &good).unwrap();
+    }
+    let own = std::fs::read(&ckpt).unwrap();
+    std::fs::copy(other.join("run_0/checkpoint.json"), &ckpt).unwrap();
+    let err = refused("a foreign checkpoint");
+    assert!(err.contains("checkpoint.json"), "{err}");
+    std::fs::write(&ckpt, &own).unwrap();
+    let bytes_after: Vec<Vec<u8>> = files_before
+        .iter()
+        .map(|f| std::fs::read(f).unwrap())
+        .collect();
+    assert_eq!(
+        sorted(&mine),
+        files_before,
+        "refusals added or removed files"
+    );
+    let changed: Vec<&PathBuf> = files_before
+        .iter()
+        .zip(bytes_before.iter().zip(&bytes_after))
+        .filter(|(_, (a, b))| a != b)
+        .map(|(f, _)| f)
+        .filter(|f| !f.ends_with("summary.json"))
+        .collect();
+    // summary.json records each case's last error (now the refusal); nothing else moves
+    assert!(changed.is_empty(), "refusals changed {changed:?}");
+
+    // a kill in the middle of the next checkpoint's write
+    let torn = mine.join("run_0/.checkpoint.json.tmp4000000");
+    std::fs::write(&torn, &own[..own.len() / 2]).unwrap();
+    let (code, _, err) = talus(&["resume", mine.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!torn.exists(), "the torn temporary is left behind");
+    assert_eq!(result_of(&whole), result_of(&mine));
+    assert_eq!(
+        std::fs::read_to_string(whole.join("run_0/series.csv")).unwrap(),
+        std::fs::read_to_string(mine.join("run_0/series.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// `kill -9` at three moments of a case's spin-up (checkpoints every 0.2 s of wall time, so
 /// the kill finds one of any age, and series rows beyond it), then `talus resume`: every
 /// resumed case ends bit for bit as the uninterrupted one (series and result).

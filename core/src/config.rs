@@ -138,6 +138,15 @@ pub fn validate_params(
     Ok(())
 }
 
+/// A TOML value as an error message shows it: floats in Rust's shortest round-trip form
+/// (`1e300`, `NaN`), so that a huge number is not printed with three hundred digits.
+pub fn show_value(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) => format!("{x:?}"),
+        other => other.to_string(),
+    }
+}
+
 fn validate_value(spec: &ParamSpec, v: &toml::Value, path: &str) -> Result<(), ConfigError> {
     validate_kind(&spec.kind, spec.name, v, path)
 }

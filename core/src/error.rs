@@ -22,6 +22,8 @@ fn describe_key(key: &str) -> String {
         format!("option `{key}`")
     } else if key.is_empty() {
         "top level".to_string()
+    } else if key.chars().all(|c| c.is_ascii_uppercase() || c == '_') {
+        format!("argument `{key}`")
     } else {
         format!("key `{key}`")
     }

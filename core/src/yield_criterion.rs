@@ -337,3 +337,20 @@ mod tests {
         assert!((negative + 0.4).abs() < 1e-14);
     }
 }
+
+/// Mohr-Coulomb by its yield function, for the tests of this crate (the plugin lives in
+/// talus-plugins).
+#[cfg(test)]
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct MohrCoulombForTests;
+
+#[cfg(test)]
+#[typetag::serde(name = "mohr-coulomb-for-tests")]
+impl YieldCriterion for MohrCoulombForTests {
+    fn label(&self) -> String {
+        "Mohr-Coulomb".into()
+    }
+    fn yield_function(&self, s: &PrincipalStresses, phi: f64, c: f64) -> f64 {
+        mohr_coulomb_demand(s, phi) - c
+    }
+}

@@ -345,6 +345,7 @@ mod tests {
     use super::*;
     use crate::analytic::elastic::ElasticField;
     use crate::shape::{ellipsoid_averaged_stress, equal_volume_axes};
+    use crate::yield_criterion::MohrCoulombForTests;
 
     /// The sampled lower-bound spin of the sphere is the closed-form analysis's (whose own
     /// search covers the meridian finely) to 1e-4.
@@ -365,21 +366,6 @@ mod tests {
             .unwrap();
         let got = lower_bound_spin([1.0; 3], 0.1, &mc, phi, 0.25).unwrap();
         assert!((got - want).abs() < 1e-4, "{got} vs {want}");
-    }
-
-    /// Mohr-Coulomb by its yield function, for the tests of this crate (the plugin lives in
-    /// talus-plugins).
-    #[derive(Debug, serde::Serialize, serde::Deserialize)]
-    struct MohrCoulombForTests;
-
-    #[typetag::serde(name = "mohr-coulomb-for-tests")]
-    impl YieldCriterion for MohrCoulombForTests {
-        fn label(&self) -> String {
-            "Mohr-Coulomb".into()
-        }
-        fn yield_function(&self, s: &PrincipalStresses, phi: f64, c: f64) -> f64 {
-            crate::yield_criterion::mohr_coulomb_demand(s, phi) - c
-        }
     }
 
     /// For the sphere the polynomial solution is Dobrovolskis' field as talus corrects it.

@@ -94,10 +94,18 @@ pub fn build_contact_law(slots: &toml::Table, key: &str) -> Result<ContactLaw, C
         tangential,
         rolling,
     })
-    .map_err(|m| {
-        let m = m.strip_prefix("damping: ").unwrap_or(&m).to_string();
-        ConfigError::new(path("damping"), m)
-    })
+    .map_err(|m| law_error(&m, key))
+}
+
+/// The error of [`ContactLaw::new`] at the key of the slot it names (`damping: ...`,
+/// `cohesion: ...`), or at the law's own key when it names none (the memory budget).
+fn law_error(message: &str, key: &str) -> ConfigError {
+    for slot in ["damping", "cohesion"] {
+        if let Some(rest) = message.strip_prefix(&format!("{slot}: ")) {
+            return ConfigError::new(join_key(key, slot), rest.to_string());
+        }
+    }
+    ConfigError::new(key.to_string(), message.to_string())
 }
 
 /// Contact laws for every pair of materials.

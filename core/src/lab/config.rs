@@ -192,7 +192,10 @@ fn seed(t: &toml::Table) -> Result<u64, ConfigError> {
         Some(toml::Value::Integer(i)) if *i >= 0 => Ok(*i as u64),
         Some(v) => Err(ConfigError::new(
             "sample.seed",
-            format!("got `{v}`; expected a whole number >= 0 (an integer, e.g. 1)"),
+            format!(
+                "got `{}`; expected a whole number >= 0 (an integer, e.g. 1)",
+                crate::config::show_value(v)
+            ),
         )),
     }
 }
@@ -282,9 +285,36 @@ impl LabConfig {
             table_toml: t,
             experiment: law.experiment,
         };
+        check_distinct_tests(&cfg.tests)?;
         super::run::check_budget(&cfg)?;
         Ok(cfg)
     }
+}
+
+/// Refuse two tests of one kind and b at one confining pressure: they would write one curve
+/// file and put one peak twice into the fits.
+fn check_distinct_tests(tests: &[TestSpec]) -> Result<(), ConfigError> {
+    let mut seen: Vec<(&str, f64, f64, usize)> = Vec::new();
+    for (k, t) in tests.iter().enumerate() {
+        for (i, &p) in t.confining.iter().enumerate() {
+            if let Some(&(_, _, _, first)) = seen
+                .iter()
+                .find(|s| s.0 == t.kind.name && s.1 == t.kind.b && s.2 == p)
+            {
+                return Err(ConfigError::new(
+                    format!("test[{k}].confining[{i}]"),
+                    format!(
+                        "{} at confining {p} is already test[{first}]'s: each kind, b and \
+                         pressure once (a repeat adds no information to the fit and would \
+                         overwrite its curve)",
+                        t.kind.name
+                    ),
+                ));
+            }
+            seen.push((t.kind.name, t.kind.b, p, k));
+        }
+    }
+    Ok(())
 }
 
 struct Law {
@@ -468,13 +498,17 @@ fn sweep_of(t: &toml::Table) -> Result<Option<Vec<f64>>, ConfigError> {
         .ok_or_else(|| ConfigError::new("calibration", "expected a table"))?;
     reject_unknown_keys(c, "calibration", &["tensile_strengths"])?;
     let key = "calibration.tensile_strengths";
-    let list = c
-        .get("tensile_strengths")
-        .and_then(|a| a.as_array())
-        .filter(|a| a.len() >= 2)
-        .ok_or_else(|| {
-            ConfigError::new(key, "missing; an array of two or more sigma_yy values >= 0")
-        })?;
+    const WANT: &str = "an array of two or more sigma_yy values >= 0";
+    let list = match c.get("tensile_strengths") {
+        None => return Err(ConfigError::new(key, format!("missing; {WANT}"))),
+        Some(toml::Value::Array(a)) if a.len() >= 2 => a,
+        Some(v) => {
+            return Err(ConfigError::new(
+                key,
+                format!("got `{}`; expected {WANT}", crate::config::show_value(v)),
+            ));
+        }
+    };
     let values = list
         .iter()
         .enumerate()
@@ -647,8 +681,12 @@ fn material_region(
     };
     let name = v.as_str().unwrap_or("");
     all.iter().find(|g| g.name == name).cloned().ok_or_else(|| {
-        let mut names: Vec<&str> = all.iter().map(|g| g.name.as_str()).collect();
-        names.dedup();
+        let mut names: Vec<&str> = Vec::new();
+        for g in &all {
+            if !names.contains(&g.name.as_str()) {
+                names.push(&g.name);
+            }
+        }
         ConfigError::new(
             "region",
             format!(

@@ -28,6 +28,11 @@ const SERVO_INTEGRAL_GAIN: f64 = 0.05;
 /// Largest drift of a held stress (over max(p, |s_axial − p|)) that a test may report; beyond,
 /// it fails.
 const MAX_SERVO_ERROR: f64 = 0.05;
+/// Servo segments over which a held stress's error is averaged to tell a drift (the servo
+/// losing the stress) from the cell's own fluctuation (200 steps, several contact periods: a
+/// stiff bonded cell at low confinement rings by up to ±20 % of p from one segment to the
+/// next at the start of shearing, with a mean that holds within 1-2 %).
+const DRIFT_WINDOW: usize = 10;
 
 /// One row of a test's curve. Stresses are compressive magnitudes s1 ≥ s2 ≥ s3 (stress).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -69,8 +74,8 @@ pub struct TestResult {
     /// The mean state over the last fifth of the strain budget (null where the servo lost the
     /// held stresses there by more than 5 % of the stress scale).
     pub critical: Option<StatePoint>,
-    /// Largest servo error over the last fifth of the strain budget (same scale); null where
-    /// no servo update fell in it.
+    /// Largest drift of the held stresses (as `servo_error`) over the last fifth of the strain
+    /// budget; null where no servo update fell in it.
     pub critical_servo_error: Option<f64>,
     /// Porosity after the isotropic compression.
     pub porosity: f64,
@@ -82,13 +87,19 @@ pub struct TestResult {
     pub preparation_friction: f64,
     /// I = ε̇ d sqrt(ρ/p) of the axial drive.
     pub inertial_number: f64,
-    /// Largest servo error of the held stresses from the start of shearing to the peak, over
-    /// the stress scale max(p, |s_axial − p|); null where nothing was measured (a peak at the
-    /// first state).
+    /// Largest drift of the held stresses from the start of shearing to the peak: the largest
+    /// mean error of either over 10 consecutive servo segments (200 steps), over the stress
+    /// scale max(p, |s_axial − p|); null where nothing was measured (a peak at the first
+    /// state). A test fails beyond 0.05.
     pub servo_error: Option<f64>,
-    /// Root mean square of that error from the start of shearing to the peak (same scale);
-    /// null where nothing was measured.
+    /// Root mean square of the held stresses' segment-by-segment errors from the start of
+    /// shearing to the peak (same scale; the cell's fluctuation included); null where nothing
+    /// was measured.
     pub servo_error_rms: Option<f64>,
+    /// The larger error of the two held stresses in the peak state itself (same scale); null
+    /// where nothing was measured. A test fails beyond 0.05.
+    #[serde(default)]
+    pub peak_servo_error: Option<f64>,
     /// Steps taken (preparation and shearing).
     pub steps: u64,
     /// The curve.
@@ -467,7 +478,7 @@ pub fn run_test(
     let mut curve = Vec::new();
     // the held stresses' error (over the stress scale) of every segment from the start of
     // shearing, by strain (a brittle peak can come well before 1 % strain: it is checked too)
-    let mut errors: Vec<(f64, f64)> = Vec::new();
+    let mut errors: Vec<(f64, [f64; 2])> = Vec::new();
     for k in 0..=total {
         let state = cell.measure();
         let axial = (l0[2] - cell.len[2]) / l0[2];
@@ -480,9 +491,9 @@ pub fn run_test(
         // over the state's stress scale: p, or the deviator once it is larger (a cohesive
         // cell at low confinement reaches deviators many times p)
         let scale = p.max((s_z - p).abs());
-        let e_y = (-state.stress[(1, 1)] - p).abs() / scale;
-        let e_x = (-state.stress[(0, 0)] - s2_target).abs() / scale;
-        errors.push((axial, e_x.max(e_y)));
+        let e_y = (-state.stress[(1, 1)] - p) / scale;
+        let e_x = (-state.stress[(0, 0)] - s2_target) / scale;
+        errors.push((axial, [e_x, e_y]));
         if k % record_every == 0 || k == total {
             curve.push(CurveRow {
                 axial_strain: axial,
@@ -519,10 +530,19 @@ pub fn run_test(
     Ok(result)
 }
 
-/// The largest and the rms of the errors `(strain, error)` whose strain magnitude lies in
-/// `range`; `None` where no error lies in it.
-fn servo_errors(errors: &[(f64, f64)], range: std::ops::RangeInclusive<f64>) -> Option<(f64, f64)> {
-    let within: Vec<f64> = errors
+/// The signed errors of the two held stresses at one servo segment, by its axial strain
+/// (over the stress scale max(p, |s_axial − p|)).
+type SegmentErrors = (f64, [f64; 2]);
+
+/// Over the segments whose strain magnitude lies in `range`: the largest drift (the largest
+/// |mean| of either held stress's error over [`DRIFT_WINDOW`] consecutive segments, or over
+/// all of them where the range holds fewer) and the rms of the segments' own errors; `None` where no segment
+/// lies in it.
+fn servo_errors(
+    errors: &[SegmentErrors],
+    range: std::ops::RangeInclusive<f64>,
+) -> Option<(f64, f64)> {
+    let within: Vec<[f64; 2]> = errors
         .iter()
         .filter(|(a, _)| range.contains(&a.abs()))
         .map(|e| e.1)
@@ -530,9 +550,24 @@ fn servo_errors(errors: &[(f64, f64)], range: std::ops::RangeInclusive<f64>) -> 
     if within.is_empty() {
         return None;
     }
-    let max = within.iter().copied().fold(0.0, f64::max);
-    let rms = (within.iter().map(|e| e * e).sum::<f64>() / within.len() as f64).sqrt();
-    Some((max, rms))
+    let drift = within
+        .windows(DRIFT_WINDOW.min(within.len()))
+        .flat_map(|window| {
+            let n = window.len() as f64;
+            [0, 1].map(|axis| (window.iter().map(|e| e[axis]).sum::<f64>() / n).abs())
+        })
+        .fold(0.0, f64::max);
+    let squares = within.iter().flat_map(|e| e.map(|x| x * x)).sum::<f64>();
+    let rms = (squares / (2 * within.len()) as f64).sqrt();
+    Some((drift, rms))
+}
+
+/// The larger held-stress error of the segment at strain `strain` (the peak's own state).
+fn error_at(errors: &[SegmentErrors], strain: f64) -> Option<f64> {
+    errors
+        .iter()
+        .min_by(|a, b| (a.0 - strain).abs().total_cmp(&(b.0 - strain).abs()))
+        .map(|e| e.1[0].abs().max(e.1[1].abs()))
 }
 
 /// Peak, critical state and the diagnosis of a curve. The servo must hold the lateral
@@ -545,7 +580,7 @@ fn judge_curve(
     curve: Vec<CurveRow>,
     start: &CellState,
     inertial_number: f64,
-    errors: &[(f64, f64)],
+    errors: &[SegmentErrors],
     steps: u64,
 ) -> Result<TestResult, String> {
     let deviator = |r: &CurveRow| r.s[0] - r.s[2];
@@ -569,15 +604,24 @@ fn judge_curve(
     let n = tail.len().max(1) as f64;
     let mean = [0, 1, 2].map(|a| tail.iter().map(|r| r.s[a]).sum::<f64>() / n);
     let to_peak = servo_errors(errors, 0.0..=peak.axial_strain.abs());
-    if let Some((worst, _)) = to_peak
-        && !(worst <= MAX_SERVO_ERROR)
-    {
-        return Err(format!(
-            "{} at p = {p}: the servo lost the held stresses by {:.1} % of the stress scale max(p, |s_axial - p|) before the peak (at most {:.0} % allowed); lower inertial_number",
-            test.kind.name,
-            100.0 * worst,
-            100.0 * MAX_SERVO_ERROR
-        ));
+    let at_peak = error_at(errors, peak.axial_strain);
+    for (error, where_) in [
+        (
+            to_peak.map(|e| e.0),
+            "drifted before the peak (mean over 200 steps)",
+        ),
+        (at_peak, "were off at the peak state"),
+    ] {
+        if let Some(worst) = error
+            && !(worst <= MAX_SERVO_ERROR)
+        {
+            return Err(format!(
+                "{} at p = {p}: the held stresses {where_} by {:.1} % of the stress scale max(p, |s_axial - p|) (at most {:.0} % allowed); lower inertial_number",
+                test.kind.name,
+                100.0 * worst,
+                100.0 * MAX_SERVO_ERROR
+            ));
+        }
     }
     let tail_error = servo_errors(errors, 0.8 * end.abs()..=f64::INFINITY).map(|e| e.0);
     Ok(TestResult {
@@ -602,6 +646,7 @@ fn judge_curve(
         inertial_number,
         servo_error: to_peak.map(|e| e.0),
         servo_error_rms: to_peak.map(|e| e.1),
+        peak_servo_error: at_peak,
         steps,
         curve,
     })
@@ -624,12 +669,13 @@ mod tests {
         }
     }
 
-    /// A tension curve that peaks at 0.4 % strain (a brittle bond breaking), then softens.
+    /// A tension curve of 301 segments of 0.05 % strain that peaks at 0.45 % (segment 9: a
+    /// brittle bond breaking), then softens.
     fn brittle_curve() -> Vec<CurveRow> {
-        (0..=100)
+        (0..=300)
             .map(|k| {
-                let e = -0.0015 * k as f64;
-                let q = if k <= 3 { 0.1 * k as f64 } else { 0.05 };
+                let e = -0.0005 * k as f64;
+                let q = if k <= 9 { 0.01 * k as f64 } else { 0.05 };
                 CurveRow {
                     axial_strain: e,
                     volumetric_strain: 0.0,
@@ -650,40 +696,73 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_servo_error_before_one_percent_strain_fails_the_test() {
-        let curve = brittle_curve();
-        // the held stress is lost by 8 % at 0.3 % strain, before the peak at 0.45 %
-        let errors: Vec<(f64, f64)> = curve
+    /// Segment errors at every curve row's strain: `x(strain, k)` on the first held stress,
+    /// 0.01 on the second.
+    fn errors_of(curve: &[CurveRow], x: impl Fn(f64, usize) -> f64) -> Vec<SegmentErrors> {
+        curve
             .iter()
-            .map(|r| {
-                (
-                    r.axial_strain,
-                    if r.axial_strain == -0.003 { 0.08 } else { 0.01 },
-                )
-            })
-            .collect();
+            .enumerate()
+            .map(|(k, r)| (r.axial_strain, [x(r.axial_strain, k), 0.01]))
+            .collect()
+    }
+
+    #[test]
+    fn a_drift_before_one_percent_strain_fails_the_test() {
+        let curve = brittle_curve();
+        // the held stress lost by 8 % from the start to the peak at 0.45 % strain
+        let errors = errors_of(&curve, |_, k| if k <= 9 { 0.08 } else { 0.01 });
         let err = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1)
-            .expect_err("an 8 % servo error before the peak");
-        assert!(err.contains("8.0 %"), "{err}");
+            .expect_err("an 8 % drift before the peak");
+        assert!(
+            err.contains("drifted before the peak") && err.contains("8.0 %"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_held_stress_off_in_the_peak_state_fails_the_test() {
+        let curve = brittle_curve();
+        let errors = errors_of(&curve, |_, k| if k == 9 { -0.06 } else { 0.0 });
+        let err = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1)
+            .expect_err("6 % off at the peak");
+        assert!(
+            err.contains("at the peak state") && err.contains("6.0 %"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn the_cells_ringing_is_not_a_drift() {
+        // ±8 % from one segment to the next before the peak: in the rms, not a failure
+        let curve = brittle_curve();
+        let errors = errors_of(&curve, |_, k| match k {
+            9.. => 0.0,
+            _ if k % 2 == 0 => 0.08,
+            _ => -0.08,
+        });
+        let r = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1).unwrap();
+        assert!(
+            (r.servo_error.unwrap() - 0.01).abs() < 1e-12,
+            "{:?}",
+            r.servo_error
+        );
+        assert!(r.servo_error_rms.unwrap() > 0.05, "{:?}", r.servo_error_rms);
+        assert_eq!(r.peak_servo_error, Some(0.01));
     }
 
     #[test]
     fn the_servo_error_is_measured_from_the_start_of_shearing() {
+        // a 4 % drift over the first ten segments, all before 1 % strain
         let curve = brittle_curve();
-        let errors: Vec<(f64, f64)> = curve
-            .iter()
-            .map(|r| {
-                (
-                    r.axial_strain,
-                    if r.axial_strain == 0.0 { 0.02 } else { 0.01 },
-                )
-            })
-            .collect();
+        let errors = errors_of(&curve, |_, k| if k <= 9 { 0.04 } else { 0.01 });
         let r = judge_curve(&tension(), 0.05, curve, &state(), 1e-3, &errors, 1).unwrap();
         assert!((r.peak.axial_strain + 0.0045).abs() < 1e-12, "{:?}", r.peak);
-        assert_eq!(r.servo_error, Some(0.02));
-        assert_eq!(r.critical_servo_error, Some(0.01));
+        assert!(
+            (r.servo_error.unwrap() - 0.04).abs() < 1e-12,
+            "{:?}",
+            r.servo_error
+        );
+        assert!((r.critical_servo_error.unwrap() - 0.01).abs() < 1e-12);
     }
 
     #[test]
@@ -691,6 +770,7 @@ mod tests {
         let r = judge_curve(&tension(), 0.05, brittle_curve(), &state(), 1e-3, &[], 1).unwrap();
         assert_eq!(r.servo_error, None);
         assert_eq!(r.servo_error_rms, None);
+        assert_eq!(r.peak_servo_error, None);
         assert!(r.critical.is_none());
         let json = serde_json::to_value(&r).unwrap();
         assert!(json["servo_error"].is_null(), "{json}");

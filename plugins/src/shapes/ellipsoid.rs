@@ -29,19 +29,21 @@ impl Shape for Ellipsoid {
         let [a, b, c] = self.axes;
         let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
         if !(lo > 0.0 && hi.is_finite()) {
-            return Err(format!("axes [{a}, {b}, {c}] must be positive and finite"));
+            return Err(format!(
+                "axes [{a:?}, {b:?}, {c:?}] must be positive and finite"
+            ));
         }
         let volume = a * b * c;
         if !(volume.is_normal() && (1e-100..=1e100).contains(&volume)) {
             return Err(format!(
-                "axes [{a}, {b}, {c}] are out of range: their product {volume:e} must lie in \
+                "axes [{a:?}, {b:?}, {c:?}] are out of range: their product {volume:e} must lie in \
                  [1e-100, 1e100]; only their ratios matter, so give them near 1 (e.g. [1.0, \
                  0.8, 0.7])"
             ));
         }
         if hi / lo > 1.0e3 {
             return Err(format!(
-                "axes [{a}, {b}, {c}] are degenerate (ratio {:.3e} > 1000)",
+                "axes [{a:?}, {b:?}, {c:?}] are degenerate (ratio {:.3e} > 1000)",
                 hi / lo
             ));
         }

@@ -12,10 +12,13 @@ pub type Triangles = (Vec<V3>, Vec<[u32; 3]>);
 pub fn read_obj(path: &Path) -> Result<Triangles, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read the mesh {}: {e}", path.display()))?;
-    parse_obj(&text).map_err(|(line, m)| format!("{} line {line}: {m}", path.display()))
+    parse_obj(&text).map_err(|(line, m)| match line {
+        0 => format!("{}: {m}", path.display()),
+        _ => format!("{} line {line}: {m}", path.display()),
+    })
 }
 
-/// [`read_obj`] on text; errors carry the 1-based line number.
+/// [`read_obj`] on text; errors carry the 1-based line number (0: the file as a whole).
 pub fn parse_obj(text: &str) -> Result<Triangles, (usize, String)> {
     let (mut vertices, mut faces) = (Vec::new(), Vec::new());
     for (k, line) in text.lines().enumerate() {
@@ -42,10 +45,7 @@ pub fn parse_obj(text: &str) -> Result<Triangles, (usize, String)> {
         }
     }
     if faces.is_empty() {
-        return Err((
-            text.lines().count(),
-            "no faces (`f` lines) in the mesh".into(),
-        ));
+        return Err((0, "no faces (`f` lines) in the mesh".into()));
     }
     Ok((vertices, faces))
 }
@@ -129,7 +129,7 @@ mod tests {
             ("v 0 0 x\n", 1, "not a number"),
             ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, "outside 1..=3"),
             ("v 0 0 0\nv 1 0 0\nf 1 2\n", 3, "needs 3 vertices"),
-            ("v 0 0 0\n", 1, "no faces"),
+            ("v 0 0 0\n", 0, "no faces"),
         ] {
             let (at, m) = parse_obj(text).unwrap_err();
             assert_eq!(at, line, "{text:?}: {m}");
