@@ -203,7 +203,7 @@ pub fn run_pull(
     refuse_existing(series)?;
     let law = load_law(contact)?;
     let reach = law.reach(0.5 * setup.radius);
-    if !(reach < setup.radius) {
+    if reach.is_nan() || reach >= setup.radius {
         return Err(ConfigError::new(
             "contact",
             format!(

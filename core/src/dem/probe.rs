@@ -258,7 +258,7 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     let track = follow_impact(&mut sim, s, limit)?;
     let (max_ov, end, series) = (track.max_overlap, track.end, track.series);
     if end.is_none() {
-        check_sticking(&sim.table.laws[0], &reference, s, sim.step)?;
+        check_sticking(&reference, s, sim.step)?;
     }
     let p = &sim.particles;
     let d = p.position[1] - p.position[0];
@@ -300,12 +300,11 @@ pub fn collide(law: ContactLaw, s: &CollisionSetup) -> Result<CollisionResult, E
     Ok(result)
 }
 
-/// Spheres that never separated within the probe's budget: a result only where the law
-/// holds them (a cohesion slot) and its exact head-on integration sticks too; a law the exact
-/// integration separates (a nearly overdamped rebound, slower than the budget) or one with no
-/// attraction at all (overdamped: no rebound to measure) is refused, as the probe guide says.
+/// Spheres that never separated within the probe's budget: a result (restitution 0) where the
+/// law's exact head-on integration sticks too (an adhesive or an overdamped law that brings
+/// them to rest in contact); refused where the exact integration separates them (a nearly
+/// overdamped rebound, slower and smaller than the probe measures), as the probe guide says.
 fn check_sticking(
-    law: &ContactLaw,
     reference: &ReferenceResult,
     s: &CollisionSetup,
     steps: u64,
@@ -317,10 +316,6 @@ fn check_sticking(
              integration separates them after {t:.3e} with restitution {:.3e}: a nearly \
              overdamped law, whose rebound is too slow and too small for the probe to measure",
             reference.restitution
-        ))),
-        _ if law.cohesion.is_none() => Err(EngineError::Unresolved(format!(
-            "the spheres had not separated after {steps} steps and the law has no cohesion to \
-             hold them: it is overdamped (no rebound to measure)"
         ))),
         _ => Ok(()),
     }

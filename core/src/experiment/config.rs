@@ -301,7 +301,20 @@ fn set_path(t: &mut toml::Table, parts: &[String], value: toml::Value) -> Result
     let mut cur = toml::Value::Table(std::mem::take(t));
     let result = (|| {
         let mut node = &mut cur;
-        for p in path {
+        let not_a_table = |k: usize, v: &toml::Value| {
+            format!(
+                "`{}` holds {} {}, not a table: it has no key `{}`",
+                parts[k - 1],
+                if v.is_array() || v.is_integer() {
+                    "an"
+                } else {
+                    "a"
+                },
+                v.type_str(),
+                parts[k]
+            )
+        };
+        for (k, p) in path.iter().enumerate() {
             node = match node {
                 toml::Value::Table(tab) => tab
                     .entry(p.clone())
@@ -316,7 +329,7 @@ fn set_path(t: &mut toml::Table, parts: &[String], value: toml::Value) -> Result
                     })?;
                     &mut items[i]
                 }
-                _ => return Err(format!("`{p}` is inside a value that is not a table")),
+                other => return Err(not_a_table(k, other)),
             };
         }
         match node {
@@ -332,7 +345,7 @@ fn set_path(t: &mut toml::Table, parts: &[String], value: toml::Value) -> Result
                 items[i] = value;
                 Ok(())
             }
-            _ => Err(format!("the value before `{last}` is not a table")),
+            other => Err(not_a_table(parts.len() - 1, other)),
         }
     })();
     if let toml::Value::Table(back) = cur {

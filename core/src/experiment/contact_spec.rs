@@ -399,7 +399,9 @@ impl ContactSpec {
         })?;
         if is_auto(normal_v) {
             let p = power_law_exponent(normal_v, &normal_key)?;
-            set_stiffness(normal_v, auto.normal_stiffness(p));
+            let k = auto.normal_stiffness(p);
+            derived_in_range(k, &normal_key, "aggregate.overlap_target")?;
+            set_stiffness(normal_v, k);
         }
         let normal = crate::config::build_plugin::<dyn NormalModel>(
             Category::ContactNormal,
@@ -409,11 +411,31 @@ impl ContactSpec {
         if let Some(tangential) = out.get_mut("tangential")
             && is_auto(tangential)
         {
-            let k_lin = auto.linear_stiffness(normal.as_ref());
-            set_stiffness(tangential, self.tangential_ratio * k_lin);
+            let k_t = self.tangential_ratio * auto.linear_stiffness(normal.as_ref());
+            derived_in_range(
+                k_t,
+                &join_key(key, "tangential"),
+                "contact.tangential_ratio",
+            )?;
+            set_stiffness(tangential, k_t);
         }
         Ok(out)
     }
+}
+
+/// Refuse a derived ("auto") stiffness `k` of the slot at `slot` that no law can use (not
+/// finite and positive, or beyond 1e200), at the key the user wrote (`source`).
+fn derived_in_range(k: f64, slot: &str, source: &str) -> Result<(), ConfigError> {
+    if k.is_finite() && k > 0.0 && k < 1e200 {
+        return Ok(());
+    }
+    Err(ConfigError::new(
+        source,
+        format!(
+            "the stiffness it gives {slot} (stiffness = \"auto\") is {k:.3e}, outside what a \
+             contact law can use"
+        ),
+    ))
 }
 
 impl AutoInputs {

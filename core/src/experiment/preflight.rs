@@ -99,21 +99,23 @@ fn check_uniform_load(
     };
     let grain_mass = d.grain_density * 4.0 / 3.0 * std::f64::consts::PI * d.mean_radius.powi(3);
     let column = 1.0 / d.mean_radius; // grains across the unit body's diameter
-    let weight = a.norm() * grain_mass * column;
+    let per_acceleration = grain_mass * column;
+    // |a|, or its largest component where the norm overflows
+    let magnitude = Some(a.norm()).filter(|n| n.is_finite()).unwrap_or(a.amax());
     let work = crate::dem::contact::ContactWork::default();
     for law in &table.laws {
         let holds = law.normal.elastic(MAX_LOAD_OVERLAP * d.min_radius, &work).0;
-        if !(weight <= holds) {
+        let allowed = holds / per_acceleration;
+        if magnitude.is_nan() || allowed.is_nan() || magnitude > allowed {
             return Err(ConfigError::new(
                 "gravity",
                 format!(
-                    "a uniform acceleration of {:.3e} weighs a column of grains across the body \
-                     with {weight:.3e}, more than the contact law carries at {:.0} % overlap of \
-                     the smallest grains ({holds:.3e}): the grains would be crushed into each \
-                     other at the first steps; at most {:.3e} with this law",
-                    a.norm(),
+                    "a uniform acceleration of {magnitude:.3e} weighs a column of grains across \
+                     the body with {:.3e}, more than the contact law carries at {:.0} % overlap \
+                     of the smallest grains ({holds:.3e}): the grains would be crushed into \
+                     each other at the first steps; at most {allowed:.3e} with this law",
+                    magnitude * per_acceleration,
                     100.0 * MAX_LOAD_OVERLAP,
-                    a.norm() * holds / weight
                 ),
             ));
         }
@@ -172,7 +174,7 @@ pub fn check_step_budget(
     Err(ConfigError::new(
         "spinup",
         format!(
-            "the protocol runs a case to t = {max_time:e} at most, {steps:.3e} steps of dt = \
+            "the protocol runs a case to t = {max_time:.4e} at most, {steps:.3e} steps of dt = \
              {dt:.3e} (about {days:.1e} days for {grains} grains): more than the {MAX_STEPS_PER_CASE:e} \
              steps a case may take; shorten the schedule (e.g. spinup.stop_after_peak, \
              spinup.max_spin, the holds)"

@@ -434,7 +434,12 @@ fn in_range(ck: &Checkpoint, dt: f64, series_every: f64) -> Result<(), String> {
             tr.peak_spin, tr.peak_time, tr.wall_seconds
         ));
     }
-    if sim.particles.position.iter().any(|x| !(x.norm() < 1e6)) {
+    if sim
+        .particles
+        .position
+        .iter()
+        .any(|x| x.norm().is_nan() || x.norm() >= 1e6)
+    {
         return Err("a grain lies beyond 10^6 body radii".to_string());
     }
     Ok(())

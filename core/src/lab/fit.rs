@@ -87,7 +87,8 @@ fn check_pressure_span(peaks: &[PrincipalStresses]) -> Result<(), String> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
             (l.min(p), h.max(p))
         });
-    if !(hi - lo > 1e-9 * scale) {
+    let span = hi - lo;
+    if span.is_nan() || span <= 1e-9 * scale {
         return Err(format!(
             "the {} peaks all have mean stress {lo:.6e}: phi and c are not both determined; \
              test at two or more different confining pressures",

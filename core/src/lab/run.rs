@@ -613,10 +613,10 @@ fn judge_curve(
         (at_peak, "were off at the peak state"),
     ] {
         if let Some(worst) = error
-            && !(worst <= MAX_SERVO_ERROR)
+            && (worst.is_nan() || worst > MAX_SERVO_ERROR)
         {
             return Err(format!(
-                "{} at p = {p}: the held stresses {where_} by {:.1} % of the stress scale max(p, |s_axial - p|) (at most {:.0} % allowed); lower inertial_number",
+                "{} at p = {p}: the held stresses {where_} by {:.1} % of the stress scale max(p, |s_axial - p|) (at most {:.0} % allowed): the peak is not of the stress path asked for (a lower inertial_number helps a drift from a fast drive; stiff bonded cells at low confinement drift at any rate)",
                 test.kind.name,
                 100.0 * worst,
                 100.0 * MAX_SERVO_ERROR
