@@ -169,13 +169,20 @@ pub fn replot(dir: &Path) -> Result<String, CmdError> {
             dir.display()
         )));
     }
-    plots(&cfg, dir, &runs, Slices::WhereKept).map_err(CmdError::Run)?;
+    let kept = plots(&cfg, dir, &runs, Slices::WhereKept).map_err(CmdError::Run)?;
     let mut text = format!(
         "redrew {} and {} ({} runs)\n",
         dir.join("spin_vs_time.png").display(),
         dir.join("peaks_vs_bounds.png").display(),
         runs.len()
     );
+    if !kept.is_empty() {
+        let names: Vec<String> = kept.iter().map(|k| format!("run_{k}")).collect();
+        text += &format!(
+            "displacement slices not redrawn (no displacement.csv): {}\n",
+            names.join(", ")
+        );
+    }
     if !missing.is_empty() {
         text += &format!(
             "left out (no result.json): run {}\n",
@@ -384,7 +391,7 @@ fn write_summary(
             .as_bytes(),
     )
     .map_err(|e| e.to_string())?;
-    plots(cfg, out, ok, Slices::Required)
+    plots(cfg, out, ok, Slices::Required).map(|_| ())
 }
 
 /// What `talus run` prints of each finished case: peak, bounds, losses, wall time, where the
@@ -579,23 +586,27 @@ enum Slices {
     WhereKept,
 }
 
-/// Every figure of an experiment directory: Fig. 3, Fig. 4 and each run's slices.
+/// Every figure of an experiment directory: Fig. 3, Fig. 4 and each run's slices; returns
+/// the cases whose slices were left as they were (no `displacement.csv`, with
+/// [`Slices::WhereKept`]).
 fn plots(
     cfg: &ExperimentConfig,
     out: &Path,
     runs: &[RunResult],
     slices: Slices,
-) -> Result<(), String> {
+) -> Result<Vec<usize>, String> {
     spin_figure(out, runs)?;
     peaks_figure(cfg, out, runs)?;
+    let mut kept = Vec::new();
     for r in runs {
         let dir = run_dir(out, r.case);
         if slices == Slices::WhereKept && !dir.join("displacement.csv").exists() {
+            kept.push(r.case);
             continue;
         }
         slice_figure(&dir, r)?;
     }
-    Ok(())
+    Ok(kept)
 }
 
 /// Spin against time (HSS15 Fig. 3), from each run's `series.csv`.

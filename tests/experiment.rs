@@ -276,6 +276,18 @@ fn resume_refuses_edits_and_foreign_checkpoints_and_survives_a_torn_write() {
         std::fs::read_to_string(whole.join("run_0/series.csv")).unwrap(),
         std::fs::read_to_string(mine.join("run_0/series.csv")).unwrap()
     );
+    // a finished run without its displacement.csv: resume refuses naming the file, replot
+    // (of a results directory kept lean) says which slices it did not redraw
+    std::fs::remove_file(mine.join("run_0/displacement.csv")).unwrap();
+    let (code, _, err) = talus(&["resume", mine.to_str().unwrap()]);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("run_0/displacement.csv: missing"), "{err}");
+    let (code, out, err) = talus(&["replot", mine.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("not redrawn (no displacement.csv): run_0"),
+        "{out}"
+    );
     let _ = std::fs::remove_dir_all(&d);
 }
 
