@@ -291,6 +291,39 @@ fn resume_refuses_edits_and_foreign_checkpoints_and_survives_a_torn_write() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// A spin-up driven far past failure (a ramp to Ω = 3, three times the bounds) disrupts the
+/// body: the run ends with a physical stop and a result, not a numerical blow-up, and a
+/// garbage `displacement.csv` is refused by replot naming the file and line.
+#[test]
+fn a_spin_up_past_failure_is_a_disruption_not_a_blow_up() {
+    let d = scratch("disrupt");
+    let cfg = write_config(&d, TINY);
+    let out = d.join("out");
+    let (code, _, err) = talus(&[
+        "run",
+        &cfg,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "spinup.initial_spin=3.0",
+        "--set",
+        "spinup.max_spin=3.5",
+        "--set",
+        "spinup.stop_after_peak=5.0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("blow-up"), "{err}");
+    let r = result_of(&out);
+    let shed = r["lofted"].as_u64().unwrap() + r["escaped"].as_u64().unwrap();
+    assert!(shed >= 10, "{shed} grains shed: {r}");
+    assert!(r["peak_spin"].as_f64().unwrap() < 2.0, "{r}");
+    std::fs::write(out.join("run_0/displacement.csv"), "x,y\n1,2,3\n").unwrap();
+    let (code, _, err) = talus(&["replot", out.to_str().unwrap()]);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("displacement.csv"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// `kill -9` at three moments of a case's spin-up (checkpoints every 0.2 s of wall time, so
 /// the kill finds one of any age, and series rows beyond it), then `talus resume`: every
 /// resumed case ends bit for bit as the uninterrupted one (series and result).
