@@ -85,7 +85,9 @@ pub fn pull(law: ContactLaw, s: &PullSetup) -> Result<PullResult, EngineError> {
             });
         }
     }
-    Ok(summarise(series))
+    let result = summarise(series);
+    check_passive(&result)?;
+    Ok(result)
 }
 
 /// Two spheres at rest (placed by [`force_at`] before every evaluation), with a skin that
@@ -121,6 +123,32 @@ fn force_at(sim: &mut Simulation, radius: f64, overlap: f64) -> Result<(f64, boo
     Ok((f.normal_force, f.active))
 }
 
+/// Relative size, against the cycle's total work Σ |F| |dξ|, of a negative loop energy that
+/// is taken for rounding rather than for a law that creates energy.
+const MAX_CREATED_ENERGY: f64 = 1e-9;
+
+/// Refuse a cycle that returned more energy than it took: no passive law (springs, dashpots,
+/// adhesion, friction) does that, so a plugin's force or memory is wrong.
+fn check_passive(r: &PullResult) -> Result<(), EngineError> {
+    let work: f64 = r
+        .series
+        .windows(2)
+        .map(|w| {
+            0.5 * (w[0].normal_force.abs() + w[1].normal_force.abs())
+                * (w[1].overlap - w[0].overlap).abs()
+        })
+        .sum();
+    if r.dissipated < -MAX_CREATED_ENERGY * work {
+        return Err(EngineError::Unresolved(format!(
+            "the press-and-pull cycle returned {:.3e} more energy than it took ({:.3e} of \
+             work in all): the law creates energy, which no passive contact does; check its \
+             force and memory",
+            -r.dissipated, work
+        )));
+    }
+    Ok(())
+}
+
 /// The cycle's figures from its rows.
 fn summarise(series: Vec<PullRow>) -> PullResult {
     let out: Vec<&PullRow> = series.iter().filter(|r| !r.loading).collect();
@@ -150,5 +178,43 @@ fn summarise(series: Vec<PullRow>) -> PullResult {
         force_at_break,
         dissipated,
         series,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A loop on a linear spring k = 1 to overlap 1: in along F = ξ, out along F = `out` ξ.
+    fn cycle(out: f64) -> PullResult {
+        let row = |overlap: f64, loading: bool| PullRow {
+            overlap,
+            normal_force: if loading { overlap } else { out * overlap },
+            active: true,
+            loading,
+        };
+        let mut series: Vec<PullRow> = (0..=10).map(|k| row(0.1 * k as f64, true)).collect();
+        series.extend((0..=10).rev().map(|k| row(0.1 * k as f64, false)));
+        summarise(series)
+    }
+
+    #[test]
+    fn an_elastic_loop_dissipates_nothing_and_passes() {
+        let r = cycle(1.0);
+        assert!(r.dissipated.abs() < 1e-12, "{}", r.dissipated);
+        check_passive(&r).unwrap();
+    }
+
+    #[test]
+    fn a_loop_that_returns_more_than_it_took_is_refused() {
+        // out along 1.5 ξ: the cycle returns 0.25 more than the 0.5 it took
+        let r = cycle(1.5);
+        assert!((r.dissipated + 0.25).abs() < 1e-9, "{}", r.dissipated);
+        let e = check_passive(&r).unwrap_err().to_string();
+        assert!(e.contains("creates energy"), "{e}");
+        // a hysteretic law (out along 0.5 ξ) dissipates 0.25 and passes
+        let r = cycle(0.5);
+        assert!((r.dissipated - 0.25).abs() < 1e-9, "{}", r.dissipated);
+        check_passive(&r).unwrap();
     }
 }
