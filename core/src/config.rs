@@ -171,6 +171,10 @@ fn validate_kind(
                 return Err(bad(&x));
             }
         }
+        ParamKind::Integer { min, max } => match v {
+            toml::Value::Integer(i) if (min..=max).contains(i) => {}
+            other => return Err(bad(&show_value(other))),
+        },
         ParamKind::Choice { allowed } => match v {
             toml::Value::String(s) if allowed.contains(&s.as_str()) => {}
             other => return Err(bad(other)),

@@ -92,6 +92,13 @@ pub enum ParamKind {
         /// Whether `max` itself is allowed.
         max_inclusive: bool,
     },
+    /// A whole number (a TOML integer) in the closed interval [min, max].
+    Integer {
+        /// Smallest allowed value.
+        min: i64,
+        /// Largest allowed value.
+        max: i64,
+    },
     /// One string out of a fixed list.
     Choice {
         /// The allowed strings.
@@ -126,6 +133,11 @@ impl ParamKind {
             min_inclusive: true,
             max_inclusive: true,
         }
+    }
+
+    /// A whole number in [min, max] (a count: steps, grains, an order).
+    pub const fn integer(min: i64, max: i64) -> Self {
+        ParamKind::Integer { min, max }
     }
 
     /// A half-open interval [min, max).
@@ -171,6 +183,9 @@ impl ParamKind {
                     && (if min_inclusive { x >= min } else { x > min })
                     && (if max_inclusive { x <= max } else { x < max })
             }
+            ParamKind::Integer { min, max } => {
+                x.fract() == 0.0 && x >= min as f64 && x <= max as f64
+            }
             _ => false,
         }
     }
@@ -199,6 +214,12 @@ impl fmt::Display for ParamKind {
                     "a finite number in {lo}{}, {}{hi}",
                     fmt_end(*min),
                     fmt_end(*max)
+                )
+            }
+            ParamKind::Integer { min, max } => {
+                write!(
+                    f,
+                    "a whole number in [{min}, {max}] (an integer, e.g. {min})"
                 )
             }
             ParamKind::Choice { allowed } => write!(f, "one of {}", quote_list(allowed)),

@@ -48,7 +48,7 @@ talus::core::inventory::submit! {
         name: "linear-profile",
         summary: "N equal layers, cohesion linear from centre to surface (template)",
         params: &[
-            ParamSpec { name: "layers", unit: "-", default: None, kind: ParamKind::closed(1.0, 64.0), description: "number of layers N" },
+            ParamSpec { name: "layers", unit: "-", default: None, kind: ParamKind::integer(1, 64), description: "number of layers N" },
             ParamSpec { name: "centre_cohesion", unit: "pi rho^2 G R^2", default: None, kind: ParamKind::non_negative(), description: "cohesion of the innermost layer" },
             ParamSpec { name: "surface_cohesion", unit: "pi rho^2 G R^2", default: None, kind: ParamKind::non_negative(), description: "cohesion of the outermost layer" },
         ],

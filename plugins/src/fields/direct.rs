@@ -154,7 +154,7 @@ inventory::submit! {
         params: &[
             ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
             ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening" },
-            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::integer(1, 1_000_000_000), description: "recompute the field every n steps" },
         ],
         example: "model = \"direct\"\ngravitational_constant = 0.3183098861837907\nsoftening = 0.0\nrefresh_every = 1",
     }

@@ -177,8 +177,8 @@ inventory::submit! {
         params: &[
             ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
             ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening" },
-            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
-            ParamSpec { name: "tile", unit: "grains", default: Some("256"), kind: ParamKind::closed(1.0, 1.0e6), description: "grains per tile of parallel work" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::integer(1, 1_000_000_000), description: "recompute the field every n steps" },
+            ParamSpec { name: "tile", unit: "grains", default: Some("256"), kind: ParamKind::integer(1, 1_000_000), description: "grains per tile of parallel work" },
         ],
         example: "model = \"direct-f32\"\ngravitational_constant = 0.3183098861837907\nsoftening = 0.0\nrefresh_every = 1\ntile = 256",
     }

@@ -703,11 +703,11 @@ inventory::submit! {
         summary: "fast multipole self-gravity (Cartesian expansions, mutual dual-tree walk), O(N)",
         params: &[
             ParamSpec { name: "gravitational_constant", unit: "length^3/(mass time^2)", default: None, kind: ParamKind::positive(), description: "G" },
-            ParamSpec { name: "order", unit: "", default: Some("4"), kind: ParamKind::closed(1.0, 10.0), description: "expansion order p" },
+            ParamSpec { name: "order", unit: "", default: Some("4"), kind: ParamKind::integer(1, 10), description: "expansion order p" },
             ParamSpec { name: "opening_angle", unit: "", default: Some("0.5"), kind: ParamKind::Number { min: 0.0, max: 1.0, min_inclusive: false, max_inclusive: false }, description: "cells interact by expansion when r_A + r_B < theta * distance" },
-            ParamSpec { name: "leaf_size", unit: "grains", default: Some("32"), kind: ParamKind::closed(1.0, 1.0e6), description: "grains per leaf cell at most" },
+            ParamSpec { name: "leaf_size", unit: "grains", default: Some("32"), kind: ParamKind::integer(1, 1_000_000), description: "grains per leaf cell at most" },
             ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening of the near sums" },
-            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::integer(1, 1_000_000_000), description: "recompute the field every n steps" },
         ],
         example: "model = \"fmm\"\ngravitational_constant = 0.3183098861837907\norder = 4\nopening_angle = 0.5\nleaf_size = 32\nsoftening = 0.0\nrefresh_every = 1",
     }

@@ -395,7 +395,7 @@ inventory::submit! {
             ParamSpec { name: "opening_angle", unit: "rad", default: Some("0.5"), kind: ParamKind::Number { min: 0.0, max: 1.5, min_inclusive: false, max_inclusive: true }, description: "open nodes with size/distance >= theta" },
             ParamSpec { name: "quadrupole", unit: "", default: Some("true"), kind: ParamKind::Bool, description: "include quadrupole moments" },
             ParamSpec { name: "softening", unit: "length", default: Some("0.0"), kind: ParamKind::non_negative(), description: "Plummer softening of leaf interactions" },
-            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::closed(1.0, 1.0e9), description: "recompute the field every n steps" },
+            ParamSpec { name: "refresh_every", unit: "steps", default: Some("1"), kind: ParamKind::integer(1, 1_000_000_000), description: "recompute the field every n steps" },
         ],
         example: "model = \"tree\"\ngravitational_constant = 0.3183098861837907\nopening_angle = 0.5\nquadrupole = true\nsoftening = 0.0\nrefresh_every = 1",
     }
