@@ -616,7 +616,7 @@ fn judge_curve(
             && (worst.is_nan() || worst > MAX_SERVO_ERROR)
         {
             return Err(format!(
-                "{} at p = {p}: the held stresses {where_} by {:.1} % of the stress scale max(p, |s_axial - p|) (at most {:.0} % allowed): the peak is not of the stress path asked for (a lower inertial_number helps a drift from a fast drive; stiff bonded cells at low confinement drift at any rate)",
+                "{} at p = {p}: the held stresses {where_} by {:.1} % of the stress scale max(p, |s_axial - p|) (at most {:.0} % allowed): the peak is not of the stress path asked for (a lower inertial_number helps a drift from a fast drive; in stiff bonded cells at low confinement a five-fold lower one did not lower the error)",
                 test.kind.name,
                 100.0 * worst,
                 100.0 * MAX_SERVO_ERROR
