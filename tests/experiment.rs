@@ -114,20 +114,7 @@ fn resume_is_exact_before_the_first_checkpoint_and_bad_checkpoints_are_refused()
 
     // a halted run leaves a checkpoint; damage it in three ways
     let halted = d.join("halted");
-    let (code, _, _) = talus(&[
-        "run",
-        &cfg,
-        "--out",
-        halted.to_str().unwrap(),
-        "--set",
-        "output.halt_after_steps=700",
-    ]);
-    assert_eq!(code, 1);
-    let stored = halted.join("config.toml");
-    let text = std::fs::read_to_string(&stored)
-        .unwrap()
-        .replace("halt_after_steps = 700", "");
-    std::fs::write(&stored, text).unwrap();
+    halted_run(&cfg, &halted, &[]);
     let ckpt = halted.join("run_0/checkpoint.json");
     let series = halted.join("run_0/series.csv");
     let (good_ckpt, good_series) = (
