@@ -71,14 +71,14 @@ fn gravity(c: &mut Criterion) {
     let direct = Direct::new(1.0);
     let tree = Tree::new(1.0);
     c.bench_function("gravity_direct_3000", |b| {
-        b.iter(|| direct.accelerations(black_box(&bed), &mut acc))
+        b.iter(|| direct.accelerations(0.0, black_box(&bed), &mut acc))
     });
     c.bench_function("gravity_tree_3000", |b| {
-        b.iter(|| tree.accelerations(black_box(&bed), &mut acc))
+        b.iter(|| tree.accelerations(0.0, black_box(&bed), &mut acc))
     });
     let fmm = Fmm::new(1.0);
     c.bench_function("gravity_fmm_3000", |b| {
-        b.iter(|| fmm.accelerations(black_box(&bed), &mut acc))
+        b.iter(|| fmm.accelerations(0.0, black_box(&bed), &mut acc))
     });
 }
 

@@ -55,7 +55,7 @@ fn time_field(f: &dyn Field, p: &Particles, gap: Duration) -> (f64, f64, Vec<Vec
     while times.len() < 3 || (started.elapsed().as_secs_f64() < 1.0 && times.len() < 50) {
         std::thread::sleep(gap);
         let t = Instant::now();
-        f.accelerations(p, &mut a);
+        f.accelerations(0.0, p, &mut a);
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);

@@ -83,11 +83,18 @@ pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
         .unwrap_or_default();
     let layout: Box<dyn BodyLayout> = match (core_radius, file.layout.take()) {
         (Some(r), Some(mut l)) => {
-            if l.set_core_radius(r).is_err() {
-                Box::new(CoreShell::new(r))
-            } else {
-                l
-            }
+            l.set_core_radius(r).map_err(|m| {
+                let names: Vec<String> = l.regions().into_iter().map(|g| g.name).collect();
+                ConfigError::new(
+                    "--core-radius",
+                    format!(
+                        "the study's [layout] (regions {}) takes no core radius {r}: {m}; \
+                         drop --core-radius or change [layout]",
+                        names.join(", ")
+                    ),
+                )
+            })?;
+            l
         }
         (Some(r), None) => Box::new(CoreShell::new(r)),
         (None, Some(l)) => l,
@@ -144,16 +151,10 @@ pub fn resolve(args: &CommonArgs) -> Result<Resolved, ConfigError> {
     })
 }
 
-/// The output key of a region: the outermost region is `shell` (for a homogeneous body the
-/// whole body, as with core radius 0), a solid inner region is `core`.
+/// The output key of a region: its name in the layout (`core` and `shell` for a core-shell
+/// body, `body` for a homogeneous one, a plugin's own names for its regions).
 pub fn region_key(regions: &[Region], index: usize) -> String {
-    if index + 1 == regions.len() {
-        "shell".into()
-    } else if regions[index].inner_radius == 0.0 {
-        "core".into()
-    } else {
-        regions[index].name.clone()
-    }
+    regions[index].name.clone()
 }
 
 /// The keys every analytic JSON output starts with.
@@ -169,6 +170,18 @@ pub fn header(r: &Resolved) -> serde_json::Map<String, Value> {
         "layout".into(),
         serde_json::to_value(&r.study.layout).unwrap_or(Value::Null),
     );
+    m.insert(
+        "regions".into(),
+        json!(
+            r.study
+                .layout
+                .regions()
+                .iter()
+                .map(|g| g.name.clone())
+                .collect::<Vec<_>>()
+        ),
+    );
+    m.insert("concentric".into(), json!(r.study.layout.concentric()));
     m.insert("stress_sign".into(), json!("tension positive"));
     m.insert(
         "normalisation".into(),
@@ -177,12 +190,11 @@ pub fn header(r: &Resolved) -> serde_json::Map<String, Value> {
     m
 }
 
-/// `bounds` as JSON (the CLI contract: `shell` and `core` objects, `core` null without core).
+/// `bounds` as JSON: one object per region, keyed by the region's name.
 pub fn bounds_json(r: &Resolved, spin: f64, bounds: &[RegionBounds]) -> Value {
     let regions = r.study.layout.regions();
     let mut out = header(r);
     out.insert("spin".into(), json!(spin));
-    out.insert("core".into(), Value::Null);
     for (i, b) in bounds.iter().enumerate() {
         let mut v = serde_json::to_value(b).expect("bounds serialise");
         if let (Some(u), Some(obj)) = (r.units, v.as_object_mut()) {
@@ -272,6 +284,18 @@ fn in_study_file(e: ConfigError, args: &CommonArgs) -> ConfigError {
     }
 }
 
+/// The sphere whose finite-element field judges a study without a `[shape]` whose layout is
+/// not concentric (its regions assigned element by element): the closed forms cannot.
+fn sphere_for_layout(
+    r: &Resolved,
+) -> Result<Option<Box<dyn talus_core::shape::Shape>>, ConfigError> {
+    if r.file.shape.is_some() || r.study.layout.concentric() {
+        return Ok(None);
+    }
+    build_plugin_by_name::<dyn talus_core::shape::Shape>(Category::Shape, "sphere", "shape")
+        .map(Some)
+}
+
 /// Run `bounds`.
 pub fn run_bounds(
     spin: Option<f64>,
@@ -287,8 +311,9 @@ pub fn run_bounds(
                 format!("missing; give a normalised spin, {SPIN_RANGE}"),
             )
         })?;
-    if let Some(shape) = &r.file.shape {
-        return crate::shape_cmd::bounds(&r, shape.as_ref(), spin, outputs, args.json)
+    let sphere = sphere_for_layout(&r)?;
+    if let Some(shape) = r.file.shape.as_deref().or(sphere.as_deref()) {
+        return crate::shape_cmd::bounds(&r, shape, spin, outputs, args.json)
             .map_err(|e| in_study_file(e, args));
     }
     if let Some(option) = outputs.option() {
@@ -321,6 +346,17 @@ pub fn run_critical_spin(
             "missing; give the shell cohesion (normalised, >= 0) or a --config file whose layout has materials",
         ));
     }
+    if !r.study.layout.concentric() && (cohesion.is_some() || core_cohesion.is_some()) {
+        return Err(ConfigError::new(
+            if cohesion.is_some() {
+                "--cohesion"
+            } else {
+                "--core-cohesion"
+            },
+            "the study's [layout] is not concentric, so it has no shell or core for the flag to \
+             name; give each region's cohesion in its [layout] table",
+        ));
+    }
     let mut r = r;
     if let (false, Some(c)) = (has_file_layout, cohesion) {
         // the layout built from flags carries the cohesions used, so that the JSON's
@@ -350,7 +386,8 @@ pub fn run_critical_spin(
                 .unwrap_or(g.material.cohesion)
         }
     };
-    if let Some(shape) = r.file.shape.as_deref() {
+    let sphere = sphere_for_layout(&r)?;
+    if let Some(shape) = r.file.shape.as_deref().or(sphere.as_deref()) {
         return crate::shape_cmd::critical_spin(&r, shape, &cohesion_of, args.json)
             .map_err(|e| in_study_file(e, args));
     }
@@ -367,7 +404,6 @@ pub fn run_critical_spin(
 pub fn critical_json(r: &Resolved, spins: &[RegionCriticalSpins]) -> Value {
     let regions = r.study.layout.regions();
     let mut out = header(r);
-    out.insert("core".into(), Value::Null);
     for (i, c) in spins.iter().enumerate() {
         let mut v = serde_json::to_value(c).expect("serialise");
         if let (Some(u), Some(obj)) = (r.units, v.as_object_mut()) {

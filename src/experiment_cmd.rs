@@ -399,10 +399,14 @@ fn write_summary(
 fn report(ok: &[RunResult]) -> String {
     let mut text = String::new();
     for r in ok {
+        let Some(core_radius) = r.core_radius else {
+            text += &report_by_region(r);
+            continue;
+        };
         text += &format!(
             "run {}: core {:.2}, shell cohesion {}, peak spin {:.4} at t {:.1} (bounds {:.4}-{:.4}), lofted {}, escaped {}, {:.0} s\n",
             r.case,
-            r.core_radius,
+            core_radius,
             r.shell_cohesion,
             r.peak_spin,
             r.peak_time,
@@ -557,6 +561,50 @@ fn read_numeric_csv(path: &Path, columns: &str) -> Result<Vec<Vec<f64>>, String>
     Ok(rows)
 }
 
+/// The report of a run whose layout is not concentric: the peak, then each region under its
+/// own name with its finite-element bounds (first criterion), demand at the peak and losses.
+fn report_by_region(r: &RunResult) -> String {
+    let model = r
+        .layout
+        .get("model")
+        .and_then(|m| m.as_str())
+        .unwrap_or("?");
+    let mut text = format!(
+        "run {}: layout {model} (not concentric), peak spin {:.4} at t {:.1}, lofted {}, escaped {}, most displaced: {}, {:.0} s\n",
+        r.case,
+        r.peak_spin,
+        r.peak_time,
+        r.lofted,
+        r.escaped,
+        r.most_displaced_region.as_deref().unwrap_or("-"),
+        r.wall_seconds
+    );
+    let first = r.headline_criterion.as_ref().and_then(|c| r.bounds.get(c));
+    let show = |x: Option<f64>| x.map_or("-".to_string(), |w| format!("{w:.4}"));
+    for g in &r.regions {
+        let b = first.and_then(|b| b.get(&g.name));
+        text += &format!(
+            "       {}: cohesion {}, bounds {}-{} (finite elements, {}), demand at peak {}, {}, lofted {}\n",
+            g.name,
+            g.cohesion,
+            show(b.and_then(|b| b.lower_bound_spin_global)),
+            show(b.and_then(|b| b.upper_bound_spin)),
+            r.headline_criterion.as_deref().unwrap_or("-"),
+            show(g.demand_at_peak),
+            match g.intact_at_peak {
+                Some(true) => "intact",
+                Some(false) => "yielded",
+                None => "not judged",
+            },
+            g.lofted.unwrap_or(0)
+        );
+    }
+    if let Some(t) = &r.timing {
+        text += &format!("       time by stage: {}\n", t.shares());
+    }
+    text
+}
+
 /// A run's spin against time from its `series.csv`.
 fn read_series(path: &Path) -> Result<Vec<(f64, f64)>, String> {
     Ok(read_numeric_csv(path, "time,spin,")?
@@ -568,12 +616,19 @@ fn read_series(path: &Path) -> Result<Vec<(f64, f64)>, String> {
 /// A legend label: the core radius and the cohesions of a core-shell run, or the cohesion of a
 /// homogeneous one.
 fn run_label(r: &RunResult) -> String {
-    match r.core_cohesion {
-        Some(cc) => format!(
-            "core {:.1} (c {} / {})",
-            r.core_radius, r.shell_cohesion, cc
-        ),
-        None => format!("homogeneous (c {})", r.shell_cohesion),
+    match (r.core_radius, r.core_cohesion) {
+        (Some(radius), Some(cc)) => {
+            format!("core {radius:.1} (c {} / {cc})", r.shell_cohesion)
+        }
+        (Some(_), None) => format!("homogeneous (c {})", r.shell_cohesion),
+        (None, _) => {
+            let names: Vec<String> = r
+                .regions
+                .iter()
+                .map(|g| format!("{} {}", g.name, g.cohesion))
+                .collect();
+            format!("case {} (c {})", r.case, names.join(" / "))
+        }
     }
 }
 
@@ -646,7 +701,7 @@ fn peaks_figure(cfg: &ExperimentConfig, out: &Path, runs: &[RunResult]) -> Resul
         points: runs
             .iter()
             .filter(|r| (r.shell_cohesion - y).abs() <= 1e-12 * y.abs().max(1.0))
-            .map(|r| (r.core_radius, r.peak_spin))
+            .filter_map(|r| r.core_radius.map(|radius| (radius, r.peak_spin)))
             .collect(),
         stroke: Stroke::Markers,
         color: 5,
@@ -772,12 +827,13 @@ fn measured_shell_curves(cfg: &ExperimentConfig, runs: &[RunResult], radii: &[f6
 fn with_cohesion_bracket(cfg: &ExperimentConfig, r: &RunResult) -> serde_json::Value {
     let mut v = serde_json::to_value(r).expect("serialise");
     let phi = cfg.friction_angle_deg.to_radians();
-    if let Some(mc) = cfg.criteria.first() {
+    // the bracket is the sphere's closed form, for a concentric layout's shell
+    if let (Some(mc), Some(core_radius)) = (cfg.criteria.first(), r.core_radius) {
         let field =
             talus_core::analytic::elastic::ElasticField::new(r.peak_spin, cfg.poisson_ratio);
         let shell = talus_core::layout::Region {
             name: "shell".into(),
-            inner_radius: r.core_radius,
+            inner_radius: core_radius,
             outer_radius: 1.0,
             material: talus_core::layout::Material {
                 cohesion: r.shell_cohesion,

@@ -18,10 +18,49 @@ use talus_core::analytic::study::{AnalyticFile, FigureSpec};
 use talus_core::analytic::{ESCAPE_SPIN, LOFTING_SPIN, SEED_SSDEM_PEAKS};
 use talus_core::config::build_plugin_by_name;
 use talus_core::error::ConfigError;
-use talus_core::io::write_atomic;
+use talus_core::io::{csv_field, write_atomic};
 use talus_core::layout::{Material, Region};
 use talus_core::registry::Category;
 use talus_core::yield_criterion::YieldCriterion;
+
+/// The figures sweep the core radius of HSS15's core-shell body. A study's `[layout]` is
+/// checked against that, not ignored: it must be a concentric core under a shell whose core
+/// radius can be swept, and its shell cohesion must be the one Fig. 4 is drawn at.
+fn check_layout(file: &AnalyticFile) -> Result<(), ConfigError> {
+    let Some(layout) = &file.layout else {
+        return Ok(());
+    };
+    let regions = layout.regions();
+    let names: Vec<String> = regions.iter().map(|g| g.name.clone()).collect();
+    let mut probe: Box<dyn talus_core::layout::BodyLayout> =
+        serde_json::from_value(serde_json::to_value(layout).expect("a layout serialises"))
+            .expect("a layout reads back");
+    let sweepable = layout.concentric() && regions.len() == 2 && probe.set_core_radius(0.5).is_ok();
+    if !sweepable {
+        return Err(ConfigError::new(
+            "layout",
+            format!(
+                "`analytic figures` sweeps the core radius of a concentric core under a shell; \
+                 this layout ({}) cannot be swept so; remove [layout], or judge it with \
+                 `analytic bounds` or `analytic critical-spin`",
+                names.join(", ")
+            ),
+        ));
+    }
+    let shell = regions[1].material.cohesion;
+    let drawn = file.figures.shell_cohesion;
+    if (shell - drawn).abs() > 1e-12 * shell.abs().max(1.0) {
+        return Err(ConfigError::new(
+            "figures.shell_cohesion",
+            format!(
+                "Fig. 4 is drawn at shell cohesion {drawn}, but the [layout]'s {} has {shell}; \
+                 set [figures] shell_cohesion = {shell}, or change the layout",
+                names[1]
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// Largest core radius sampled (the shell vanishes at 1).
 const MAX_CORE_RADIUS: f64 = 0.99;
@@ -164,10 +203,12 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
         Some(p) => AnalyticFile::load(p)?,
         None => AnalyticFile::default(),
     };
-    let axes = figure_axes(&file).map_err(|e| match config {
-        Some(p) => e.in_file(p),
-        None => e,
-    })?;
+    let axes = figure_axes(&file)
+        .and_then(|a| check_layout(&file).map(|_| a))
+        .map_err(|e| match config {
+            Some(p) => e.in_file(p),
+            None => e,
+        })?;
     // the body, in the x label (the titles have no room)
     let x_label = match axes {
         Some(a) => {
@@ -226,11 +267,11 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
             let (mut low, mut high, mut core_low) = (Vec::new(), Vec::new(), Vec::new());
             for rb in radii(&spec, 0.0) {
                 let [lo, hi, clo, chi] = region_demands(axes, w, nu, rb, c.as_ref(), phi);
-                let _ = writeln!(csv_a, "{},{w},{rb},{lo},{hi}", c.label());
+                let _ = writeln!(csv_a, "{},{w},{rb},{lo},{hi}", csv_field(&c.label()));
                 low.push((rb, lo));
                 high.push((rb, hi));
                 if rb > 0.0 {
-                    let _ = writeln!(csv_b, "{},{w},{rb},{clo},{chi},{hi}", c.label());
+                    let _ = writeln!(csv_b, "{},{w},{rb},{clo},{chi},{hi}", csv_field(&c.label()));
                     core_low.push((rb, clo));
                 }
             }
@@ -292,7 +333,7 @@ pub fn run(config: Option<&Path>, out: &Path) -> Result<FigureFiles, ConfigError
             let _ = writeln!(
                 csv4,
                 "{},{rb},{y},{},{},{}",
-                c.label(),
+                csv_field(&c.label()),
                 v(s.lower_bound_spin),
                 v(s.lower_bound_spin_global),
                 v(s.upper_bound_spin)

@@ -42,11 +42,16 @@ pub(crate) fn is_sphere(shape: &dyn Shape) -> bool {
 /// Whether the study is the sphere's closed-form case: a spherical body whose interior
 /// boundaries (the core shape's scaled copies) are spheres too.
 fn closed_form_case(r: &Resolved, shape: &dyn Shape) -> bool {
-    is_sphere(shape) && r.file.core_shape.as_deref().is_none_or(is_sphere)
+    is_sphere(shape)
+        && r.file.core_shape.as_deref().is_none_or(is_sphere)
+        && r.study.layout.concentric()
 }
 
 /// What the interior region boundaries are, for the output.
 fn regions_description(r: &Resolved) -> String {
+    if !r.study.layout.concentric() {
+        return "assigned element by element from the layout (not concentric)".into();
+    }
     match r.file.core_shape.as_deref() {
         None => "scaled copies of the surface at the layout's radius fractions".into(),
         Some(c) => format!(
@@ -77,6 +82,21 @@ fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
             ),
         ));
     }
+    if r.file.core_shape.is_some() && !r.study.layout.concentric() {
+        return Err(ConfigError::new(
+            "core_shape",
+            format!(
+                "[core_shape] shapes the interior boundaries of a concentric layout; this one \
+                 (regions {}) is not concentric and places its regions itself: remove \
+                 [core_shape]",
+                regions
+                    .iter()
+                    .map(|g| g.name.clone())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
     let resolution = r.file.fem_resolution.unwrap_or(DEFAULT_RESOLUTION);
     let bar = ProgressBar::new_spinner()
         .with_style(ProgressStyle::with_template("{spinner} {msg} {elapsed}").expect("template"))
@@ -93,14 +113,24 @@ fn solve_field(r: &Resolved, shape: &dyn Shape) -> Result<Solved, ConfigError> {
             shape.label()
         ));
     };
-    let field = ShapeField::solve_reporting(
-        shape,
-        core,
-        &regions,
-        r.study.poisson_ratio,
-        resolution,
-        &report,
-    );
+    let field = if r.study.layout.concentric() {
+        ShapeField::solve_reporting(
+            shape,
+            core,
+            &regions,
+            r.study.poisson_ratio,
+            resolution,
+            &report,
+        )
+    } else {
+        ShapeField::solve_by_element(
+            shape,
+            r.study.layout.as_ref(),
+            r.study.poisson_ratio,
+            resolution,
+            &report,
+        )
+    };
     bar.finish_and_clear();
     let key = |m: &str| {
         if core.is_some() && m.contains("core shape") {
@@ -141,6 +171,10 @@ fn closed_form_average(
     spin: f64,
 ) -> Option<[f64; 3]> {
     use talus_core::analytic::ellipsoid_elastic::EllipsoidElasticField;
+    // a region of a layout that is not concentric is no scaled shell: finite elements only
+    if !r.study.layout.concentric() {
+        return None;
+    }
     if region.inner_radius == 0.0
         && region.outer_radius == 1.0
         && let Some(a) = shape.averaged_stress(spin)
@@ -274,7 +308,7 @@ struct ExactBound {
 /// copies of its surface (no `[core_shape]`); `None` otherwise.
 fn exact_bounds(r: &Resolved, shape: &dyn Shape, spin: f64) -> Option<Vec<ExactBound>> {
     use talus_core::analytic::ellipsoid_elastic::{EllipsoidElasticField, highest_demand};
-    if r.file.core_shape.is_some() {
+    if r.file.core_shape.is_some() || !r.study.layout.concentric() {
         return None;
     }
     let field = EllipsoidElasticField::new(shape.ellipsoid_axes()?, spin, r.study.poisson_ratio)?;
@@ -508,14 +542,19 @@ fn shape_spins_text(
         r.study.friction_angle.to_degrees(),
         r.study.criterion.label()
     );
+    let concentric = r.study.layout.concentric();
     for (i, (c, closed)) in rows.iter().enumerate() {
+        let seed = if concentric {
+            format!("; at HSS15's point {}", fmt(c.lower_bound_spin))
+        } else {
+            String::new()
+        };
         s += &format!(
-            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region; at HSS15's point {}), \
+            "{:<6} cohesion {:.5}: lower-bound spin {} (over the region{seed}), \
              upper-bound spin {} ({})\n",
             region_key(&regions, i),
             c.cohesion,
             fmt(c.lower_bound_spin_global),
-            fmt(c.lower_bound_spin),
             fmt(c.upper_bound_spin),
             source(*closed)
         );

@@ -273,3 +273,78 @@ fn jkr_without_adhesion_is_hertz() {
         .all(|(a, b)| a.normal_force == b.normal_force);
     assert!(same, "W = 0 gives Hertz's force at every step");
 }
+
+/// A hysteretic normal spring (Walton & Braun 1986): loading F = k₁ξ, unloading and
+/// reloading F = k₂(ξ − ξ₀) with ξ₀ = ξ_max (1 − k₁/k₂), ξ_max kept in the contact's memory.
+/// Its head-on restitution is e = √(k₁/k₂).
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Hysteretic {
+    loading: f64,
+    unloading: f64,
+}
+
+#[typetag::serde(name = "test-hysteretic")]
+impl NormalModel for Hysteretic {
+    fn elastic(&self, overlap: f64, _w: &ContactWork) -> (f64, f64) {
+        (self.loading * overlap, self.loading)
+    }
+    fn contact_time(&self, m_eff: f64, _r_eff: f64, _speed: f64) -> f64 {
+        PI * (m_eff / self.loading).sqrt()
+    }
+    fn memory_len(&self) -> usize {
+        1
+    }
+    fn elastic_with_memory(
+        &self,
+        overlap: f64,
+        _w: &ContactWork,
+        memory: &mut [f64],
+    ) -> (f64, f64) {
+        memory[0] = memory[0].max(overlap);
+        let xi0 = memory[0] * (1.0 - self.loading / self.unloading);
+        let unloading = (self.unloading * (overlap - xi0)).max(0.0);
+        let force = (self.loading * overlap).min(unloading);
+        let stiffness = if force < self.loading * overlap {
+            self.unloading
+        } else {
+            self.loading
+        };
+        (force.max(0.0), stiffness)
+    }
+}
+
+/// `probe collision`'s exact reference follows a law with memory through the contact, as
+/// the engine does: both give the hysteretic spring's e = √(k₁/k₂) (an integration that
+/// forgot the memory would find the loading spring's e = 1).
+#[test]
+fn the_collision_reference_carries_a_laws_memory() {
+    let (k1, k2) = (1.0e3, 4.0e3);
+    let law = ContactLaw::new(Slots::normal(Box::new(Hysteretic {
+        loading: k1,
+        unloading: k2,
+    })))
+    .unwrap();
+    let m = DENSITY * 4.0 / 3.0 * PI * RADIUS.powi(3);
+    let reference = talus::core::dem::probe::reference_head_on(&law, 0.5 * m, R_EFF, 0.01);
+    let expected = (k1 / k2).sqrt();
+    assert!(
+        (reference.restitution - expected).abs() < 1e-3,
+        "reference e {} vs {expected}",
+        reference.restitution
+    );
+    let s = CollisionSetup {
+        radius: RADIUS,
+        density: DENSITY,
+        speed: 0.01,
+        angle_deg: 0.0,
+        dt: None,
+        spin: 0.0,
+        record: false,
+    };
+    let engine = collide(law, &s).unwrap();
+    assert!(
+        (engine.restitution - expected).abs() < 1e-2,
+        "engine e {} vs {expected}",
+        engine.restitution
+    );
+}

@@ -268,9 +268,9 @@ fn tree_matches_direct_gravity() {
     let p = random_cloud(3000, 7);
     let mut a_direct = vec![Vec3::zeros(); p.len()];
     let mut a_tree = vec![Vec3::zeros(); p.len()];
-    Direct::new(1.0).accelerations(&p, &mut a_direct);
+    Direct::new(1.0).accelerations(0.0, &p, &mut a_direct);
     let tree = Tree::new(1.0);
-    tree.accelerations(&p, &mut a_tree);
+    tree.accelerations(0.0, &p, &mut a_tree);
     let rms = |a: &[Vec3]| {
         let s: f64 = a
             .iter()
@@ -286,7 +286,7 @@ fn tree_matches_direct_gravity() {
         quadrupole: false,
         ..tree.clone()
     };
-    mono.accelerations(&p, &mut a_tree);
+    mono.accelerations(0.0, &p, &mut a_tree);
     let err_mono = rms(&a_tree);
     assert!(err_mono > err, "monopole {err_mono} vs quadrupole {err}");
 }

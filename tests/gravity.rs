@@ -12,7 +12,7 @@ use talus::bed::random_ball as ball;
 
 fn field(f: &dyn Field, p: &Particles) -> Vec<Vec3> {
     let mut a = vec![Vec3::zeros(); p.len()];
-    f.accelerations(p, &mut a);
+    f.accelerations(0.0, p, &mut a);
     a
 }
 

@@ -84,7 +84,7 @@ pub fn validate_plugin_table(
                  add `inventory::submit! {{ PluginDescriptor {{ category: Category::{category:?}, name: \"{model}\", .. }} }}`)"
             )
         } else {
-            String::new()
+            unknown_model_hint(category, model)
         };
         ConfigError::new(
             model_key.clone(),
@@ -96,6 +96,16 @@ pub fn validate_plugin_table(
     })?;
     validate_params(descriptor.params, table, key, &["model"], model)?;
     Ok(descriptor)
+}
+
+/// What an unknown model name probably meant: a model of another category (` ("jkr" is a
+/// contact-cohesion model, not a contact-rolling one)`), or the nearest registered name.
+fn unknown_model_hint(category: Category, model: &str) -> String {
+    let elsewhere = registry::other_categories(category, model);
+    if let Some(other) = elsewhere.first() {
+        return format!(" (\"{model}\" is a {other} model, not a {category} one)");
+    }
+    registry::did_you_mean(model, &registry::names(category))
 }
 
 /// Check the keys of `table` at `key` against `params` (keys in `skip` are not checked).
@@ -116,7 +126,8 @@ pub fn validate_params(
             ConfigError::new(
                 path.clone(),
                 format!(
-                    "unknown key for \"{owner}\"; allowed: {}",
+                    "unknown key for \"{owner}\"{}; allowed: {}",
+                    registry::did_you_mean(k, &names),
                     if names.is_empty() {
                         "none".to_string()
                     } else {
@@ -226,12 +237,17 @@ pub fn build_plugin<T: ?Sized>(
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
+    T: registry::PluginChecks,
 {
     validate_plugin_table(category, value, key)?;
-    value
+    let plugin = value
         .clone()
         .try_into::<Box<T>>()
-        .map_err(|e| ConfigError::new(key, e.message().to_string()))
+        .map_err(|e| ConfigError::new(key, e.message().to_string()))?;
+    plugin
+        .plugin_checks()
+        .map_err(|m| ConfigError::new(key, m))?;
+    Ok(plugin)
 }
 
 /// Build a plugin from its name alone, all parameters at their defaults
@@ -243,6 +259,7 @@ pub fn build_plugin_by_name<T: ?Sized>(
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
+    T: registry::PluginChecks,
 {
     let mut t = toml::Table::new();
     t.insert("model".into(), toml::Value::String(name.into()));
@@ -251,7 +268,8 @@ where
             option,
             if registry::find(category, name).is_none() {
                 format!(
-                    "unknown {category} \"{name}\"; registered: {}",
+                    "unknown {category} \"{name}\"{}; registered: {}",
+                    unknown_model_hint(category, name),
                     quote_list(&registry::names(category))
                 )
             } else {
@@ -271,6 +289,7 @@ pub fn build_plugin_from_option<T: ?Sized>(
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
+    T: registry::PluginChecks,
 {
     let text = text.trim();
     if !text.starts_with('{') {
@@ -341,7 +360,11 @@ pub fn reject_unknown_keys(
         if !allowed.contains(&k.as_str()) {
             return Err(ConfigError::new(
                 join_key(parent, k),
-                format!("unknown key; allowed: {}", quote_list(allowed)),
+                format!(
+                    "unknown key{}; allowed: {}",
+                    registry::did_you_mean(k, allowed),
+                    quote_list(allowed)
+                ),
             ));
         }
     }

@@ -186,3 +186,26 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// `text` as one CSV field (RFC 4180): as it is, or in double quotes with inner quotes
+/// doubled when it holds a comma, a quote or a line break (a criterion label such as
+/// `Drucker-Prager (fit: compression, φ 35°)` must stay one column).
+pub fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
+    } else {
+        text.into()
+    }
+}
+
+#[cfg(test)]
+mod csv_field_tests {
+    use super::csv_field;
+
+    #[test]
+    fn fields_with_separators_are_quoted_and_others_are_not() {
+        assert_eq!(csv_field("mohr-coulomb"), "mohr-coulomb");
+        assert_eq!(csv_field("DP (a, b)"), "\"DP (a, b)\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+    }
+}

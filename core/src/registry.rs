@@ -77,6 +77,65 @@ impl fmt::Display for Category {
     }
 }
 
+/// The candidate nearest to `name` by edit distance (Levenshtein, case-insensitive), if it is
+/// close enough to be a likely typo: at most 1 edit for names up to 4 characters, a third of
+/// the length beyond.
+pub fn nearest<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let limit = (name.chars().count() / 3).max(1);
+    candidates
+        .iter()
+        .map(|c| (edit_distance(&name.to_lowercase(), &c.to_lowercase()), *c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// ` (did you mean "x"?)` for the nearest of `candidates`, or nothing.
+pub fn did_you_mean(name: &str, candidates: &[&str]) -> String {
+    nearest(name, candidates)
+        .map(|c| format!(" (did you mean \"{c}\"?)"))
+        .unwrap_or_default()
+}
+
+/// The categories other than `category` that register a plugin called `name`.
+pub fn other_categories(category: Category, name: &str) -> Vec<Category> {
+    Category::ALL
+        .iter()
+        .copied()
+        .filter(|&c| c != category && find(c, name).is_some())
+        .collect()
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (row[j + 1] + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != cb));
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// Checks a built plugin runs on itself beyond what its descriptor's ranges say (rules across
+/// parameters, e.g. a direction that must not be zero). Every category's trait object
+/// implements it by forwarding to that trait's own `validate`, and
+/// [`crate::config::build_plugin`] calls it on everything it builds, so no entry point (a config
+/// table, a `--criterion` option, a study file) can skip it. `Err` is a message for the user; the
+/// caller adds the key.
+pub trait PluginChecks {
+    /// `Ok` when the plugin's parameters make sense together.
+    fn plugin_checks(&self) -> Result<(), String> {
+        Ok(())
+    }
+}
+
 /// The type and allowed values of one plugin parameter.
 #[derive(Debug, Clone, Copy, Serialize)]
 #[serde(tag = "type", rename_all = "kebab-case")]
@@ -315,4 +374,19 @@ pub fn duplicate_names() -> Vec<(Category, &'static str)> {
         .collect();
     dups.dedup();
     dups
+}
+
+#[cfg(test)]
+mod nearest_tests {
+    use super::*;
+
+    #[test]
+    fn a_typo_finds_its_name_and_a_stranger_finds_none() {
+        let names = ["mohr-coulomb", "drucker-prager", "hertz"];
+        assert_eq!(nearest("mohr-columb", &names), Some("mohr-coulomb"));
+        assert_eq!(nearest("Hertz", &names), Some("hertz"));
+        assert_eq!(nearest("hetz", &names), Some("hertz"));
+        assert_eq!(nearest("jkr", &names), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
 }

@@ -194,3 +194,9 @@ mod tests {
         assert!(s.iter().all(|a| (a - 2.0 / 3.0).abs() < 1e-14), "{s:?}");
     }
 }
+
+impl crate::registry::PluginChecks for dyn Shape {
+    fn plugin_checks(&self) -> Result<(), String> {
+        self.validate()
+    }
+}

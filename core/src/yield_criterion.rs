@@ -354,3 +354,9 @@ impl YieldCriterion for MohrCoulombForTests {
         mohr_coulomb_demand(s, phi) - c
     }
 }
+
+impl crate::registry::PluginChecks for dyn YieldCriterion {
+    fn plugin_checks(&self) -> Result<(), String> {
+        self.validate()
+    }
+}

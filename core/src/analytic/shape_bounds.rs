@@ -63,8 +63,13 @@ pub fn shape_region_bounds(
     friction_angle: f64,
 ) -> ShapeRegionBounds {
     let average = principal(&field.average_voigt(region, spin));
-    let seed = field.seed_node(region);
     let (global, at) = most_demanding_node(field, region, spin, criterion, friction_angle);
+    // a region assigned by element has no HSS15 point: its strict bound stands in
+    let seed = if field.by_element {
+        at
+    } else {
+        field.seed_node(region)
+    };
     ShapeRegionBounds {
         region: field.regions[region].name.clone(),
         lowest_cohesion: criterion.cohesion_at_yield(&average, friction_angle),
@@ -98,12 +103,19 @@ pub fn shape_region_spins(
     RegionCriticalSpins {
         region: field.regions[region].name.clone(),
         cohesion,
-        lower_bound_spin: first_crossing(
-            |w| {
-                criterion.cohesion_at_yield(&field.nodal_principal(region, seed, w), friction_angle)
-            },
-            cohesion,
-        ),
+        lower_bound_spin: (!field.by_element)
+            .then(|| {
+                first_crossing(
+                    |w| {
+                        criterion.cohesion_at_yield(
+                            &field.nodal_principal(region, seed, w),
+                            friction_angle,
+                        )
+                    },
+                    cohesion,
+                )
+            })
+            .flatten(),
         lower_bound_spin_global: first_spin_where(any_node_yields),
         upper_bound_spin: first_crossing(
             |w| {

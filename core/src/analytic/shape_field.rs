@@ -9,7 +9,7 @@
 use crate::fem::body_mesh::{BodyMesh, RayMap, build, level_radii};
 use crate::fem::elasticity::solve;
 use crate::fem::recovery::{RegionStress, Voigt, region_stresses};
-use crate::layout::Region;
+use crate::layout::{BodyLayout, Region};
 use crate::shape::Shape;
 use crate::stress::PrincipalStresses;
 use nalgebra::Matrix3;
@@ -45,6 +45,10 @@ pub struct ShapeField {
     pub gravity: Vec<RegionStress>,
     /// Per region: stresses under the centrifugal force per unit Ω².
     pub spin: Vec<RegionStress>,
+    /// Whether the regions were assigned element by element from a layout that is not
+    /// concentric ([`ShapeField::solve_by_element`]): such a region has no HSS15 point, and
+    /// its lower bound is the largest demand over its nodes.
+    pub by_element: bool,
     /// Number of unknowns solved for.
     pub unknowns: usize,
     /// Relative net force and torque removed from the discrete gravity and spin loads.
@@ -77,6 +81,61 @@ impl ShapeField {
         resolution: usize,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Self, String> {
+        let boundaries: Vec<f64> = regions.iter().map(|r| r.outer_radius).collect();
+        let mesh = Self::mesh(shape, core, &boundaries, resolution)?;
+        Self::solve_mesh(shape, mesh, regions, poisson_ratio, resolution, progress)
+    }
+
+    /// The field of `shape` for a layout that is not concentric: the mesh is laid out for
+    /// the body alone and each element takes the region `layout` gives its centroid
+    /// (normalised by the equal-volume radius). A region no element falls in is an error.
+    pub fn solve_by_element(
+        shape: &dyn Shape,
+        layout: &dyn BodyLayout,
+        poisson_ratio: f64,
+        resolution: usize,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, String> {
+        let regions = layout.regions();
+        let mut mesh = Self::mesh(shape, None, &[1.0], resolution)?;
+        let mut count = vec![0usize; regions.len()];
+        for (e, nodes) in mesh.elements.iter().enumerate() {
+            let mut c = [0.0; 3];
+            for &n in &nodes[..4] {
+                for (ck, xk) in c.iter_mut().zip(mesh.nodes[n as usize]) {
+                    *ck += 0.25 * xk;
+                }
+            }
+            let k = layout.region_at(c);
+            if k >= regions.len() {
+                return Err(format!(
+                    "the layout put the point {c:?} in region {k} of {}",
+                    regions.len()
+                ));
+            }
+            mesh.element_region[e] = k;
+            count[k] += 1;
+        }
+        if let Some(k) = count.iter().position(|&c| c == 0) {
+            return Err(format!(
+                "region \"{}\" of the layout holds no finite element at resolution \
+                 {resolution}: raise the resolution or enlarge the region",
+                regions[k].name
+            ));
+        }
+        let mut field =
+            Self::solve_mesh(shape, mesh, &regions, poisson_ratio, resolution, progress)?;
+        field.by_element = true;
+        Ok(field)
+    }
+
+    /// The mesh of `shape` with region boundaries at level fractions `boundaries`.
+    fn mesh(
+        shape: &dyn Shape,
+        core: Option<&dyn Shape>,
+        boundaries: &[f64],
+        resolution: usize,
+    ) -> Result<BodyMesh, String> {
         shape
             .radial_surface_check()
             .map_err(|m| format!("{}: {m}", shape.label()))?;
@@ -84,14 +143,24 @@ impl ShapeField {
             c.radial_surface_check()
                 .map_err(|m| format!("core shape {}: {m}", c.label()))?;
         }
-        let boundaries: Vec<f64> = regions.iter().map(|r| r.outer_radius).collect();
-        let (levels, region_of_level) = level_radii(&boundaries, resolution);
-        let radius = |t: f64, d: [f64; 3]| ray_radius(shape, core, &boundaries, t, d);
+        let (levels, region_of_level) = level_radii(boundaries, resolution);
+        let radius = |t: f64, d: [f64; 3]| ray_radius(shape, core, boundaries, t, d);
         let rays = RayMap {
             warp: shape.mesh_warp(),
             radius: &radius,
         };
-        let mesh = build(&levels, &region_of_level, &rays)?;
+        build(&levels, &region_of_level, &rays)
+    }
+
+    /// Solve both load cases on `mesh` and recover each region's stresses.
+    fn solve_mesh(
+        shape: &dyn Shape,
+        mesh: BodyMesh,
+        regions: &[Region],
+        poisson_ratio: f64,
+        resolution: usize,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Self, String> {
         let node_gravity = node_gravity(shape, &mesh, progress)?;
         let u = solve(&mesh, poisson_ratio, &node_gravity).map_err(|m| {
             format!(
@@ -118,6 +187,7 @@ impl ShapeField {
             unknowns: 3 * mesh.nodes.len() - 6,
             mesh,
             regions: regions.to_vec(),
+            by_element: false,
             gravity,
             spin,
             imbalance: u.imbalance,

@@ -231,7 +231,6 @@ fn build_shape(
     base: &Path,
 ) -> Result<Box<dyn crate::shape::Shape>, ConfigError> {
     let mut shape = config::build_plugin::<dyn crate::shape::Shape>(Category::Shape, v, key)?;
-    shape.validate().map_err(|m| ConfigError::new(key, m))?;
     shape
         .load_files(base)
         .map_err(|m| ConfigError::new(key, m))?;
@@ -262,9 +261,7 @@ fn parse_fem(v: &toml::Value) -> Result<usize, ConfigError> {
 }
 
 fn build_criterion(v: &toml::Value, key: &str) -> Result<Box<dyn YieldCriterion>, ConfigError> {
-    let c = config::build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, key)?;
-    c.validate().map_err(|m| ConfigError::new(key, m))?;
-    Ok(c)
+    config::build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, key)
 }
 
 fn parse_figures(v: &toml::Value) -> Result<FigureSpec, ConfigError> {

@@ -57,6 +57,7 @@ fn optional_slot<T: ?Sized>(
 ) -> Result<Option<Box<T>>, ConfigError>
 where
     Box<T>: serde::de::DeserializeOwned,
+    T: crate::registry::PluginChecks,
 {
     value
         .map(|v| build_plugin::<T>(slot_category(slot), v, &join_key(key, slot)))

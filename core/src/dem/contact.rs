@@ -749,12 +749,22 @@ impl ContactLaw {
     /// no memory (as when it forms); used by walls, the step limits and the reference
     /// integrator of the probe. At ξ ≤ 0 only the cohesion acts (a neck).
     pub fn normal_force_of(&self, w: &mut ContactWork) -> f64 {
-        let mut memory = [0.0; MEMORY_CAPACITY];
+        self.normal_force_with_memory(w, &mut [0.0; MEMORY_CAPACITY])
+    }
+
+    /// [`ContactLaw::normal_force_of`] for a contact whose normal and cohesion slots hold
+    /// `memory` (rows laid out as in [`ContactHistory::memory`]), read and updated as the
+    /// engine does, so that a law with memory can be followed through a whole contact.
+    pub fn normal_force_with_memory(
+        &self,
+        w: &mut ContactWork,
+        memory: &mut [f64; MEMORY_CAPACITY],
+    ) -> f64 {
         if w.overlap > 0.0 {
-            let rows = self.derived.normal_memory.1;
-            let (f, k) = self
-                .normal
-                .elastic_with_memory(w.overlap, w, &mut memory[..rows]);
+            let (first, rows) = self.derived.normal_memory;
+            let (f, k) =
+                self.normal
+                    .elastic_with_memory(w.overlap, w, &mut memory[first..first + rows]);
             w.elastic = f;
             w.stiffness = k;
             w.damping = self.damping.as_ref().map_or(0.0, |d| d.force(w));
@@ -765,11 +775,10 @@ impl ContactLaw {
             (w.elastic, w.stiffness, w.damping, w.contact_radius) = (0.0, 0.0, 0.0, 0.0);
         }
         w.repulsive = (w.elastic + w.damping).max(0.0);
-        let rows = self.derived.cohesion_memory.1;
-        w.cohesion = self
-            .cohesion
-            .as_ref()
-            .map_or(0.0, |c| c.force_with_memory(w, &mut memory[..rows]));
+        let (first, rows) = self.derived.cohesion_memory;
+        w.cohesion = self.cohesion.as_ref().map_or(0.0, |c| {
+            c.force_with_memory(w, &mut memory[first..first + rows])
+        });
         w.normal_force()
     }
 }
@@ -830,3 +839,9 @@ crate::lane_kernel! {
         }
     }
 }
+
+impl crate::registry::PluginChecks for dyn NormalModel {}
+impl crate::registry::PluginChecks for dyn DampingModel {}
+impl crate::registry::PluginChecks for dyn CohesionModel {}
+impl crate::registry::PluginChecks for dyn TangentialModel {}
+impl crate::registry::PluginChecks for dyn RollingModel {}

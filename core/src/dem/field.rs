@@ -7,8 +7,16 @@ use std::fmt::Debug;
 /// A body force per unit mass acting on every grain.
 #[typetag::serde(tag = "model")]
 pub trait Field: Send + Sync + Debug {
-    /// Write the acceleration of every grain into `acc` (overwrite, do not add).
-    fn accelerations(&self, particles: &Particles, acc: &mut [Vec3]);
+    /// Write the acceleration of every grain into `acc` (overwrite, do not add), at simulated
+    /// time `time` (the time of `particles`' positions; a field that changes with time, such
+    /// as an orbiting companion's tide, reads it; self-gravity ignores it).
+    fn accelerations(&self, time: f64, particles: &Particles, acc: &mut [Vec3]);
+
+    /// Checks across parameters beyond the registry's ranges (e.g. a direction that must not
+    /// be zero), run when the field is built from its table; `Err` is a message for the user.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
 
     /// The acceleration, when it is the same for every grain at every time and in every state
     /// (a uniform field). The engine then uses it directly and never calls
@@ -31,5 +39,11 @@ pub trait Field: Send + Sync + Debug {
     /// Potential energy of the configuration in this field, if defined (for conservation checks).
     fn potential_energy(&self, _particles: &Particles) -> Option<f64> {
         None
+    }
+}
+
+impl crate::registry::PluginChecks for dyn Field {
+    fn plugin_checks(&self) -> Result<(), String> {
+        self.validate()
     }
 }

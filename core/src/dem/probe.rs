@@ -12,7 +12,7 @@
 
 use super::boundary::Boundary;
 use super::config::PairTable;
-use super::contact::{ContactLaw, ContactWork};
+use super::contact::{ContactLaw, ContactWork, MEMORY_CAPACITY};
 use super::particles::{Particles, Vec3};
 use super::simulation::{EngineError, Simulation};
 use super::step_limit::{MIN_STEPS_PER_CONTACT, PairScale, StepLimits};
@@ -156,12 +156,25 @@ pub const MAX_TOUCH_IMPULSE: f64 = 1.0e-3;
 /// The attraction a law switches on at touch: −F_n at a vanishing overlap at rest (zero for
 /// laws whose force starts from zero).
 fn touch_force_jump(law: &ContactLaw, m_eff: f64, r_eff: f64) -> f64 {
-    (-head_on_force(law, 1e-12 * r_eff, 0.0, m_eff, r_eff)).max(0.0)
+    (-head_on_force(
+        law,
+        (1e-12 * r_eff, 0.0),
+        m_eff,
+        r_eff,
+        &mut [0.0; MEMORY_CAPACITY],
+    ))
+    .max(0.0)
 }
 
 /// The law's signed normal force (repulsive positive) between two equal spheres of effective
 /// mass `m_eff` and radius `r_eff` at overlap `x` closing at rate `v`.
-fn head_on_force(law: &ContactLaw, x: f64, v: f64, m_eff: f64, r_eff: f64) -> f64 {
+fn head_on_force(
+    law: &ContactLaw,
+    (x, v): (f64, f64),
+    m_eff: f64,
+    r_eff: f64,
+    memory: &mut [f64; MEMORY_CAPACITY],
+) -> f64 {
     let mut w = ContactWork {
         active: true,
         overlap: x,
@@ -172,7 +185,7 @@ fn head_on_force(law: &ContactLaw, x: f64, v: f64, m_eff: f64, r_eff: f64) -> f6
         radius_j: 2.0 * r_eff,
         ..Default::default()
     };
-    law.normal_force_of(&mut w)
+    law.normal_force_with_memory(&mut w, memory)
 }
 
 /// Run the impact through the engine.
@@ -456,16 +469,22 @@ fn integrate_head_on(
     h: f64,
 ) -> ReferenceResult {
     // the contact forms at touch (t = 0) and lives until the gap exceeds the law's reach
+    // a law with memory (a plastic normal law, a bond that weakens): each step's stages read
+    // the memory the last step left, and the state the step ends in updates it, as in the
+    // engine; the memory starts at zero when the contact forms
     let reach = law.reach(r_eff);
-    let acc = |x: f64, v: f64| {
+    let mut memory = [0.0; MEMORY_CAPACITY];
+    let force = |x: f64, v: f64, memory: &mut [f64; MEMORY_CAPACITY]| {
         if x <= -reach || (x <= 0.0 && reach == 0.0) {
             return 0.0;
         }
-        -head_on_force(law, x, v, m_eff, r_eff) / m_eff
+        head_on_force(law, (x, v), m_eff, r_eff, memory)
     };
     let (mut x, mut v, mut t) = (0.0f64, speed, 0.0f64);
     let mut max_x = 0.0f64;
     for _ in 0..2_000_000 {
+        let start = memory;
+        let acc = |x: f64, v: f64| -force(x, v, &mut start.clone()) / m_eff;
         let (k1x, k1v) = (v, acc(x, v));
         let (k2x, k2v) = (v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
         let (k3x, k3v) = (v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
@@ -475,6 +494,7 @@ fn integrate_head_on(
             v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
         );
         max_x = max_x.max(xn);
+        force(xn, vn, &mut memory);
         if xn <= -reach && t > 0.0 {
             // linear interpolation of the overlap to the break within the step
             let frac = (x + reach) / (x - xn);

@@ -672,7 +672,7 @@ impl Simulation {
                     }
                     let started = Instant::now();
                     self.field_acc[k].resize(n, Vec3::zeros());
-                    field.accelerations(&self.particles, &mut self.field_acc[k]);
+                    field.accelerations(self.time, &self.particles, &mut self.field_acc[k]);
                     self.timers.fields += since(started);
                     self.timers.field_evaluations += 1;
                 }

@@ -444,9 +444,6 @@ impl ExperimentConfig {
             ConfigError::new("spinup", "missing; a [spinup] protocol table is needed")
         })?;
         let spinup = build_plugin::<dyn SpinProtocol>(Category::SpinProtocol, spinup, "spinup")?;
-        spinup
-            .validate()
-            .map_err(|m| ConfigError::new("spinup", m))?;
         let mut gravity_t = t
             .get("gravity")
             .cloned()
@@ -657,7 +654,6 @@ pub fn criteria_list(
     for (i, v) in items.iter().enumerate() {
         let key = format!("criteria[{i}]");
         let c = build_plugin::<dyn YieldCriterion>(Category::YieldCriterion, v, &key)?;
-        c.validate().map_err(|m| ConfigError::new(&key, m))?;
         if out.iter().any(|o| o.label() == c.label()) {
             return Err(ConfigError::new(
                 key,

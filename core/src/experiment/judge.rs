@@ -2,6 +2,8 @@
 //! stress state demands, and the analytic bounds of every region under every criterion.
 
 use crate::analytic::critical_spin::region_critical_spins;
+use crate::analytic::shape_bounds::shape_region_spins;
+use crate::analytic::shape_field::ShapeField;
 use crate::layout::Region;
 use crate::stress::PrincipalStresses;
 use crate::yield_criterion::YieldCriterion;
@@ -91,6 +93,40 @@ pub fn bounds_by_criterion(
                 .map(|(g, &coh)| {
                     let s =
                         region_critical_spins(g, coh, c.as_ref(), friction_angle, poisson_ratio);
+                    let spins = RegionSpins {
+                        cohesion: coh,
+                        lower_bound_spin: s.lower_bound_spin,
+                        lower_bound_spin_global: s.lower_bound_spin_global,
+                        upper_bound_spin: s.upper_bound_spin,
+                    };
+                    (g.name.clone(), spins)
+                })
+                .collect();
+            (c.label(), per_region)
+        })
+        .collect()
+}
+
+/// [`bounds_by_criterion`] for regions assigned element by element: the critical spins of
+/// each region of the finite-element `field` with its own cohesion `cohesion[k]`. There is no
+/// HSS15 point (`lower_bound_spin` is null); the lower bound is the largest demand over the
+/// region's nodes (`lower_bound_spin_global`).
+pub fn fem_bounds_by_criterion(
+    field: &ShapeField,
+    cohesion: &[f64],
+    criteria: &[Box<dyn YieldCriterion>],
+    friction_angle: f64,
+) -> BTreeMap<String, BTreeMap<String, RegionSpins>> {
+    criteria
+        .iter()
+        .map(|c| {
+            let per_region = field
+                .regions
+                .iter()
+                .zip(cohesion)
+                .enumerate()
+                .map(|(k, (g, &coh))| {
+                    let s = shape_region_spins(field, k, coh, c.as_ref(), friction_angle);
                     let spins = RegionSpins {
                         cohesion: coh,
                         lower_bound_spin: s.lower_bound_spin,

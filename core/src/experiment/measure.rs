@@ -205,6 +205,32 @@ pub fn love_weber_stress(
     (s + s.transpose()) * (0.5 / vol)
 }
 
+/// Love-Weber average stress of the grains of region `region` (`region_of[i]` the region of
+/// grain i), for a layout that is not concentric: σ̄ = (1/V) Σ ½ sym(f ⊗ l) summed once for
+/// each end of a contact that lies in the region (a contact inside it counts whole, one across
+/// its boundary half), f the force on i from j and l = x_j − x_i. **Tension positive.** `volume`
+/// is the region's volume (length³).
+pub fn love_weber_stress_of_region(
+    contacts: &[Contact],
+    region_of: &[u16],
+    region: u16,
+    volume: f64,
+) -> StressTensor {
+    let mut s = Matrix3::zeros();
+    for c in contacts {
+        let ends = [c.i, c.j]
+            .iter()
+            .filter(|&&g| region_of.get(g as usize) == Some(&region))
+            .count();
+        if ends == 0 {
+            continue;
+        }
+        let l = c.normal * (c.lever_i + c.lever_j);
+        s += (c.force * l.transpose()) * (0.5 * ends as f64);
+    }
+    (s + s.transpose()) * (0.5 / volume)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

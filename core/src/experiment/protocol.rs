@@ -29,3 +29,9 @@ pub trait SpinProtocol: Send + Sync + Debug {
         Ok(())
     }
 }
+
+impl crate::registry::PluginChecks for dyn SpinProtocol {
+    fn plugin_checks(&self) -> Result<(), String> {
+        self.validate()
+    }
+}

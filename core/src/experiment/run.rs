@@ -11,8 +11,12 @@
 use super::builder::{BuildReport, Derived, build_aggregate, derive};
 use super::config::{CohesionMapping, ExperimentConfig};
 use super::contact_spec::{AutoInputs, Strengths};
-use super::judge::{RegionSpins, bounds_by_criterion, column_names, keyed_demands};
-use super::measure::{BodyState, body_state, escaped, love_weber_stress, main_body};
+use super::judge::{
+    RegionSpins, bounds_by_criterion, column_names, fem_bounds_by_criterion, keyed_demands,
+};
+use super::measure::{
+    BodyState, body_state, escaped, love_weber_stress, love_weber_stress_of_region, main_body,
+};
 use super::scaling::{G_NORMALISED, cohesion_for_tensile_strength, tensile_strength_for_cohesion};
 use super::timing::RunTiming;
 use crate::dem::boundary::Boundary;
@@ -178,8 +182,15 @@ pub struct RunResult {
     pub case: usize,
     /// The layout.
     pub layout: serde_json::Value,
-    /// Core radius (0 without a core).
-    pub core_radius: f64,
+    /// Whether the layout is concentric (null in results written before this was recorded).
+    /// The `core_*` and `shell_*` keys are a concentric layout's innermost and outermost
+    /// regions; for any other layout `core_*` are null and `shell_*` are the last region's
+    /// (read `regions`, which holds every region under its own name).
+    #[serde(default)]
+    pub concentric: Option<bool>,
+    /// Core radius of a concentric layout (0 without a core; null for a layout that is not
+    /// concentric).
+    pub core_radius: Option<f64>,
     /// Shell (outermost region) bulk cohesion, normalised.
     pub shell_cohesion: f64,
     /// Core bulk cohesion, normalised (null without a core).
@@ -205,6 +216,10 @@ pub struct RunResult {
     /// Every region of the layout, innermost first.
     #[serde(default)]
     pub regions: Vec<RegionSummary>,
+    /// The label of the experiment's first criterion, the one `analytic`, `core_intact` and
+    /// each region's `demand_at_peak` and `intact_at_peak` use (null in older results).
+    #[serde(default)]
+    pub headline_criterion: Option<String>,
     /// Analytic critical spins, per criterion label, per region name.
     #[serde(default)]
     pub bounds: BTreeMap<String, BTreeMap<String, RegionSpins>>,
@@ -222,6 +237,10 @@ pub struct RunResult {
     pub shell_displacement_mean: f64,
     /// Whether the core's demand at the peak stayed below its cohesion (first criterion).
     pub core_intact: Option<bool>,
+    /// The region whose grains moved most at the end (largest mean displacement, rigid motion
+    /// removed): where the aggregate failed, measured (null in older results).
+    #[serde(default)]
+    pub most_displaced_region: Option<String>,
     /// Why the run stopped.
     pub stop_reason: String,
     /// Simulated time.
@@ -255,6 +274,29 @@ pub struct RegionSummary {
     pub cohesion: f64,
     /// Grains assigned to it.
     pub grains: usize,
+    /// The fraction of the body's volume it fills (null in older results).
+    #[serde(default)]
+    pub volume_fraction: Option<f64>,
+    /// Of its grains, those out of contact with the main body at the end.
+    #[serde(default)]
+    pub lofted: Option<usize>,
+    /// Of those, the ones with positive two-body energy.
+    #[serde(default)]
+    pub escaped: Option<usize>,
+    /// Largest displacement of its grains still in the main body at the end / body radius
+    /// (rigid motion removed; null when none is left).
+    #[serde(default)]
+    pub displacement_max: Option<f64>,
+    /// Mean displacement of those grains / body radius.
+    #[serde(default)]
+    pub displacement_mean: Option<f64>,
+    /// Cohesion its Love-Weber stress demanded at the peak under the first criterion
+    /// (normalised; negative: none needed).
+    #[serde(default)]
+    pub demand_at_peak: Option<f64>,
+    /// Whether that demand stayed below the region's cohesion.
+    #[serde(default)]
+    pub intact_at_peak: Option<bool>,
 }
 
 /// Peak tracking and bookkeeping that a checkpoint must carry.
@@ -464,6 +506,11 @@ pub struct Progress {
 /// time step it needs.
 struct Assembled {
     regions: Vec<Region>,
+    /// Whether the layout's regions are concentric shells (measured over shells) or not
+    /// (measured over each region's own grains).
+    concentric: bool,
+    /// Each region's volume (length³): its fraction of the body times the body's.
+    volumes: Vec<f64>,
     region_of: Vec<u16>,
     strengths: serde_json::Value,
     region_strengths: Vec<f64>,
@@ -521,11 +568,25 @@ fn assemble(
 ) -> Result<(Assembled, PairTable), String> {
     let regions = layout.regions();
     let r_body = prep.build.radius;
+    let concentric = layout.concentric();
     let region_of: Vec<u16> = prep
         .packing
         .position
         .iter()
-        .map(|x| layout.region_index(x.norm() / r_body) as u16)
+        .map(|x| {
+            if concentric {
+                layout.region_index(x.norm() / r_body) as u16
+            } else {
+                let y = x / r_body;
+                layout.region_at([y.x, y.y, y.z]) as u16
+            }
+        })
+        .collect();
+    check_every_region_has_grains(&regions, &region_of)?;
+    let body_volume = 4.0 / 3.0 * std::f64::consts::PI * r_body.powi(3);
+    let volumes = crate::layout::volume_fractions(layout)
+        .iter()
+        .map(|f| f * body_volume)
         .collect();
     let build = &prep.build;
     let s = strengths(
@@ -561,6 +622,8 @@ fn assemble(
     Ok((
         Assembled {
             regions,
+            concentric,
+            volumes,
             region_of,
             strengths: serde_json::Value::Object(json),
             region_strengths: s.region.clone(),
@@ -568,6 +631,26 @@ fn assemble(
         },
         table,
     ))
+}
+
+/// Every region of the layout must hold grains: a region without any would be judged on
+/// nothing.
+fn check_every_region_has_grains(regions: &[Region], region_of: &[u16]) -> Result<(), String> {
+    let mut count = vec![0usize; regions.len()];
+    for &k in region_of {
+        if let Some(c) = count.get_mut(k as usize) {
+            *c += 1;
+        }
+    }
+    match count.iter().position(|&c| c == 0) {
+        Some(k) => Err(format!(
+            "layout: region \"{}\" holds no grain of the {}-grain aggregate; make it larger \
+             than a grain or use more grains ([aggregate] particles)",
+            regions[k].name,
+            region_of.len()
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Best rigid motion (Kabsch) with R·(x0 − c0) ≈ x − c over the grains in `members`; returns
@@ -710,14 +793,18 @@ fn sample(
     let esc = escaped(p, &members, &body, G_NORMALISED).len();
     let mut demands = Vec::new();
     let mut stresses = Vec::new();
-    for g in &asm.regions {
-        let s = love_weber_stress(
-            &contacts,
-            p,
-            &body.centre,
-            g.inner_radius * r_body,
-            g.outer_radius * r_body,
-        );
+    for (k, g) in asm.regions.iter().enumerate() {
+        let s = if asm.concentric {
+            love_weber_stress(
+                &contacts,
+                p,
+                &body.centre,
+                g.inner_radius * r_body,
+                g.outer_radius * r_body,
+            )
+        } else {
+            love_weber_stress_of_region(&contacts, &asm.region_of, k as u16, asm.volumes[k])
+        };
         let ps = PrincipalStresses::of(&s);
         stresses.push(ps.0.map(|x| x / unit));
         demands.push(super::judge::demands(&ps, crit, phi, unit));
@@ -1034,31 +1121,25 @@ pub fn run_case(
     let measuring = Instant::now();
     let s = sample(&sim, &asm, r_body, crit, phi, unit);
     let x: Vec<Vec3> = sim.particles.position.clone();
-    // the rigid motion is fitted to the core where there is one (the part expected to stay
-    // rigid), else to the whole main body
+    // the rigid motion is fitted to the core of a concentric layout where there is one (the
+    // part expected to stay rigid), else to the whole main body
     let nreg = asm.regions.len();
+    let fit_core = asm.concentric && nreg >= 2;
     let fit: Vec<bool> = (0..x.len())
-        .map(|i| s.members[i] && (nreg == 1 || asm.region_of[i] == 0))
+        .map(|i| s.members[i] && (!fit_core || asm.region_of[i] == 0))
         .collect();
     let disp = deformation(&tracker.initial, &x, &fit);
-    let stats = |region: u16| -> Option<(f64, f64)> {
-        let v: Vec<f64> = (0..x.len())
-            .filter(|&i| s.members[i] && asm.region_of[i] == region)
-            .map(|i| disp[i].norm() / r_body)
-            .collect();
-        if v.is_empty() {
-            None
-        } else {
-            Some((
-                v.iter().cloned().fold(0.0, f64::max),
-                v.iter().sum::<f64>() / v.len() as f64,
-            ))
-        }
-    };
-    let shell_idx = (nreg - 1) as u16;
-    let core = if nreg >= 2 { stats(0) } else { None };
-    let shell = stats(shell_idx).unwrap_or((f64::NAN, f64::NAN));
-    let judged = judge_run(cfg, &asm, prep, &tracker.peak_demands);
+    let escaping = escaped(&sim.particles, &s.members, &s.body, G_NORMALISED);
+    let judged = judge_run(cfg, &asm, layout, prep, &tracker.peak_demands)?;
+    let outcome = RegionOutcome::measure(
+        &asm,
+        &s.members,
+        &escaping,
+        &disp,
+        r_body,
+        &judged,
+        &crit[0].label(),
+    );
     let writing = Instant::now();
     measure_s += (writing - measuring).as_secs_f64();
     if cfg.output.snapshots {
@@ -1083,16 +1164,24 @@ pub fn run_case(
     output_s += writing.elapsed().as_secs_f64();
     let session = start.elapsed().as_secs_f64();
     let timing = prior_timing.plus_session(&sim.timers, measure_s, output_s, session);
+    let last = nreg - 1;
+    let has_core = asm.concentric && nreg >= 2;
+    let shell = outcome.regions[last]
+        .displacement_max
+        .zip(outcome.regions[last].displacement_mean);
     let result = RunResult {
         case,
         layout: serde_json::to_value(layout).unwrap_or_default(),
-        core_radius: if nreg >= 2 {
-            asm.regions[0].outer_radius
-        } else {
-            0.0
-        },
-        shell_cohesion: judged.cohesion[nreg - 1],
-        core_cohesion: (nreg >= 2).then(|| judged.cohesion[0]),
+        concentric: Some(asm.concentric),
+        core_radius: asm.concentric.then(|| {
+            if has_core {
+                asm.regions[0].outer_radius
+            } else {
+                0.0
+            }
+        }),
+        shell_cohesion: judged.cohesion[last],
+        core_cohesion: has_core.then(|| judged.cohesion[0]),
         tensile_strength: asm.strengths.clone(),
         particles: sim.particles.len(),
         porosity: prep.build.porosity,
@@ -1102,25 +1191,16 @@ pub fn run_case(
         lofted: s.lofted,
         escaped: s.escaped,
         analytic: judged.analytic,
-        regions: asm
-            .regions
-            .iter()
-            .enumerate()
-            .map(|(k, g)| RegionSummary {
-                name: g.name.clone(),
-                inner_radius: g.inner_radius,
-                outer_radius: g.outer_radius,
-                cohesion: judged.cohesion[k],
-                grains: asm.region_of.iter().filter(|&&r| r as usize == k).count(),
-            })
-            .collect(),
+        regions: outcome.regions,
+        headline_criterion: Some(crit[0].label()),
         bounds: judged.bounds,
         demand_at_peak: judged.demand_at_peak,
-        core_displacement_max: core.map(|c| c.0),
-        core_displacement_mean: core.map(|c| c.1),
-        shell_displacement_max: shell.0,
-        shell_displacement_mean: shell.1,
+        core_displacement_max: outcome.core.map(|c| c.0),
+        core_displacement_mean: outcome.core.map(|c| c.1),
+        shell_displacement_max: shell.map_or(f64::NAN, |c| c.0),
+        shell_displacement_mean: shell.map_or(f64::NAN, |c| c.1),
         core_intact: judged.core_intact,
+        most_displaced_region: outcome.most_displaced,
         stop_reason,
         end_time: sim.time,
         steps: sim.step,
@@ -1152,9 +1232,10 @@ struct Judged {
 fn judge_run(
     cfg: &ExperimentConfig,
     asm: &Assembled,
+    layout: &dyn BodyLayout,
     prep: &Prepared,
     peak_demands: &[Vec<f64>],
-) -> Judged {
+) -> Result<Judged, String> {
     let phi = cfg.friction_angle_deg.to_radians();
     let unit = stress_unit(prep);
     // bulk cohesion of a layout value, whichever way the mapping reads it
@@ -1171,7 +1252,27 @@ fn judge_run(
     };
     let regions = &asm.regions;
     let cohesion: Vec<f64> = regions.iter().map(|g| bulk(g.material.cohesion)).collect();
-    let bounds = bounds_by_criterion(regions, &cohesion, &cfg.criteria, phi, cfg.poisson_ratio);
+    let bounds = if asm.concentric {
+        bounds_by_criterion(regions, &cohesion, &cfg.criteria, phi, cfg.poisson_ratio)
+    } else {
+        let field = sphere_field_by_element(layout, cfg.poisson_ratio)?;
+        fem_bounds_by_criterion(&field, &cohesion, &cfg.criteria, phi)
+    };
+    let demand_at_peak = if peak_demands.len() == regions.len() {
+        keyed_demands(regions, &cfg.criteria, peak_demands)
+    } else {
+        BTreeMap::new()
+    };
+    if !asm.concentric {
+        // the headline keys name a concentric body's shell and core; this one has neither
+        return Ok(Judged {
+            cohesion,
+            analytic: AnalyticSpins::default(),
+            bounds,
+            demand_at_peak,
+            core_intact: None,
+        });
+    }
     let first = &bounds[&cfg.criteria[0].label()];
     let (shell, core) = (&regions[regions.len() - 1], &regions[0]);
     let shell_spins = &first[&shell.name];
@@ -1192,17 +1293,106 @@ fn judge_run(
         .calibration
         .as_ref()
         .map(|cal| measured_spins(cfg, cal, asm, unit));
-    let demand_at_peak = if peak_demands.len() == regions.len() {
-        keyed_demands(regions, &cfg.criteria, peak_demands)
-    } else {
-        BTreeMap::new()
-    };
-    Judged {
+    Ok(Judged {
         cohesion,
         analytic,
         bounds,
         demand_at_peak,
         core_intact,
+    })
+}
+
+/// The finite-element field of the DEM's spherical body with the regions of a layout that is
+/// not concentric assigned element by element, at the default resolution.
+fn sphere_field_by_element(
+    layout: &dyn BodyLayout,
+    poisson_ratio: f64,
+) -> Result<crate::analytic::shape_field::ShapeField, String> {
+    use crate::analytic::shape_field::{DEFAULT_RESOLUTION, ShapeField};
+    // the aggregate is built as a sphere, so its bounds are the sphere's
+    let sphere = crate::config::build_plugin_by_name::<dyn crate::shape::Shape>(
+        crate::registry::Category::Shape,
+        "sphere",
+        "layout",
+    )
+    .map_err(|e| format!("the finite-element bounds of a layout that is not concentric: {e}"))?;
+    ShapeField::solve_by_element(
+        sphere.as_ref(),
+        layout,
+        poisson_ratio,
+        DEFAULT_RESOLUTION,
+        &|_, _| {},
+    )
+    .map_err(|m| format!("layout: finite-element bounds: {m}"))
+}
+
+/// Per region, what the run ended with: lofted and escaped grains, displacements, the demand
+/// at the peak against the region's cohesion.
+struct RegionOutcome {
+    regions: Vec<RegionSummary>,
+    /// Largest and mean displacement of a concentric layout's core.
+    core: Option<(f64, f64)>,
+    most_displaced: Option<String>,
+}
+
+impl RegionOutcome {
+    fn measure(
+        asm: &Assembled,
+        members: &[bool],
+        escaping: &[usize],
+        disp: &[Vec3],
+        r_body: f64,
+        judged: &Judged,
+        headline: &str,
+    ) -> Self {
+        let n = members.len();
+        let first = judged.demand_at_peak.get(headline);
+        let regions: Vec<RegionSummary> = asm
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let mine = |i: &usize| asm.region_of[*i] as usize == k;
+                let moved: Vec<f64> = (0..n)
+                    .filter(|i| mine(i) && members[*i])
+                    .map(|i| disp[i].norm() / r_body)
+                    .collect();
+                let demand = first.and_then(|d| d.get(&g.name)).copied();
+                RegionSummary {
+                    name: g.name.clone(),
+                    inner_radius: g.inner_radius,
+                    outer_radius: g.outer_radius,
+                    cohesion: judged.cohesion[k],
+                    grains: (0..n).filter(mine).count(),
+                    volume_fraction: Some(asm.volumes[k] / asm.volumes.iter().sum::<f64>()),
+                    lofted: Some((0..n).filter(|i| mine(i) && !members[*i]).count()),
+                    escaped: Some(escaping.iter().filter(|i| mine(i)).count()),
+                    displacement_max: (!moved.is_empty())
+                        .then(|| moved.iter().cloned().fold(0.0, f64::max)),
+                    displacement_mean: (!moved.is_empty())
+                        .then(|| moved.iter().sum::<f64>() / moved.len() as f64),
+                    demand_at_peak: demand,
+                    intact_at_peak: demand.map(|d| d < judged.cohesion[k]),
+                }
+            })
+            .collect();
+        let core = (asm.concentric && regions.len() >= 2)
+            .then(|| {
+                regions[0]
+                    .displacement_max
+                    .zip(regions[0].displacement_mean)
+            })
+            .flatten();
+        let most_displaced = regions
+            .iter()
+            .filter_map(|g| g.displacement_mean.map(|d| (d, &g.name)))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, name)| name.clone());
+        Self {
+            regions,
+            core,
+            most_displaced,
+        }
     }
 }
 

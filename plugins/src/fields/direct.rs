@@ -122,7 +122,7 @@ pub fn pair_sum(s: &Sources, range: std::ops::Range<usize>, x: &Vec3, g: f64, ep
 
 #[typetag::serde(name = "direct")]
 impl Field for Direct {
-    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+    fn accelerations(&self, _time: f64, p: &Particles, acc: &mut [Vec3]) {
         let (g, e2) = (self.gravitational_constant, self.softening * self.softening);
         let src = Sources::gather(p, 0..p.len());
         acc.par_iter_mut()

@@ -154,7 +154,7 @@ fn add_tile(t: usize, tiles: &[Range<usize>], batch: &Batch, out: &mut [[f64; 4]
 
 #[typetag::serde(name = "direct-f32")]
 impl Field for DirectF32 {
-    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+    fn accelerations(&self, _time: f64, p: &Particles, acc: &mut [Vec3]) {
         let (a, _) = self.evaluate(p);
         acc.copy_from_slice(&a);
     }

@@ -681,7 +681,7 @@ impl Fmm {
 
 #[typetag::serde(name = "fmm")]
 impl Field for Fmm {
-    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+    fn accelerations(&self, _time: f64, p: &Particles, acc: &mut [Vec3]) {
         let (a, _) = self.evaluate(p);
         acc.copy_from_slice(&a);
     }

@@ -358,7 +358,7 @@ talus_core::lane_kernel! {
 
 #[typetag::serde(name = "tree")]
 impl Field for Tree {
-    fn accelerations(&self, p: &Particles, acc: &mut [Vec3]) {
+    fn accelerations(&self, _time: f64, p: &Particles, acc: &mut [Vec3]) {
         if p.is_empty() {
             return;
         }

@@ -15,7 +15,7 @@ pub struct Uniform {
 
 #[typetag::serde(name = "uniform")]
 impl Field for Uniform {
-    fn accelerations(&self, _p: &Particles, acc: &mut [Vec3]) {
+    fn accelerations(&self, _time: f64, _p: &Particles, acc: &mut [Vec3]) {
         acc.fill(Vec3::from(self.acceleration));
     }
 
