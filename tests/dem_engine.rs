@@ -1024,3 +1024,62 @@ fn the_probe_refuses_unresolved_impacts() {
         assert!(r.max_overlap > 0.0, "{r:?}");
     }
 }
+
+/// A companion on a circular orbit of radius `distance` and angular rate `rate` in the x-y
+/// plane, pulling every grain as a point mass `gm` (a tide that turns with time).
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct OrbitingCompanion {
+    gm: f64,
+    distance: f64,
+    rate: f64,
+}
+
+impl OrbitingCompanion {
+    fn position(&self, t: f64) -> Vec3 {
+        Vec3::new((self.rate * t).cos(), (self.rate * t).sin(), 0.0) * self.distance
+    }
+}
+
+#[typetag::serde(name = "test-orbiting-companion")]
+impl Field for OrbitingCompanion {
+    fn accelerations(&self, time: f64, p: &Particles, acc: &mut [Vec3]) {
+        let c = self.position(time);
+        for (a, x) in acc.iter_mut().zip(&p.position) {
+            let d = c - x;
+            *a = d * (self.gm / d.norm().powi(3));
+        }
+    }
+}
+
+/// A field sees the simulated time: a grain at the centre of a companion's orbit is pulled
+/// towards where the companion is now, a = (GM/D²)(cos Ωt, sin Ωt, 0), so its velocity follows
+/// v(t) = (GM/(D²Ω)) (sin Ωt, 1 − cos Ωt, 0) (a field blind to time would pull it along +x only).
+#[test]
+fn a_field_follows_the_time_an_orbiting_companion_turns() {
+    let companion = OrbitingCompanion {
+        gm: 1.0,
+        distance: 1.0e3,
+        rate: 2.0,
+    };
+    let mut p = Particles::default();
+    p.push(Vec3::zeros(), 0.01, 1.0, 0);
+    let fields: Vec<Box<dyn Field>> = vec![Box::new(companion)];
+    let dt = 1e-4;
+    let mut sim = Simulation::new(
+        p,
+        PairTable::single("m", law(HERTZ_ELASTIC)),
+        fields,
+        Boundary::default(),
+        dt,
+        1e-3,
+    );
+    let t = 1.0;
+    sim.run((t / dt).round() as u64).unwrap();
+    let scale = 1.0 / (1.0e6 * 2.0);
+    let want = Vec3::new((2.0 * t).sin(), 1.0 - (2.0 * t).cos(), 0.0) * scale;
+    let got = sim.particles.velocity[0];
+    assert!(
+        (got - want).norm() < 1e-4 * want.norm(),
+        "velocity {got:?}, expected {want:?}"
+    );
+}

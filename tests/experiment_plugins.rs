@@ -326,3 +326,95 @@ fn a_calibrated_mapping_inverts_the_measured_curve_and_judges_with_it() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A layout that is not concentric (a core off the centre) judged by its own regions: the
+/// grains of each region are where the layout puts them, `core_radius` and the shell/core
+/// headline keys are null, the bounds come from the sphere's finite elements (no HSS15 point),
+/// and every region reports its own demand, losses and displacements. `analytic` keys its
+/// output by the same region names and agrees with the run's bounds.
+#[test]
+fn an_off_centre_core_is_judged_by_its_own_regions() {
+    let d = scratch("offset");
+    let layout = "[layout]\nmodel = \"offset-core\"\ncore_radius = 0.45\n\
+                  centre = [0.4, 0.0, 0.0]\ncore = { cohesion = 0.5 }\nshell = { cohesion = 0.1 }";
+    let text = SHORTHAND.replace(
+        "[layout]\nmodel = \"core-shell\"\ncore_radius = 0.5",
+        layout,
+    );
+    let (out, s) = run(&d, &write(&d, "c.toml", &text));
+    let r = &s["runs"][0];
+    assert_eq!(r["concentric"], false, "{r}");
+    assert!(
+        r["core_radius"].is_null() && r["core_intact"].is_null(),
+        "{r}"
+    );
+    let regions = r["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), 2);
+    let (core, shell) = (&regions[0], &regions[1]);
+    assert_eq!(
+        (core["name"].as_str(), shell["name"].as_str()),
+        (Some("core"), Some("shell"))
+    );
+    // the core holds about its volume share of the 80 grains (0.45³ = 9 %), all on the +x side
+    let n = r["particles"].as_u64().unwrap() as f64;
+    let in_core = core["grains"].as_u64().unwrap() as f64;
+    assert!((in_core / n - 0.091).abs() < 0.06, "{in_core} of {n}");
+    assert!((core["volume_fraction"].as_f64().unwrap() - 0.091125).abs() < 2e-3);
+    let csv = std::fs::read_to_string(out.join("run_0/displacement.csv")).unwrap();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[6] == "0" {
+            assert!(f[0].parse::<f64>().unwrap() > 0.0, "a core grain at {line}");
+        }
+    }
+    for g in regions {
+        for k in ["demand_at_peak", "displacement_mean", "lofted", "escaped"] {
+            assert!(g[k].is_number(), "{k} of {g}");
+        }
+        assert!(g["intact_at_peak"].is_boolean(), "{g}");
+    }
+    let mc = &r["bounds"]["Mohr-Coulomb"];
+    for g in ["core", "shell"] {
+        assert!(mc[g]["lower_bound_spin"].is_null(), "no HSS15 point: {mc}");
+        let lo = mc[g]["lower_bound_spin_global"].as_f64().unwrap();
+        let hi = mc[g]["upper_bound_spin"].as_f64().unwrap();
+        assert!(lo < hi, "{g}: {lo} {hi}");
+    }
+    // the strong core yields later than the weak shell
+    assert!(
+        mc["core"]["upper_bound_spin"].as_f64() > mc["shell"]["upper_bound_spin"].as_f64(),
+        "{mc}"
+    );
+    // analytic on the same layout: the same names, the same finite-element bounds
+    let study = write(
+        &d,
+        "study.toml",
+        &format!("friction_angle_deg = 35.0\n{layout}\n"),
+    );
+    let (code, text, err) = talus(&["analytic", "critical-spin", "--config", &study, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let a: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(a["concentric"], false);
+    for g in ["core", "shell"] {
+        let (x, y) = (
+            a[g]["upper_bound_spin"].as_f64().unwrap(),
+            mc[g]["upper_bound_spin"].as_f64().unwrap(),
+        );
+        assert!((x - y).abs() < 1e-9, "{g}: analytic {x}, run {y}");
+    }
+    // the sphere's closed forms are not used for it, and flags naming a shell are refused
+    let (code, _, err) = talus(&[
+        "analytic",
+        "critical-spin",
+        "--config",
+        &study,
+        "--cohesion",
+        "0.2",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("--cohesion") && err.contains("not concentric"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

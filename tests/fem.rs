@@ -350,3 +350,51 @@ fn ellipsoid_region_averages_match_the_exact_field() {
         }
     }
 }
+
+/// A core-shell body (core radius 0.5) that does not say it is concentric, so its regions go
+/// through the point query, element by element.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct CoreShellByPoint;
+
+#[typetag::serde(name = "test-core-shell-by-point")]
+impl talus::core::layout::BodyLayout for CoreShellByPoint {
+    fn regions(&self) -> Vec<Region> {
+        core_shell(0.5)
+    }
+    fn concentric(&self) -> bool {
+        false
+    }
+    fn region_at(&self, x: [f64; 3]) -> usize {
+        usize::from(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > 0.25)
+    }
+}
+
+/// Regions by element reproduce regions by level where they describe the same body: the
+/// element centroids of a mesh with a level at r = 0.5 fall on the right side of it, so the
+/// two fields are the same elements' and their region stresses agree to rounding.
+#[test]
+fn regions_by_element_equal_regions_by_level_for_a_concentric_body() {
+    let by_level = ShapeField::solve(&Sphere {}, None, &core_shell(0.5), NU, 8).unwrap();
+    let by_element =
+        ShapeField::solve_by_element(&Sphere {}, &CoreShellByPoint, NU, 8, &|_, _| {}).unwrap();
+    assert!(by_element.by_element && !by_level.by_element);
+    assert_eq!(by_level.mesh.element_region, by_element.mesh.element_region);
+    for r in 0..2 {
+        let (a, b) = (
+            by_level.average_voigt(r, SPIN),
+            by_element.average_voigt(r, SPIN),
+        );
+        for k in 0..6 {
+            assert!(
+                (a[k] - b[k]).abs() < 1e-9 * (1.0 + a[k].abs()),
+                "region {r}: {a:?} vs {b:?}"
+            );
+        }
+        let mc = MohrCoulomb {};
+        let (x, y) = (
+            shape_region_bounds(&by_level, r, SPIN, &mc, PHI).highest_cohesion_global,
+            shape_region_bounds(&by_element, r, SPIN, &mc, PHI).highest_cohesion_global,
+        );
+        assert!((x - y).abs() < 1e-9, "region {r}: {x} vs {y}");
+    }
+}

@@ -90,7 +90,7 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
         s
     };
     let (a, b) = (
-        sorted(&shape["shell"]["average_principal_stress"]),
+        sorted(&shape["body"]["average_principal_stress"]),
         sorted(&sphere["shell"]["average_principal_stress"]),
     );
     for (x, y) in a.iter().zip(&b) {
@@ -102,7 +102,7 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
         "highest_cohesion_global",
     ] {
         let (x, y) = (
-            shape["shell"][k].as_f64().unwrap(),
+            shape["body"][k].as_f64().unwrap(),
             sphere["shell"][k].as_f64().unwrap(),
         );
         assert!((x - y).abs() < 1e-9, "{k}: {x} vs {y}");
@@ -119,7 +119,7 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
     ]);
     for k in ["upper_bound_spin", "lower_bound_spin"] {
         let (x, y) = (
-            shape["shell"][k].as_f64().unwrap(),
+            shape["body"][k].as_f64().unwrap(),
             sphere["shell"][k].as_f64().unwrap(),
         );
         assert!((x - y).abs() < 1e-9, "{k}: {x} vs {y}");
@@ -131,12 +131,12 @@ fn the_sphere_shape_reproduces_the_elastic_analysis() {
         "fem = { resolution = 6 }\n[shape]\nmodel = \"ellipsoid\"\naxes = [1.0, 0.7, 0.6]\n[layout]\nmodel = \"homogeneous\"\nbody = { cohesion = 0.1 }\n",
     );
     let ell = json(&["analytic", "critical-spin", "--config", &cfg, "--json"]);
-    let w = ell["shell"]["upper_bound_spin"].as_f64().unwrap();
+    let w = ell["body"]["upper_bound_spin"].as_f64().unwrap();
     assert!(
         w < sphere["shell"]["upper_bound_spin"].as_f64().unwrap(),
         "{ell}"
     );
-    let lower = ell["shell"]["lower_bound_spin_global"].as_f64().unwrap();
+    let lower = ell["body"]["lower_bound_spin_global"].as_f64().unwrap();
     assert!(
         lower < w && ell["shape"].is_string() && ell["fem"]["unknowns"].as_u64() > Some(10_000),
         "{ell}"
@@ -245,7 +245,7 @@ fn figures_of_an_ellipsoid_meet_its_critical_spins() {
         ),
     );
     let s = json(&["analytic", "critical-spin", "--config", &crit, "--json"]);
-    let body = &s["shell"]; // a homogeneous body reports under the sphere's key
+    let body = &s["body"]; // a homogeneous body reports under its region name
     let want_upper = body["upper_bound_spin"].as_f64().unwrap();
     let fem_lower = body["lower_bound_spin_global"].as_f64().unwrap();
     assert!(
@@ -294,7 +294,7 @@ fn a_mesh_study_reads_its_file_beside_it() {
     let b = json(&[
         "analytic", "bounds", "--config", &mesh, "--spin", "0.6", "--json",
     ]);
-    let mut got: Vec<f64> = b["shell"]["average_principal_stress"]
+    let mut got: Vec<f64> = b["body"]["average_principal_stress"]
         .as_array()
         .unwrap()
         .iter()
@@ -312,7 +312,7 @@ fn a_mesh_study_reads_its_file_beside_it() {
     let r = facts["equal_volume_radius"].as_f64().unwrap();
     assert!(r < 6.0 && r > 5.9, "{r}");
     let spins = |cfg: &str| {
-        json(&["analytic", "critical-spin", "--config", cfg, "--json"])["shell"]["upper_bound_spin"]
+        json(&["analytic", "critical-spin", "--config", cfg, "--json"])["body"]["upper_bound_spin"]
             .as_f64()
             .unwrap()
     };

@@ -230,14 +230,13 @@ fn validate_kind(
 
 /// Validate a plugin table, then deserialise it into a trait object `Box<T>`
 /// (`T = dyn YieldCriterion`, `dyn BodyLayout`, ...).
-pub fn build_plugin<T: ?Sized>(
+pub fn build_plugin<T: ?Sized + registry::PluginChecks>(
     category: Category,
     value: &toml::Value,
     key: &str,
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
-    T: registry::PluginChecks,
 {
     validate_plugin_table(category, value, key)?;
     let plugin = value
@@ -252,14 +251,13 @@ where
 
 /// Build a plugin from its name alone, all parameters at their defaults
 /// (used by command-line options such as `--criterion drucker-prager`).
-pub fn build_plugin_by_name<T: ?Sized>(
+pub fn build_plugin_by_name<T: ?Sized + registry::PluginChecks>(
     category: Category,
     name: &str,
     option: &str,
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
-    T: registry::PluginChecks,
 {
     let mut t = toml::Table::new();
     t.insert("model".into(), toml::Value::String(name.into()));
@@ -282,14 +280,13 @@ where
 /// Build a plugin from a command-line option: a registered name (all parameters at their
 /// defaults, `drucker-prager`) or an inline TOML table (`{ model = "drucker-prager", fit =
 /// "extension" }`). Errors name the option.
-pub fn build_plugin_from_option<T: ?Sized>(
+pub fn build_plugin_from_option<T: ?Sized + registry::PluginChecks>(
     category: Category,
     text: &str,
     option: &str,
 ) -> Result<Box<T>, ConfigError>
 where
     Box<T>: DeserializeOwned,
-    T: registry::PluginChecks,
 {
     let text = text.trim();
     if !text.starts_with('{') {

@@ -172,6 +172,12 @@ pub fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
     3.0 * sum + fac * series / (a * a.sqrt())
 }
 
+impl crate::registry::PluginChecks for dyn Shape {
+    fn plugin_checks(&self) -> Result<(), String> {
+        self.validate()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,11 +198,5 @@ mod tests {
         }
         let s = gravity_coefficients([1.0; 3]);
         assert!(s.iter().all(|a| (a - 2.0 / 3.0).abs() < 1e-14), "{s:?}");
-    }
-}
-
-impl crate::registry::PluginChecks for dyn Shape {
-    fn plugin_checks(&self) -> Result<(), String> {
-        self.validate()
     }
 }

@@ -21,7 +21,7 @@ fn every_shipped_plugin_is_registered() {
     );
     assert_eq!(
         registry::names(Category::BodyLayout),
-        ["core-shell", "homogeneous", "layers"]
+        ["core-shell", "homogeneous", "layers", "offset-core"]
     );
 }
 

@@ -50,14 +50,13 @@ pub fn merge_slots(base: &toml::Table, over: &toml::Table) -> toml::Table {
 }
 
 /// Build the plugin of an optional slot (`None` when the slot is absent or `model = "none"`).
-fn optional_slot<T: ?Sized>(
+fn optional_slot<T: ?Sized + crate::registry::PluginChecks>(
     value: Option<&toml::Value>,
     slot: &str,
     key: &str,
 ) -> Result<Option<Box<T>>, ConfigError>
 where
     Box<T>: serde::de::DeserializeOwned,
-    T: crate::registry::PluginChecks,
 {
     value
         .map(|v| build_plugin::<T>(slot_category(slot), v, &join_key(key, slot)))
