@@ -105,13 +105,15 @@ impl crate::registry::PluginChecks for dyn BodyLayout {
     }
 }
 
-/// Points per axis of the lattice [`volume_fractions`] counts a layout that is not concentric
-/// on (the fractions are then good to about 1e-3 of the body for smooth regions).
-pub const VOLUME_LATTICE: usize = 96;
+/// Quasi-random points [`volume_fractions`] and [`check_regions`] sample a layout that is not
+/// concentric with (a Halton sequence over the cube, those inside the ball kept: about 4.6 ×
+/// 10⁵ points; fractions good to better than 10⁻³ of the body, as tested on a half-ball and
+/// an off-centre ball).
+pub const VOLUME_SAMPLES: usize = 1 << 20;
 
 /// The fraction of the unit ball each region of `layout` fills: in closed form for a
-/// concentric layout, else counted on a cubic lattice of [`VOLUME_LATTICE`]³ cell centres
-/// inside the ball (deterministic).
+/// concentric layout, else counted at [`VOLUME_SAMPLES`] quasi-random points of the cube
+/// that lie in the ball (deterministic).
 pub fn volume_fractions(layout: &dyn BodyLayout) -> Vec<f64> {
     let regions = layout.regions();
     if layout.concentric() {
@@ -119,7 +121,7 @@ pub fn volume_fractions(layout: &dyn BodyLayout) -> Vec<f64> {
     }
     let mut counts = vec![0usize; regions.len()];
     let mut inside = 0usize;
-    for_each_lattice_point(|x| {
+    for_each_sample_point(|x| {
         let k = layout.region_at(x);
         if let Some(c) = counts.get_mut(k) {
             *c += 1;
@@ -129,20 +131,22 @@ pub fn volume_fractions(layout: &dyn BodyLayout) -> Vec<f64> {
     counts.iter().map(|&c| c as f64 / inside as f64).collect()
 }
 
-/// Call `f` at every cell centre of the [`VOLUME_LATTICE`]³ lattice over [-1, 1]³ that lies
-/// inside the unit ball.
-fn for_each_lattice_point(mut f: impl FnMut([f64; 3])) {
-    let n = VOLUME_LATTICE;
-    let h = 2.0 / n as f64;
-    let at = |i: usize| -1.0 + (i as f64 + 0.5) * h;
-    for i in 0..n {
-        for j in 0..n {
-            for k in 0..n {
-                let x = [at(i), at(j), at(k)];
-                if x[0] * x[0] + x[1] * x[1] + x[2] * x[2] < 1.0 {
-                    f(x);
-                }
-            }
+/// Call `f` at each of the first [`VOLUME_SAMPLES`] points of the Halton sequence in bases
+/// 2, 3 and 5, mapped to [-1, 1]³, that lie inside the unit ball.
+fn for_each_sample_point(mut f: impl FnMut([f64; 3])) {
+    fn radical_inverse(mut i: usize, base: usize) -> f64 {
+        let (mut x, mut scale) = (0.0, 1.0 / base as f64);
+        while i > 0 {
+            x += (i % base) as f64 * scale;
+            i /= base;
+            scale /= base as f64;
+        }
+        x
+    }
+    for i in 1..=VOLUME_SAMPLES {
+        let x = [2, 3, 5].map(|b| 2.0 * radical_inverse(i, b) - 1.0);
+        if x[0] * x[0] + x[1] * x[1] + x[2] * x[2] < 1.0 {
+            f(x);
         }
     }
 }
@@ -172,7 +176,7 @@ pub fn check_regions(layout: &dyn BodyLayout) -> Result<(), String> {
     }
     let mut counts = vec![0usize; regions.len()];
     let mut stray = None;
-    for_each_lattice_point(|x| match counts.get_mut(layout.region_at(x)) {
+    for_each_sample_point(|x| match counts.get_mut(layout.region_at(x)) {
         Some(c) => *c += 1,
         None => stray = Some(x),
     });
@@ -185,8 +189,8 @@ pub fn check_regions(layout: &dyn BodyLayout) -> Result<(), String> {
     }
     if let Some(k) = counts.iter().position(|&c| c == 0) {
         return Err(format!(
-            "region \"{}\" holds no point of the body (on a lattice of {VOLUME_LATTICE}^3): \
-             make it larger or remove it",
+            "region \"{}\" holds none of {VOLUME_SAMPLES} sample points of the body: make it \
+             larger or remove it",
             regions[k].name
         ));
     }
