@@ -24,6 +24,18 @@ pub struct RegionSpins {
     pub upper_bound_spin: Option<f64>,
 }
 
+impl RegionSpins {
+    /// The spins of `s`, computed for bulk cohesion `cohesion`.
+    fn of(cohesion: f64, s: &crate::analytic::critical_spin::RegionCriticalSpins) -> Self {
+        Self {
+            cohesion,
+            lower_bound_spin: s.lower_bound_spin,
+            lower_bound_spin_global: s.lower_bound_spin_global,
+            upper_bound_spin: s.upper_bound_spin,
+        }
+    }
+}
+
 /// Column names for the criteria: the model name (`mohr_coulomb`) where it is unique in the
 /// list, else the label made lower-case with `_` for every other character.
 pub fn column_names(criteria: &[Box<dyn YieldCriterion>]) -> Vec<String> {
@@ -93,13 +105,7 @@ pub fn bounds_by_criterion(
                 .map(|(g, &coh)| {
                     let s =
                         region_critical_spins(g, coh, c.as_ref(), friction_angle, poisson_ratio);
-                    let spins = RegionSpins {
-                        cohesion: coh,
-                        lower_bound_spin: s.lower_bound_spin,
-                        lower_bound_spin_global: s.lower_bound_spin_global,
-                        upper_bound_spin: s.upper_bound_spin,
-                    };
-                    (g.name.clone(), spins)
+                    (g.name.clone(), RegionSpins::of(coh, &s))
                 })
                 .collect();
             (c.label(), per_region)
@@ -127,13 +133,7 @@ pub fn fem_bounds_by_criterion(
                 .enumerate()
                 .map(|(k, (g, &coh))| {
                     let s = shape_region_spins(field, k, coh, c.as_ref(), friction_angle);
-                    let spins = RegionSpins {
-                        cohesion: coh,
-                        lower_bound_spin: s.lower_bound_spin,
-                        lower_bound_spin_global: s.lower_bound_spin_global,
-                        upper_bound_spin: s.upper_bound_spin,
-                    };
-                    (g.name.clone(), spins)
+                    (g.name.clone(), RegionSpins::of(coh, &s))
                 })
                 .collect();
             (c.label(), per_region)
